@@ -1,0 +1,1 @@
+"""Built-in material data files (see materials.toml for sources)."""
