@@ -1,0 +1,407 @@
+"""Files of a DEM run: VTK for ParaView, HDF5 trajectories, HDF5 checkpoints.
+
+* :func:`write_particles_vtk` -- one ``.vtu`` of points with radius, velocity, angular velocity,
+  force, torque, coordination and material (ParaView: *Glyph* filter, sphere, scale by radius).
+* :func:`write_contacts_vtk` -- the contact network as two-point polylines (centre to centre)
+  with normal force, branch code and overlap per line.
+* :class:`Trajectory` -- an HDF5 file that grows by one frame per call (positions, velocities).
+* :func:`save_checkpoint` / :func:`restore_checkpoint` -- everything that determines the next
+  step, written atomically (temp file in the same folder, fsync, ``os.replace``), so a crash
+  mid-write leaves the previous checkpoint intact.
+
+What a checkpoint holds is found by walking the simulation object: every numpy array, number,
+string and RNG state reachable through instance attributes of adhesio objects (state, contact
+list with its history and pair arrays, neighbour-list reference positions, walls with their
+servo state, step, time).  Restoring walks a freshly built simulation of the same scenario the
+same way and copies the saved values into it *in place*, so arrays that the engine aliases
+elsewhere stay aliased, and the continued run is bitwise the uninterrupted one.  An engine
+object may instead define ``state_dict() -> dict`` and ``load_state_dict(dict)``; the walk then
+uses those.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from ..errors import ParameterError
+
+CHECKPOINT_FORMAT = "adhesio-checkpoint-1"
+TRAJECTORY_FORMAT = "adhesio-trajectory-1"
+
+_SCALARS = (bool, int, float, str, np.bool_, np.integer, np.floating)
+
+
+# ----------------------------------------------------------------------------- engine views
+def contact_view(sim):
+    """(i, j, normal force, branch, overlap) of the contacts in force, as numpy arrays.
+
+    Adapts to the engine's contact list: uses ``sim.contact_arrays()`` when the engine offers
+    it, else the first ``n_active`` rows of ``sim.contacts.i/j/hist``.  "In force" means a
+    non-zero normal force (Tomas contacts attract before touching, so overlap alone is not it).
+    """
+    if hasattr(sim, "contact_arrays"):
+        d = sim.contact_arrays()
+        i, j = np.asarray(d["i"]), np.asarray(d["j"])
+        fn = np.asarray(d.get("fn", np.zeros(len(i))), dtype=float)
+        br = np.asarray(d.get("branch", np.zeros(len(i))), dtype=np.int32)
+        ov = np.asarray(d.get("overlap", np.zeros(len(i))), dtype=float)
+        return i, j, fn, br, ov
+    from ..contact import history as H
+
+    cl = sim.contacts
+    n = int(cl.n_active)
+    i = np.asarray(cl.i[:n])
+    j = np.asarray(cl.j[:n])
+    hist = np.asarray(cl.hist[:n])
+    fn = hist[:, H.N_F].copy()
+    br = hist[:, H.N_BR].astype(np.int32)
+    x = sim.state.x
+    r = sim.state.radius
+    valid = (i >= 0) & (j >= 0)
+    i, j, fn, br = i[valid], j[valid], fn[valid], br[valid]
+    ov = r[i] + r[j] - np.linalg.norm(x[i] - x[j], axis=1)
+    keep = (fn != 0.0) | (ov > 0.0)
+    return i[keep], j[keep], fn[keep], br[keep], ov[keep]
+
+
+def coordination(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Number of particle-particle contacts of each of ``n`` particles."""
+    return (np.bincount(i, minlength=n) + np.bincount(j, minlength=n)).astype(np.int32)
+
+
+# ----------------------------------------------------------------------------- VTK
+def _vec(a):
+    a = np.asarray(a, dtype=np.float64)
+    # pyevtk needs contiguous 1D components
+    return (np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1]), np.ascontiguousarray(a[:, 2]))
+
+
+def write_particles_vtk(path, state, coord=None, extra: dict | None = None) -> str:
+    """Write particles as VTK points; ``path`` without extension. Returns the file written."""
+    from pyevtk.hl import pointsToVTK
+
+    x, y, z = _vec(state.x)
+    n = len(x)
+    data = {
+        "radius": np.ascontiguousarray(state.radius, dtype=np.float64),
+        "velocity": _vec(state.v),
+        "omega": _vec(state.omega),
+        "force": _vec(state.force),
+        "torque": _vec(state.torque),
+        "material": np.ascontiguousarray(state.material, dtype=np.int32),
+        "id": np.arange(n, dtype=np.int32),
+    }
+    if coord is not None:
+        data["coordination"] = np.ascontiguousarray(coord, dtype=np.int32)
+    for k, v in (extra or {}).items():
+        v = np.asarray(v)
+        data[k] = _vec(v) if v.ndim == 2 else np.ascontiguousarray(v)
+    return pointsToVTK(str(path), x, y, z, data=data)
+
+
+def write_contacts_vtk(path, state, i, j, fn, branch, overlap=None) -> str:
+    """Write the contact network: one two-point polyline per contact, centre to centre."""
+    from pyevtk.hl import polyLinesToVTK
+
+    m = len(i)
+    pts = np.empty((2 * m, 3))
+    pts[0::2] = state.x[i]
+    pts[1::2] = state.x[j]
+    if m == 0:  # pyevtk cannot write an empty file; one degenerate line keeps the series whole
+        pts = np.zeros((2, 3))
+        fn, branch, overlap = np.zeros(1), np.full(1, -1, np.int32), np.zeros(1)
+        m = 1
+    cell = {"normal_force": np.ascontiguousarray(fn, dtype=np.float64),
+            "branch": np.ascontiguousarray(branch, dtype=np.int32)}
+    if overlap is not None:
+        cell["overlap"] = np.ascontiguousarray(overlap, dtype=np.float64)
+    x, y, z = _vec(pts)
+    return polyLinesToVTK(str(path), x, y, z, pointsPerLine=np.full(m, 2, dtype=np.int64),
+                          cellData=cell)
+
+
+class VTKSeries:
+    """A ParaView ``.pvd`` collection that lists the ``.vtu`` files of a run with their times.
+
+    The ``.pvd`` is rewritten after every frame (it is small), so a run that stops early still
+    leaves a series that opens."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self.entries: list[tuple[float, str]] = []
+
+    def add(self, file, time: float):
+        self.entries.append((float(time), os.path.relpath(file, self.path.parent)))
+        lines = ['<?xml version="1.0"?>',
+                 '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+                 "<Collection>"]
+        lines += [f'<DataSet timestep="{t!r}" group="" part="0" file="{f}"/>' for t, f in self.entries]
+        lines += ["</Collection>", "</VTKFile>", ""]
+        self.path.write_text("\n".join(lines))
+
+
+# ----------------------------------------------------------------------------- trajectories
+class Trajectory:
+    """An HDF5 trajectory that grows by one frame per :meth:`append`.
+
+    Layout: ``/time (T,)``, ``/step (T,)``, ``/x (T,N,3)``, ``/v (T,N,3)``, and the constant
+    ``/radius (N,)`` and ``/material (N,)``; float32 frames when ``single=True`` halve the file.
+    """
+
+    def __init__(self, path, n: int, fields=("x", "v"), single: bool = False, mode: str = "w"):
+        self.path = Path(path)
+        self.fields = tuple(fields)
+        self.dtype = np.float32 if single else np.float64
+        self.n = n
+        self.f = h5py.File(self.path, mode)
+        if "time" not in self.f:
+            self.f.attrs["format"] = TRAJECTORY_FORMAT
+            self.f.create_dataset("time", (0,), maxshape=(None,), dtype="f8", chunks=(256,))
+            self.f.create_dataset("step", (0,), maxshape=(None,), dtype="i8", chunks=(256,))
+            for k in self.fields:
+                self.f.create_dataset(k, (0, n, 3), maxshape=(None, n, 3), dtype=self.dtype,
+                                      chunks=(1, n, 3))
+
+    def append(self, state):
+        if "radius" not in self.f:
+            self.f["radius"] = np.asarray(state.radius)
+            self.f["material"] = np.asarray(state.material)
+        t = self.f["time"].shape[0]
+        self.f["time"].resize((t + 1,))
+        self.f["time"][t] = float(state.time)
+        self.f["step"].resize((t + 1,))
+        self.f["step"][t] = int(state.step)
+        for k in self.fields:
+            d = self.f[k]
+            d.resize((t + 1, self.n, 3))
+            d[t] = getattr(state, k)
+        self.f.flush()
+
+    def close(self):
+        if self.f.id.valid:
+            self.f.close()
+
+
+def read_trajectory(path) -> dict:
+    """The whole trajectory as a dict of numpy arrays."""
+    with h5py.File(path, "r") as f:
+        return {k: f[k][()] for k in f.keys()}
+
+
+# ----------------------------------------------------------------------------- state walk
+def _is_engine_object(v) -> bool:
+    mod = type(v).__module__ or ""
+    if dataclasses.is_dataclass(v) and v.__dataclass_params__.frozen:
+        return False  # immutable set-up (materials, parameters): rebuilt identically from the scenario
+    return hasattr(v, "__dict__") and (mod.startswith("adhesio") or getattr(v, "_checkpoint", False))
+
+
+def _walk(obj, prefix, seen, out):
+    """Collect (path -> value) of the data reachable from ``obj`` (see module docstring)."""
+    if id(obj) in seen:
+        return
+    seen.add(id(obj))
+    if hasattr(obj, "state_dict") and callable(obj.state_dict):
+        for k, v in obj.state_dict().items():
+            out[f"{prefix}{k}"] = v
+        return
+    for name, v in sorted(vars(obj).items()):
+        if name.startswith("__") or name in getattr(obj, "_checkpoint_skip", ()):
+            continue
+        key = f"{prefix}{name}"
+        if isinstance(v, np.ndarray):
+            if v.dtype.kind in "biuf c":
+                out[key] = v
+        elif isinstance(v, _SCALARS):
+            out[key] = v
+        elif isinstance(v, np.random.Generator):
+            out[key] = ("rng", v)
+        elif isinstance(v, (list, tuple)):
+            for k, item in enumerate(v):
+                if _is_engine_object(item):
+                    _walk(item, f"{key}/{k}/", seen, out)
+                elif isinstance(item, np.ndarray) and item.dtype.kind in "biuf":
+                    out[f"{key}/{k}"] = item
+        elif isinstance(v, dict):
+            for k, item in v.items():
+                if not isinstance(k, str):
+                    continue
+                if isinstance(item, np.ndarray) and item.dtype.kind in "biuf":
+                    out[f"{key}/{k}"] = item
+                elif isinstance(item, _SCALARS):
+                    out[f"{key}/{k}"] = item
+                elif isinstance(item, list) and all(isinstance(e, (int, float)) for e in item):
+                    out[f"{key}/{k}"] = ("list", np.asarray(item, dtype=float))
+        elif _is_engine_object(v):
+            _walk(v, f"{key}/", seen, out)
+
+
+def collect_state(sim) -> dict:
+    """Every value that determines the next step of ``sim``, keyed by attribute path."""
+    out: dict = {}
+    _walk(sim, "", set(), out)
+    return out
+
+
+def _resolve(root, path):
+    """(parent object or container, last name) of an attribute path."""
+    parts = path.split("/")
+    obj = root
+    for p in parts[:-1]:
+        if isinstance(obj, (list, tuple)):
+            obj = obj[int(p)]
+        elif isinstance(obj, dict):
+            obj = obj[p]
+        elif hasattr(obj, "state_dict") and not hasattr(obj, p):
+            return obj, "/".join(parts[parts.index(p):])
+        else:
+            obj = getattr(obj, p)
+    return obj, parts[-1]
+
+
+# ----------------------------------------------------------------------------- checkpoints
+def _fsync_dir(folder):
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def save_checkpoint(path, sim, meta: dict | None = None) -> Path:
+    """Write a checkpoint of ``sim`` atomically; ``meta`` (JSON-able) is stored alongside
+    (the runner keeps its stage position and the scenario text there)."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    folder.mkdir(parents=True, exist_ok=True)
+    values = collect_state(sim)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=folder)
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = CHECKPOINT_FORMAT
+            f.attrs["meta"] = json.dumps(meta or {})
+            g = f.create_group("state")
+            for key, v in values.items():
+                if isinstance(v, tuple) and v[0] == "rng":
+                    g.attrs[key.replace("/", "|")] = "rng:" + json.dumps(v[1].bit_generator.state)
+                elif isinstance(v, tuple) and v[0] == "list":
+                    g.create_dataset(key, data=v[1]).attrs["as_list"] = True
+                elif isinstance(v, np.ndarray):
+                    g.create_dataset(key, data=v)
+                elif isinstance(v, str):
+                    g.attrs[key.replace("/", "|")] = "str:" + v
+                else:
+                    ds = g.create_dataset(key, data=v)
+                    ds.attrs["scalar_type"] = type(v).__name__
+            f.flush()
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+        _fsync_dir(folder)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def read_checkpoint(path) -> tuple[dict, dict]:
+    """(values keyed by attribute path, meta) of a checkpoint file."""
+    path = Path(path)
+    try:
+        f = h5py.File(path, "r")
+    except (FileNotFoundError, OSError) as exc:
+        raise ParameterError("checkpoint", str(path), "a readable adhesio checkpoint (HDF5)",
+                             str(exc).splitlines()[0]) from None
+    with f:
+        if f.attrs.get("format") != CHECKPOINT_FORMAT:
+            raise ParameterError("checkpoint", str(path), f"a file of format {CHECKPOINT_FORMAT}")
+        meta = json.loads(f.attrs["meta"])
+        values: dict = {}
+        g = f["state"]
+
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                v = obj[()]
+                st = obj.attrs.get("scalar_type")
+                if obj.attrs.get("as_list"):
+                    v = [float(e) for e in v]
+                elif st is not None:
+                    v = {"bool": bool, "int": int, "float": float}.get(st, lambda a: a)(v)
+                    if isinstance(v, np.ndarray) and v.ndim == 0:
+                        v = v[()]
+                values[name] = v
+
+        g.visititems(visit)
+        for k, a in g.attrs.items():
+            key = k.replace("|", "/")
+            if a.startswith("rng:"):
+                values[key] = ("rng", json.loads(a[4:]))
+            elif a.startswith("str:"):
+                values[key] = a[4:]
+    return values, meta
+
+
+def restore_checkpoint(sim, path) -> dict:
+    """Load a checkpoint into ``sim`` (built from the same scenario) in place; returns meta.
+
+    Arrays whose shape did not change are overwritten in place (aliases stay valid), others
+    are replaced; objects with ``load_state_dict`` receive their part as one dict.
+    """
+    values, meta = read_checkpoint(path)
+    current = collect_state(sim)
+    missing = sorted(set(current) - set(values))
+    if missing:
+        raise ParameterError("checkpoint", str(path), "a checkpoint of this scenario's engine",
+                             f"it lacks {missing[0]!r}")
+    grouped: dict = {}
+    for key, v in values.items():
+        parent, name = _resolve(sim, key)
+        if hasattr(parent, "load_state_dict") and hasattr(parent, "state_dict"):
+            grouped.setdefault(id(parent), (parent, {}))[1][name] = v
+            continue
+        cur = parent[name] if isinstance(parent, dict) else getattr(parent, name, None)
+        if isinstance(v, tuple) and v[0] == "rng":
+            cur.bit_generator.state = v[1]
+        elif isinstance(v, np.ndarray):
+            if isinstance(cur, np.ndarray) and cur.shape == v.shape and cur.dtype == v.dtype \
+                    and cur.flags.writeable:
+                cur[...] = v
+            elif isinstance(parent, dict):
+                parent[name] = v.copy()
+            elif isinstance(parent, list):
+                parent[int(name)] = v.copy()
+            else:
+                setattr(parent, name, np.ascontiguousarray(v))
+        elif cur is not None and type(cur) is type(v) and cur == v:
+            continue  # unchanged set-up value: leave the object (it may be read-only) alone
+        elif isinstance(parent, dict):
+            parent[name] = v
+        else:
+            setattr(parent, name, v)
+    for parent, d in grouped.values():
+        parent.load_state_dict(d)
+    return meta
+
+
+def latest_checkpoint(folder) -> Path | None:
+    """The checkpoint with the highest step in ``folder`` (files ``checkpoint_*.h5``)."""
+    files = sorted(Path(folder).glob("checkpoint_*.h5"))
+    return files[-1] if files else None
+
+
+__all__ = ["write_particles_vtk", "write_contacts_vtk", "VTKSeries", "Trajectory",
+           "read_trajectory", "save_checkpoint", "read_checkpoint", "restore_checkpoint",
+           "collect_state", "latest_checkpoint", "contact_view", "coordination"]
