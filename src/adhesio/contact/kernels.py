@@ -1,0 +1,146 @@
+"""The full 6-DOF Tomas (2007) contact kernel: the one function the lab and the DEM engine call.
+
+Evaluation order, written once (ARCHITECTURE.md):
+
+1. normal: :func:`normal.normal_update` (Eqs. 1-15) gives F_N and updates the normal history;
+2. adhesion of the friction limits, F_H (Eq. 17 or 16, decisions O1/O2);
+3. contact radius r_K (Eqs. 23/24, decision O3);
+4. tangential (Eqs. 19-30), rolling (Eqs. 31-43), twisting (Eqs. 44-54): limits, then the
+   shared hysteresis mechanism of :mod:`masing`.
+
+Outside contact (approach, detached) only F_N acts and the three hysteretic windows are reset.
+"""
+from __future__ import annotations
+
+from numba import njit, prange
+
+from . import history as H
+from . import params as P
+from .adhesion import adhesion_force_linear, contact_radius
+from .masing import (ROLLING_LAW, TANGENTIAL_LAW, TWISTING_LAW, reset, scalar_step,
+                     stored_energy, vector_step)
+from .normal import in_contact, normal_stored_energy, normal_update, pull_off_force
+from .rolling import critical_rolling_angle, rolling_moment_limit
+from .tangential import coulomb_limit, limit_displacement
+from .twisting import critical_twist_angle, twisting_moment_limit
+
+# ---- output slots of tomas_contact
+OUT_FN = 0
+OUT_FT = 1      # 3 components
+OUT_MR = 4      # 3 components
+OUT_MTO = 7
+NOUT = 8
+
+# ---- limits slots of friction_limits
+L_FH = 0        # adhesion entering the limits [N]
+L_RK = 1        # contact radius [m]
+L_FTC = 2       # Coulomb limit F_T,C,H [N] (Eq. 25)
+L_DELTAC = 3    # delta_C,H [m] (Eq. 26)
+L_MRC = 4       # M_R,C,H [N m] (Eq. 37)
+L_GAMMAC = 5    # gamma_C,H [rad] (Eq. 34)
+L_MTOC = 6      # M_to,C,H [N m] (Eq. 46)
+L_PHIC = 7      # phi_C,H [rad] (Eq. 50)
+NLIMITS = 8
+
+
+@njit(cache=True)
+def limit_adhesion(p, hist):
+    """F_H that enters the friction limits of a contact with this history [N] (O1, O2).
+
+    The pre-consolidation F_N,U stored in the history sets it (not the current F_N): linear
+    Eq. 17 at F_N,U, or the exact pull-off force of the normal law (Eq. 16 = pi r12 kappa_p p_f
+    h_A + F_H0).  Never yielded: F_H0 (R7)."""
+    if hist[H.NORMAL + H.N_HU] <= p[P.H_F]:
+        return p[P.F_H0]
+    if p[P.ADHESION] == P.ADHESION_LINEAR:
+        return adhesion_force_linear(hist[H.NORMAL + H.N_FU], p[P.F_H0], p[P.KAPPA])
+    return pull_off_force(p, hist, H.NORMAL)
+
+
+@njit(cache=True)
+def friction_limits(p, F_N, F_H):
+    """r_K and the limits of the three DOF at normal force F_N and adhesion F_H.
+
+    Returns the tuple (F_H, r_K, F_T,C,H, delta_C,H, M_R,C,H, gamma_C,H, M_to,C,H, phi_C,H),
+    indexed by the ``L_*`` constants (Eqs. 23/24, 25, 26, 37, 34, 46, 50); all zero when
+    F_N + F_H <= 0."""
+    r_K = contact_radius(F_N, F_H, p[P.KAPPA_A], p[P.P_F])
+    if r_K <= 0.0:
+        return F_H, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    F_TC = coulomb_limit(F_N, F_H, p[P.MU])
+    return (F_H, r_K, F_TC, limit_displacement(F_TC, p[P.G_TAN], r_K),
+            rolling_moment_limit(F_N, F_H, r_K),
+            critical_rolling_angle(F_N, F_H, p[P.G_ROT], p[P.NU], p[P.KAPPA_A], p[P.P_F], p[P.R_LEVER]),
+            twisting_moment_limit(F_N, F_H, p[P.MU], r_K),
+            critical_twist_angle(F_N, F_H, p[P.MU], p[P.G_ROT], r_K))
+
+
+@njit(cache=True)
+def tomas_contact(p, hist, h, normal, dtan, droll, dtwist, out):
+    """Advance one contact and write its generalised forces into ``out`` (NOUT).
+
+    Parameters
+    ----------
+    p : float64[NPARAM]   contact parameters (:func:`params.contact_parameters`)
+    hist : float64[NHIST] this contact's history row (updated in place)
+    h : float             centre approach h_K [m]
+    normal : float64[3]   unit contact normal
+    dtan : float64[3]     increment of relative tangential displacement (in plane) [m]
+    droll : float64[3]    increment of relative rolling angle vector (in plane) [rad]
+    dtwist : float        increment of relative twist angle about the normal [rad]
+    out : float64[8]      [F_N, F_T (3), M_R (3), M_to]; F_N compression positive; F_T, M_R and
+                          M_to point along the displacements that loaded them, so that
+                          F_T.dtan + M_R.droll + M_to dtwist is the work done on the contact.
+    """
+    F_N = normal_update(p, hist, H.NORMAL, h)
+    out[OUT_FN] = F_N
+    for k in range(1, NOUT):
+        out[k] = 0.0
+    if not in_contact(p, hist, H.NORMAL):
+        reset(hist, H.TANGENTIAL, H.VECTOR_SIZE)
+        reset(hist, H.ROLLING, H.VECTOR_SIZE)
+        reset(hist, H.TWISTING, H.SCALAR_SIZE)
+        return
+    F_H, r_K, F_TC, delta_C, M_RC, gamma_C, M_toC, phi_C = friction_limits(
+        p, F_N, limit_adhesion(p, hist))
+    chi, e0, e1, e2 = vector_step(TANGENTIAL_LAW, hist, H.TANGENTIAL, normal, dtan, delta_C)
+    out[OUT_FT] = F_TC * chi * e0
+    out[OUT_FT + 1] = F_TC * chi * e1
+    out[OUT_FT + 2] = F_TC * chi * e2
+    chi, e0, e1, e2 = vector_step(ROLLING_LAW, hist, H.ROLLING, normal, droll, gamma_C)
+    out[OUT_MR] = M_RC * chi * e0
+    out[OUT_MR + 1] = M_RC * chi * e1
+    out[OUT_MR + 2] = M_RC * chi * e2
+    chi = scalar_step(TWISTING_LAW, hist, H.TWISTING, dtwist, phi_C)
+    out[OUT_MTO] = M_toC * chi
+
+
+@njit(cache=True)
+def contact_stored_energy(p, hist, energies):
+    """Elastic energy stored per DOF [J] into ``energies`` (4): normal, tangential, rolling, twisting.
+
+    Evaluated with the limits at the contact's last F_N; dissipation in an energy balance is the
+    work done on the contact minus the change of their sum."""
+    energies[0] = normal_stored_energy(p, hist, H.NORMAL)
+    energies[1] = 0.0
+    energies[2] = 0.0
+    energies[3] = 0.0
+    if not in_contact(p, hist, H.NORMAL):
+        return
+    F_H, r_K, F_TC, delta_C, M_RC, gamma_C, M_toC, phi_C = friction_limits(
+        p, hist[H.NORMAL + H.N_F], limit_adhesion(p, hist))
+    energies[1] = stored_energy(TANGENTIAL_LAW, hist[H.TANGENTIAL + H.MS_CHI], F_TC, delta_C)
+    energies[2] = stored_energy(ROLLING_LAW, hist[H.ROLLING + H.MS_CHI], M_RC, gamma_C)
+    energies[3] = stored_energy(TWISTING_LAW, hist[H.TWISTING + H.MS_CHI], M_toC, phi_C)
+
+
+@njit(cache=True, parallel=True)
+def tomas_contacts(p, hist, h, normal, dtan, droll, dtwist, out):
+    """:func:`tomas_contact` over C contacts in parallel (prange): arrays with a leading C axis."""
+    for c in prange(h.shape[0]):
+        tomas_contact(p, hist[c], h[c], normal[c], dtan[c], droll[c], dtwist[c], out[c])
+
+
+__all__ = ["tomas_contact", "tomas_contacts", "friction_limits", "limit_adhesion",
+           "contact_stored_energy", "OUT_FN", "OUT_FT", "OUT_MR", "OUT_MTO", "NOUT",
+           "L_FH", "L_RK", "L_FTC", "L_DELTAC", "L_MRC", "L_GAMMAC", "L_MTOC", "L_PHIC", "NLIMITS"]

@@ -1,0 +1,258 @@
+"""The hysteresis mechanism shared by the tangential, rolling and twisting laws (spec Sect. 5.3).
+
+All three degrees of freedom have one structure: a virgin curve X = X_C f(x/x_C) up to the limit
+X_C (sliding, rolling or spinning beyond), and Masing branches after a reversal at (x_r, X_r):
+X = X_r + 2 d X_C f(d (x - x_r) / (2 x_C)) with d = +-1 the new direction (Eqs. 29/30, 39/40,
+42/43, 53/54).  The DOF modules own the shape functions f; this module owns the memory.
+
+State, normalised by the *current* limits (decision O4, docs/decisions.md): s = x/x_C and
+chi = X/X_C, plus a stack of reversal points (s_k, chi_k).  When F_N changes the limits, the
+normalised state is kept, so X = X_C(F_N) chi follows the limit at constant mobilisation: |X|
+never exceeds a shrunken limit and the force stays continuous.  A displacement increment dx
+advances s by dx / x_C(current), which gives the paper's tangent stiffness at any load.
+
+Memory rules (decision O5, extended Masing rules):
+
+1. virgin loading from s = 0 along +-f(|s|); |s| = 1 is the limit: s is clamped (the stored
+   displacement is the elastic one, it does not accumulate while sliding);
+2. a reversal pushes the current point and starts a Masing branch from it;
+3. a branch that reaches the previous reversal point closes that inner loop: both points are
+   dropped and the enclosing branch continues (it passes through that point: continuous);
+   the first branch closes on the mirrored virgin curve at (-s_1, -chi_1) and virgin loading
+   continues, so an unloading from the limit reaches -X_C at x_U - 2 x_C (spec Sect. 5.3);
+4. with ``MASING_DEPTH`` points stored, a further reversal is not recorded: the path retraces
+   the current branch and, past its start, continues on the enclosing one (continuous; that
+   innermost loop is elastic).
+
+Vector DOF (tangential, rolling; decision O6): the scalar law acts along a loading axis e in
+the contact plane, stored in the history.  The increment's component along e drives the law;
+the perpendicular component rotates e (and with it force and memory) without changing the
+mobilisation.  The limit is therefore an isotropic disc |X| <= X_C and 1D paths are exactly the
+paper's.  The axis is projected onto the current contact plane every step (objectivity).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import history as H
+from . import rolling, tangential, twisting
+
+TANGENTIAL_LAW = 0
+ROLLING_LAW = 1
+TWISTING_LAW = 2
+
+_DEPTH = H.MASING_DEPTH
+
+
+@njit(cache=True)
+def shape(law, s):
+    """Virgin curve f(s) of the law (0 tangential Eq. 28, 1 rolling Eq. 38, 2 twisting Eq. 49)."""
+    if law == TANGENTIAL_LAW:
+        return tangential.virgin_curve(s)
+    if law == ROLLING_LAW:
+        return rolling.virgin_curve(s)
+    return twisting.virgin_curve(s)
+
+
+@njit(cache=True)
+def shape_inverse(law, y):
+    """Inverse of :func:`shape`."""
+    if law == TANGENTIAL_LAW:
+        return tangential.virgin_curve_inverse(y)
+    if law == ROLLING_LAW:
+        return rolling.virgin_curve_inverse(y)
+    return twisting.virgin_curve_inverse(y)
+
+
+@njit(cache=True)
+def shape_integral(law, s):
+    """Integral of f from 0 to s."""
+    if law == TANGENTIAL_LAW:
+        return tangential.virgin_curve_integral(s)
+    if law == ROLLING_LAW:
+        return rolling.virgin_curve_integral(s)
+    return twisting.virgin_curve_integral(s)
+
+
+@njit(cache=True)
+def symmetric_loop_energy(law, X_C, x_C, x_U):
+    """Closed form of the energy dissipated by one symmetric cycle +-x_U at fixed limits [J].
+
+    W = 4 X_C x_C [2 F(x_U/x_C) - (x_U/x_C) f(x_U/x_C)], with F the integral of f (Masing loop
+    between Eqs. 29 and 30, 39 and 40, 53 and 54); for x_U >= x_C add the sliding work
+    4 X_C (x_U - x_C)."""
+    sig = min(x_U / x_C, 1.0)
+    w = 4.0 * X_C * x_C * (2.0 * shape_integral(law, sig) - sig * shape(law, sig))
+    if x_U > x_C:
+        w += 4.0 * X_C * (x_U - x_C)
+    return w
+
+
+@njit(cache=True)
+def _direction(hist, stack, k):
+    # directions alternate; the first reversal heads back towards the origin
+    d0 = -1.0 if hist[stack] > 0.0 else 1.0
+    return d0 if k % 2 == 0 else -d0
+
+
+@njit(cache=True)
+def _backbone(law, s):
+    if s >= 1.0:
+        return 1.0
+    if s <= -1.0:
+        return -1.0
+    if s >= 0.0:
+        return shape(law, s)
+    return -shape(law, -s)
+
+
+@njit(cache=True)
+def masing_step(law, hist, base, stack, ds):
+    """Advance a scalar hysteretic state by the normalised increment ``ds``; return chi.
+
+    ``hist[base + MS_S / MS_CHI / MS_N]`` hold s, chi and the stack size; the stack of
+    (s_k, chi_k) pairs starts at ``hist[stack]``."""
+    s_old = hist[base + H.MS_S]
+    chi_old = hist[base + H.MS_CHI]
+    n = int(hist[base + H.MS_N])
+    if ds == 0.0:
+        return chi_old
+    s = s_old + ds
+    mv = 1.0 if ds > 0.0 else -1.0
+    if n == 0:
+        cur = mv if s_old == 0.0 else (1.0 if s_old > 0.0 else -1.0)
+    else:
+        cur = _direction(hist, stack, n - 1)
+    if mv != cur and n < _DEPTH:
+        hist[stack + 2 * n] = s_old
+        hist[stack + 2 * n + 1] = chi_old
+        n += 1
+    chi = 0.0
+    while True:
+        if n == 0:
+            if s > 1.0:
+                s = 1.0
+            elif s < -1.0:
+                s = -1.0
+            chi = _backbone(law, s)
+            break
+        k = n - 1
+        s_k = hist[stack + 2 * k]
+        chi_k = hist[stack + 2 * k + 1]
+        d = _direction(hist, stack, k)
+        span = d * (s - s_k)
+        if span < 0.0:
+            # retracing past the start of this branch (rule 4): continue on the enclosing one
+            n -= 1
+            continue
+        if n == 1:
+            if d * (s + s_k) >= 0.0:       # mirrored virgin point (-s_1, -chi_1) reached
+                n = 0
+                continue
+        else:
+            if d * (s - hist[stack + 2 * (k - 1)]) >= 0.0:   # previous reversal reached
+                n -= 2
+                continue
+        chi = chi_k + 2.0 * d * shape(law, 0.5 * span)
+        break
+    if chi > 1.0:
+        chi = 1.0
+    elif chi < -1.0:
+        chi = -1.0
+    hist[base + H.MS_S] = s
+    hist[base + H.MS_CHI] = chi
+    hist[base + H.MS_N] = n
+    return chi
+
+
+@njit(cache=True)
+def reset(hist, base, size):
+    """Forget a DOF's state (contact lost or limit vanished)."""
+    for c in range(size):
+        hist[base + c] = 0.0
+
+
+@njit(cache=True)
+def slip_state(hist, base):
+    """STICK_VIRGIN, SLIDING or HYSTERESIS for the lab's branch labels."""
+    if int(hist[base + H.MS_N]) > 0:
+        return H.HYSTERESIS
+    if abs(hist[base + H.MS_CHI]) >= 1.0:
+        return H.SLIDING
+    return H.STICK_VIRGIN
+
+
+@njit(cache=True)
+def scalar_step(law, hist, base, dx, x_C):
+    """Scalar DOF (twisting): advance by the physical increment ``dx`` at limit displacement ``x_C``."""
+    if not x_C > 0.0:
+        reset(hist, base, H.SCALAR_SIZE)
+        return 0.0
+    return masing_step(law, hist, base, base + H.SCALAR_STACK, dx / x_C)
+
+
+@njit(cache=True)
+def vector_step(law, hist, base, normal, dx, x_C):
+    """Vector DOF (tangential, rolling): advance by the in-plane increment ``dx`` (3,).
+
+    Returns (chi, e0, e1, e2): the mobilisation and the loading axis e, so that the generalised
+    force is X_C chi e (no allocation: the DEM calls this per contact and step)."""
+    if not x_C > 0.0:
+        reset(hist, base, H.VECTOR_SIZE)
+        return 0.0, 0.0, 0.0, 0.0
+    a = base + H.MS_AXIS
+    # keep the stored axis in the current contact plane
+    en = hist[a] * normal[0] + hist[a + 1] * normal[1] + hist[a + 2] * normal[2]
+    e0 = hist[a] - en * normal[0]
+    e1 = hist[a + 1] - en * normal[1]
+    e2 = hist[a + 2] - en * normal[2]
+    ne = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    dn = dx[0] * normal[0] + dx[1] * normal[1] + dx[2] * normal[2]
+    d0 = dx[0] - dn * normal[0]
+    d1 = dx[1] - dn * normal[1]
+    d2 = dx[2] - dn * normal[2]
+    nd = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    unloaded = hist[base + H.MS_S] == 0.0 and int(hist[base + H.MS_N]) == 0
+    if ne < 1e-12 or (unloaded and nd > 0.0):
+        # no axis yet (or a fresh state): the first motion defines it
+        if nd == 0.0:
+            return hist[base + H.MS_CHI], 0.0, 0.0, 0.0
+        e0, e1, e2 = d0 / nd, d1 / nd, d2 / nd
+    else:
+        e0, e1, e2 = e0 / ne, e1 / ne, e2 / ne
+    dpar = d0 * e0 + d1 * e1 + d2 * e2
+    chi = masing_step(law, hist, base, base + H.VECTOR_STACK, dpar / x_C)
+    s = hist[base + H.MS_S]
+    # perpendicular motion rotates the axis (and the force) at constant mobilisation
+    p0, p1, p2 = d0 - dpar * e0, d1 - dpar * e1, d2 - dpar * e2
+    if s != 0.0 and (p0 != 0.0 or p1 != 0.0 or p2 != 0.0):
+        w0 = s * e0 + p0 / x_C
+        w1 = s * e1 + p1 / x_C
+        w2 = s * e2 + p2 / x_C
+        nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        sg = 1.0 if s > 0.0 else -1.0
+        e0, e1, e2 = sg * w0 / nw, sg * w1 / nw, sg * w2 / nw
+    hist[a] = e0
+    hist[a + 1] = e1
+    hist[a + 2] = e2
+    return chi, e0, e1, e2
+
+
+@njit(cache=True)
+def stored_energy(law, chi, X_C, x_C):
+    """Elastic energy released by unloading from mobilisation chi to zero force along a fresh
+    Masing branch, X_C x_C [|chi| D - 4 F(D/2)] with 2 f(D/2) = |chi| [J]."""
+    c = abs(chi)
+    if c == 0.0 or not x_C > 0.0:
+        return 0.0
+    D = 2.0 * shape_inverse(law, 0.5 * c)
+    return X_C * x_C * (c * D - 4.0 * shape_integral(law, 0.5 * D))
+
+
+__all__ = ["TANGENTIAL_LAW", "ROLLING_LAW", "TWISTING_LAW", "shape", "shape_inverse",
+           "shape_integral", "symmetric_loop_energy", "masing_step", "scalar_step", "vector_step",
+           "reset", "slip_state", "stored_energy"]
+_ = np

@@ -1,0 +1,307 @@
+"""Normal contact of Tomas (2007), Eqs. 1-15: approach, Hertz, yield, unload, reload, detachment.
+
+Sign convention: compression (repulsion) positive, tension (attraction) negative.  ``F_H0`` is a
+positive magnitude.  ``h`` is the centre approach h_K measured from the separation a_F=0
+(h > 0 flattening, h < 0 separated).
+
+The equation functions are numba-compiled and work on floats and on numpy arrays alike (array
+expressions), so the same function serves a figure and a DEM kernel.  :func:`normal_update` is
+the history-dependent state machine (spec Sect. 5.1) that the lab and the DEM engine call.
+
+Decisions on the paper's open points (docs/decisions.md):
+
+* O9, partial cycles: a reversal inside the elastic domain starts a scaled copy of Eq. 12
+  (heading for A) or of Eq. 14 (heading for U) anchored at the reversal point.  From U or A these
+  are Eqs. 12 and 14 exactly; every cycle that returns to U or A closes, and every such cycle
+  dissipates (the reload curve lies above the chord, the unload curve below).
+* O10, detachment: beyond A the force follows Eq. 15 (R3, R2) reversibly; a re-approach that
+  reaches A again reloads along Eq. 14 from A with the stored flattening.  The stored history
+  is discarded only when the contact is reset (the DEM does so beyond its interaction range).
+* R7: a contact that has never yielded is elastic and reversible on Eq. 3; its pull-off force is
+  F_H0.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import history as H
+from . import params as P
+
+_PI = math.pi
+
+
+# ----------------------------------------------------------------------------- Eqs. 1-15
+@njit(cache=True)
+def approach_force(h, F_H0, a0):
+    """Eq. 1: van der Waals attraction of undeformed spheres, -F_H0 a0^2/(a0-h)^2 [N], h <= 0."""
+    return -F_H0 * a0 * a0 / ((a0 - h) * (a0 - h))
+
+
+@njit(cache=True)
+def hertz_force(h, E_star, r12, F_H0):
+    """Eq. 3 with reading R1: elastic loading from the jump-in point, 2/3 E* sqrt(r12 h^3) - F_H0 [N]."""
+    return 2.0 / 3.0 * E_star * np.sqrt(r12 * h * h * h) - F_H0
+
+
+@njit(cache=True)
+def yield_limit_force(h, r12, p_f, kappa_A, kappa_p, F_H0):
+    """Eq. 7: elastic-plastic yield limit, pi r12 p_f (kappa_A - kappa_p) h - F_H0 [N], h >= h_K,f."""
+    return _PI * r12 * p_f * (kappa_A - kappa_p) * h - F_H0
+
+
+@njit(cache=True)
+def adhesion_limit_force(h_A, r12, p_vdw, F_H0):
+    """Eq. 11: force at the detachment point A, -pi r12 p_VdW h_K,A - F_H0 [N] (R2: p_VdW = kappa_p p_f)."""
+    return -_PI * r12 * p_vdw * h_A - F_H0
+
+
+@njit(cache=True)
+def unload_force(h, h_A, E_star, r12, kappa_p, p_f, F_H0):
+    """Eq. 12: elastic unloading U -> A, 2/3 E* sqrt(r12 (h-h_A)^3) - pi r12 kappa_p p_f h_A - F_H0 [N]."""
+    dh = h - h_A
+    return 2.0 / 3.0 * E_star * np.sqrt(r12 * dh * dh * dh) - _PI * r12 * kappa_p * p_f * h_A - F_H0
+
+
+@njit(cache=True)
+def reload_force(h, h_U, E_star, r12, p_f, kappa_A, kappa_p, F_H0):
+    """Eq. 14: elastic reloading A -> U, -2/3 E* sqrt(r12 (h_U-h)^3) + pi r12 p_f (kA-kp) h_U - F_H0 [N]."""
+    dh = h_U - h
+    return (-2.0 / 3.0 * E_star * np.sqrt(r12 * dh * dh * dh)
+            + _PI * r12 * p_f * (kappa_A - kappa_p) * h_U - F_H0)
+
+
+@njit(cache=True)
+def detachment_force(h, h_A, F_H0, a0, r12, kappa_p, p_f):
+    """Eq. 15 with readings R3 (shifted separation a = a0 + h_A - h) and R2 (p_VdW = kappa_p p_f) [N].
+
+    Sphere-sphere term ~ a^-2 plus plate-plate term ~ a^-3; valid for h < h_A."""
+    a = a0 + h_A - h
+    return -F_H0 * a0 * a0 / (a * a) - _PI * r12 * kappa_p * p_f * h_A * a0 * a0 * a0 / (a * a * a)
+
+
+@njit(cache=True)
+def secant_unloading_stiffness(F_U, F_A, h_U, h_A):
+    """Secant stiffness of unloading U -> A, (F_N,U - F_N(A)) / (h_K,U - h_K,A) [N/m] (text after Eq. 15)."""
+    return (F_U - F_A) / (h_U - h_A)
+
+
+@njit(cache=True)
+def frozen_plastic_displacement(h_U, h_f, kappa, h_A0, rtol=1e-13, max_iter=200):
+    """Eq. 13: frozen plastic displacement h_K,A for the unloading point h_K,U [m].
+
+    h_A(1) = h_U - cbrt(h_f (h_U + kappa h_A(0))^2), iterated from the start value ``h_A0``
+    (the previous h_K,A, O12) until |change| <= rtol h_U.  Valid beyond yield only (R7): for
+    h_U <= h_f the result is 0.  The map contracts with factor <= 2 kappa/3; if it has not
+    converged after ``max_iter`` steps (kappa >= 3/2), a bracketed Newton-bisection solve of
+    (h_U-h_A)^3 = h_f (h_U + kappa h_A)^2 on [0, h_U] (one root, the left side minus the right
+    decreases) takes over.  Returns ``(h_A, iterations)``; iterations > max_iter flags the
+    fallback.
+    """
+    if h_U <= h_f:
+        return 0.0, 0
+    x = min(max(h_A0, 0.0), h_U)
+    for it in range(1, max_iter + 1):
+        y = h_U - np.cbrt(h_f * (h_U + kappa * x) ** 2)
+        if abs(y - x) <= rtol * h_U:
+            return y, it
+        x = y
+    # fallback: safeguarded Newton on g(x) = (h_U - x)^3 - h_f (h_U + kappa x)^2, g(0) >= 0 > g(h_U)
+    lo, hi = 0.0, h_U
+    x = 0.5 * (lo + hi)
+    for it in range(max_iter + 1, 2 * max_iter + 200):
+        g = (h_U - x) ** 3 - h_f * (h_U + kappa * x) ** 2
+        if g > 0.0:
+            lo = x
+        else:
+            hi = x
+        dg = -3.0 * (h_U - x) ** 2 - 2.0 * kappa * h_f * (h_U + kappa * x)
+        xn = x - g / dg
+        if not (lo < xn < hi):
+            xn = 0.5 * (lo + hi)
+        if abs(xn - x) <= rtol * h_U or hi - lo <= rtol * h_U:
+            return xn, it
+        x = xn
+    return x, 2 * max_iter + 200
+
+
+# ----------------------------------------------------------------------------- partial cycles (O9)
+@njit(cache=True)
+def unload_from_reversal(h, h_R, F_R, h_A, F_A):
+    """Eq. 12 generalised to a reversal point R (O9): F_A + (F_R - F_A) ((h-h_A)/(h_R-h_A))^(3/2) [N].
+
+    With R = U this *is* Eq. 12 (its amplitude 2/3 E* sqrt(r12) (h_U-h_A)^(3/2) equals F_U - F_A by
+    Eq. 13); from any other R it is the same Hertzian recovery scaled to end at A with zero slope."""
+    span = h_R - h_A
+    if span <= 0.0:
+        return F_A
+    q = (h - h_A) / span
+    if q <= 0.0:
+        return F_A
+    return F_A + (F_R - F_A) * q * np.sqrt(q)
+
+
+@njit(cache=True)
+def reload_from_reversal(h, h_R, F_R, h_U, F_U):
+    """Eq. 14 generalised to a reversal point R (O9): F_U - (F_U - F_R) ((h_U-h)/(h_U-h_R))^(3/2) [N].
+
+    With R = A this is Eq. 14; from any R it arrives at U with zero slope, as Eq. 14 does."""
+    span = h_U - h_R
+    if span <= 0.0:
+        return F_U
+    q = (h_U - h) / span
+    if q <= 0.0:
+        return F_U
+    return F_U - (F_U - F_R) * q * np.sqrt(q)
+
+
+# ----------------------------------------------------------------------------- state machine
+@njit(cache=True)
+def pull_off_force(p, hist, base):
+    """Current pull-off force F_H = -F_N(A) of a contact [N] (spec Sect. 5.1).
+
+    F_H = pi r12 kappa_p p_f h_K,A + F_H0 once yielded; F_H0 before (R7)."""
+    return _PI * p[P.R12] * p[P.KAPPA_P] * p[P.P_F] * hist[base + H.N_HA] + p[P.F_H0]
+
+
+@njit(cache=True)
+def _virgin_elastic(p, h):
+    # Eq. 1 for h < 0, Eq. 3 (R1) for 0 <= h: reversible, F continuous at h = 0 (both -F_H0)
+    if h < 0.0:
+        return approach_force(h, p[P.F_H0], p[P.A0])
+    return hertz_force(h, p[P.E_STAR], p[P.R12], p[P.F_H0])
+
+
+@njit(cache=True)
+def normal_update(p, hist, base, h):
+    """Advance the normal history of one contact to the approach ``h`` and return F_N [N].
+
+    ``hist[base:base+NORMAL_SIZE]`` is the normal window (layout in :mod:`history`).  The update
+    is exact for any step size along a monotone path: one call from h0 to h1 gives what many
+    small calls give (the branches are closed-form).  Transitions (spec Sect. 5.1):
+
+    never yielded (h_U <= h_f): Eq. 1 / Eq. 3, reversible; h > h_f -> PLASTIC.
+    yielded: h >= h_U -> PLASTIC on Eq. 7 (h_U, F_U, h_A updated, Eq. 13 warm-started);
+    h_A <= h < h_U -> UNLOAD / RELOAD (Eqs. 12/14 and their O9 partial-cycle forms);
+    h < h_A -> DETACHED on Eq. 15; back at h >= h_A -> RELOAD from A.
+    """
+    r12 = p[P.R12]
+    h_f = p[P.H_F]
+    F_H0 = p[P.F_H0]
+    h_prev = hist[base + H.N_H]
+    F_prev = hist[base + H.N_F]
+    branch = int(hist[base + H.N_BR])
+    h_U = hist[base + H.N_HU]
+    yielded = h_U > h_f
+
+    if not yielded:
+        if h <= h_f:
+            F = _virgin_elastic(p, h)
+            branch = H.APPROACH if h < 0.0 else H.ELASTIC
+            if h > h_U:
+                hist[base + H.N_HU] = h
+                hist[base + H.N_FU] = F
+        else:
+            yielded = True
+            h_U = -1.0  # forces the plastic branch below
+    if yielded:
+        if h >= h_U:
+            # Eq. 7: on the yield limit; the history moves with U
+            F = yield_limit_force(h, r12, p[P.P_F], p[P.KAPPA_A], p[P.KAPPA_P], F_H0)
+            h_A, _ = frozen_plastic_displacement(h, h_f, p[P.KAPPA], hist[base + H.N_HA])
+            hist[base + H.N_HU] = h
+            hist[base + H.N_FU] = F
+            hist[base + H.N_HA] = h_A
+            hist[base + H.N_HR] = h
+            hist[base + H.N_FR] = F
+            branch = H.PLASTIC
+        else:
+            h_A = hist[base + H.N_HA]
+            F_U = hist[base + H.N_FU]
+            F_A = adhesion_limit_force(h_A, r12, p[P.KAPPA_P] * p[P.P_F], F_H0)
+            if h < h_A:
+                F = detachment_force(h, h_A, F_H0, p[P.A0], r12, p[P.KAPPA_P], p[P.P_F])
+                branch = H.DETACHED
+            else:
+                if branch == H.PLASTIC:
+                    # leaving U: the reversal point is U itself -> Eq. 12
+                    branch = H.UNLOAD
+                    hist[base + H.N_HR] = h_U
+                    hist[base + H.N_FR] = F_U
+                elif branch == H.DETACHED or branch == H.APPROACH or branch == H.ELASTIC:
+                    # re-contact at A (or a state restored without a branch): reload from A -> Eq. 14
+                    branch = H.RELOAD
+                    hist[base + H.N_HR] = h_A
+                    hist[base + H.N_FR] = F_A
+                elif branch == H.UNLOAD and h > h_prev:
+                    branch = H.RELOAD
+                    hist[base + H.N_HR] = h_prev
+                    hist[base + H.N_FR] = F_prev
+                elif branch == H.RELOAD and h < h_prev:
+                    branch = H.UNLOAD
+                    hist[base + H.N_HR] = h_prev
+                    hist[base + H.N_FR] = F_prev
+                h_R = hist[base + H.N_HR]
+                F_R = hist[base + H.N_FR]
+                if branch == H.UNLOAD:
+                    F = unload_from_reversal(h, h_R, F_R, h_A, F_A)
+                else:
+                    F = reload_from_reversal(h, h_R, F_R, h_U, F_U)
+    hist[base + H.N_H] = h
+    hist[base + H.N_F] = F
+    hist[base + H.N_BR] = branch
+    return F
+
+
+@njit(cache=True)
+def in_contact(p, hist, base):
+    """True while the surfaces touch (ELASTIC, PLASTIC, UNLOAD, RELOAD): friction acts only then."""
+    b = int(hist[base + H.N_BR])
+    return b == H.ELASTIC or b == H.PLASTIC or b == H.UNLOAD or b == H.RELOAD
+
+
+@njit(cache=True)
+def unloading_stiffness(p, hist, base):
+    """Tangent stiffness dF_N/dh that Eq. 12 has at U, E* sqrt(r12 (h_U - h_A)) [N/m].
+
+    The stiffest branch of a yielded contact (it bounds the DEM time step); before yield the
+    Hertz tangent E* sqrt(r12 h) of Eq. 3."""
+    h_U = hist[base + H.N_HU]
+    span = h_U - hist[base + H.N_HA]
+    if h_U <= p[P.H_F]:
+        span = max(h_U, 0.0)
+    return p[P.E_STAR] * math.sqrt(p[P.R12] * span)
+
+
+@njit(cache=True)
+def normal_stored_energy(p, hist, base):
+    """Elastic energy that unloading from the current state would give back [J].
+
+    Yielded contacts: the integral of the current unloading curve (Eq. 12, or its O9 form from
+    the current point) from h_A to h.  Never-yielded contacts: Eq. 3 integrated from the
+    jump-in point h = 0, 4/15 E* sqrt(r12) h^(5/2) - F_H0 h.  Zero when approaching or detached
+    (those branches are conservative and are not counted as stored).  Energy balances use it as
+    dissipation = work done on the contact - change of this energy, so closed cycles are exact."""
+    b = int(hist[base + H.N_BR])
+    h = hist[base + H.N_H]
+    F = hist[base + H.N_F]
+    if b == H.APPROACH or b == H.DETACHED:
+        return 0.0
+    h_U = hist[base + H.N_HU]
+    if h_U <= p[P.H_F]:
+        # Eq. 3 integrated from 0 to h
+        return 4.0 / 15.0 * p[P.E_STAR] * math.sqrt(p[P.R12]) * h ** 2.5 - p[P.F_H0] * h
+    h_A = hist[base + H.N_HA]
+    F_A = adhesion_limit_force(h_A, p[P.R12], p[P.KAPPA_P] * p[P.P_F], p[P.F_H0])
+    # integral of F_A + (F - F_A) q^(3/2), q from 0 to 1 over [h_A, h]
+    return (h - h_A) * (F_A + 0.4 * (F - F_A))
+
+
+__all__ = [
+    "approach_force", "hertz_force", "yield_limit_force", "adhesion_limit_force", "unload_force",
+    "reload_force", "detachment_force", "secant_unloading_stiffness", "frozen_plastic_displacement",
+    "unload_from_reversal", "reload_from_reversal", "normal_update", "pull_off_force", "in_contact",
+    "unloading_stiffness", "normal_stored_energy",
+]
