@@ -1,0 +1,168 @@
+"""Hertz-Mindlin contact with Coulomb friction: the peer-standard (LIGGGHTS/LAMMPS) DEM law.
+
+Not a Tomas law: it is here so that adhesio's engine can be compared like with like against the
+peer codes, and so that it can be used without :mod:`adhesio.dem`.
+
+* normal: Hertz, F_e = 4/3 E_eff sqrt(R* delta) delta, E_eff = [(1-nu1^2)/E1 + (1-nu2^2)/E2]^-1
+  (note: Tomas' E* of Eq. 4 is 2 E_eff);
+* normal damping (LIGGGHTS ``hertz`` form): F_d = eta_n v_n with
+  eta_n = -2 sqrt(5/6) beta sqrt(S_n m*), S_n = 2 E_eff sqrt(R* delta), beta = ln e / sqrt(ln^2 e + pi^2);
+* tangential: Mindlin no-slip spring on the accumulated tangential displacement s,
+  F_t = k_t s + eta_t v_t, k_t = 8 G_eff sqrt(R* delta), G_eff = [(2-nu1)/G1 + (2-nu2)/G2]^-1,
+  eta_t from S_t = k_t; s is rotated into the current contact plane every step (objectivity);
+  Coulomb cap |k_t s| <= mu F_n^+: when exceeded s is shortened to the cap, no damping added;
+* rolling (optional, constant directional torque, LIGGGHTS ``cdt``):
+  M_R = mu_r R* F_n^+ w_r/|w_r|.
+
+Sign convention (shared with :func:`adhesio.contact.kernels.tomas_contact`): F_N compression
+positive; F_T and M_R point along the relative displacement/rotation of body j with respect to
+body i that loaded them, so the force on j is ``+F_N n - F_T`` and on i ``-F_N n + F_T``.
+
+History: the first :data:`HM_NHIST` columns of a contact's row -- column ``N_H`` the overlap,
+``N_F`` the normal force, ``N_BR`` = ``ELASTIC`` while touching (zeros: a fresh contact), and
+three columns ``HM_S`` of s [m].
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import history as H
+
+# ---- parameter vector of one pair
+HM_E = 0         # E_eff [Pa]
+HM_G = 1         # G_eff [Pa]
+HM_MU = 2        # Coulomb friction coefficient [-]
+HM_DAMP = 3      # -2 sqrt(5/6) beta >= 0 [-] (0: elastic)
+HM_MUR = 4       # rolling friction coefficient [-]
+HM_NPARAM = 5
+
+# ---- history columns
+HM_S = 3
+HM_NHIST = 6
+
+# ---- extra output slots (after the 8 generalised forces)
+OUT_DAMP = 8     # energy dissipated by damping during the step [J]
+OUT_FRIC = 9     # energy dissipated by Coulomb sliding [J]
+OUT_ROLL = 10    # energy dissipated by rolling friction [J]
+OUT_ELASTIC = 11  # elastic energy stored after the step [J]
+HM_NOUT = 12
+
+
+def hm_parameters(E1, nu1, E2, nu2, mu, restitution, mu_roll=0.0) -> np.ndarray:
+    """Parameter vector of a pair (SI): moduli and Poisson ratios of both bodies, mu, e, mu_r."""
+    p = np.zeros(HM_NPARAM)
+    G1, G2 = E1 / (2 * (1 + nu1)), E2 / (2 * (1 + nu2))
+    p[HM_E] = 1.0 / ((1 - nu1 ** 2) / E1 + (1 - nu2 ** 2) / E2)
+    p[HM_G] = 1.0 / ((2 - nu1) / G1 + (2 - nu2) / G2)
+    p[HM_MU] = mu
+    p[HM_DAMP] = damping_factor(restitution)
+    p[HM_MUR] = mu_roll
+    return p
+
+
+def damping_factor(e) -> float:
+    """-2 sqrt(5/6) beta, beta = ln e / sqrt(ln^2 e + pi^2): 0 for e = 1 (LIGGGHTS)."""
+    if e >= 1.0:
+        return 0.0
+    le = math.log(e)
+    return -2.0 * math.sqrt(5.0 / 6.0) * le / math.sqrt(le * le + math.pi ** 2)
+
+
+@njit(cache=True)
+def hm_contact(p, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz, wx, wy, wz, dt):
+    """One Hertz-Mindlin contact over one step; scalar in, scalar out (no arrays created).
+
+    Parameters
+    ----------
+    p : float64[HM_NPARAM]  pair parameters (:func:`hm_parameters`)
+    hist, c : the history array and this contact's row (updated in place)
+    delta : overlap > 0 [m];  r_eff : R* [m];  m_eff : m* [kg]
+    nx, ny, nz : unit normal from i to j
+    vn : approach speed, positive when closing [m/s]
+    vtx, vty, vtz : tangential velocity of j's contact point relative to i's [m/s]
+    wx, wy, wz : in-plane relative angular velocity omega_j - omega_i [rad/s]
+    dt : time step [s]
+
+    Returns
+    -------
+    (F_N, F_Tx, F_Ty, F_Tz, M_Rx, M_Ry, M_Rz, W_damp, W_fric, W_roll, E_elastic)
+    """
+    sq = math.sqrt(r_eff * delta)
+    E = p[HM_E]
+    Fe = 4.0 / 3.0 * E * sq * delta
+    kt = 8.0 * p[HM_G] * sq
+    gn = p[HM_DAMP] * math.sqrt(2.0 * E * sq * m_eff)
+    gt = p[HM_DAMP] * math.sqrt(kt * m_eff)
+    Fn = Fe + gn * vn
+    w_damp = gn * vn * vn * dt
+    # shear displacement: project the stored s into the current plane, keep its length
+    s0 = HM_S
+    sx, sy, sz = hist[c, s0], hist[c, s0 + 1], hist[c, s0 + 2]
+    old2 = sx * sx + sy * sy + sz * sz
+    if old2 > 0.0:
+        sn = sx * nx + sy * ny + sz * nz
+        sx -= sn * nx
+        sy -= sn * ny
+        sz -= sn * nz
+        new2 = sx * sx + sy * sy + sz * sz
+        if new2 > 0.0:
+            f = math.sqrt(old2 / new2)
+            sx *= f
+            sy *= f
+            sz *= f
+    sx += vtx * dt
+    sy += vty * dt
+    sz += vtz * dt
+    s2 = sx * sx + sy * sy + sz * sz
+    Fcap = p[HM_MU] * max(Fn, 0.0)
+    w_fric = 0.0
+    if kt * kt * s2 > Fcap * Fcap:
+        # gross sliding: shorten the spring to the Coulomb limit; the cut is dissipated
+        f = Fcap / (kt * math.sqrt(s2))
+        w_fric = 0.5 * kt * s2 * (1.0 - f * f)
+        sx *= f
+        sy *= f
+        sz *= f
+        s2 *= f * f
+        Ftx, Fty, Ftz = kt * sx, kt * sy, kt * sz
+    else:
+        Ftx, Fty, Ftz = kt * sx + gt * vtx, kt * sy + gt * vty, kt * sz + gt * vtz
+        w_damp += gt * (vtx * vtx + vty * vty + vtz * vtz) * dt
+    hist[c, s0] = sx
+    hist[c, s0 + 1] = sy
+    hist[c, s0 + 2] = sz
+    hist[c, H.N_H] = delta
+    hist[c, H.N_F] = Fn
+    hist[c, H.N_BR] = H.ELASTIC
+    Mx = My = Mz = 0.0
+    w_roll = 0.0
+    if p[HM_MUR] > 0.0:
+        w2 = wx * wx + wy * wy + wz * wz
+        if w2 > 0.0:
+            m = p[HM_MUR] * r_eff * max(Fn, 0.0) / math.sqrt(w2)
+            Mx, My, Mz = m * wx, m * wy, m * wz
+            w_roll = m * w2 * dt
+    e_el = 0.4 * Fe * delta + 0.5 * kt * s2
+    return Fn, Ftx, Fty, Ftz, Mx, My, Mz, w_damp, w_fric, w_roll, e_el
+
+
+@njit(cache=True)
+def hm_contact_array(p, hist_row, delta, r_eff, m_eff, n, vn, vt, wroll, dt, out):
+    """:func:`hm_contact` with array arguments (for the lab and tests): ``out`` gets HM_NOUT
+    values, [F_N, F_T (3), M_R (3), M_to = 0, W_damp, W_fric, W_roll, E_elastic]."""
+    h2 = hist_row.reshape((1, hist_row.shape[0]))
+    r = hm_contact(p, h2, 0, delta, r_eff, m_eff, n[0], n[1], n[2], vn, vt[0], vt[1], vt[2],
+                   wroll[0], wroll[1], wroll[2], dt)
+    for k in range(7):
+        out[k] = r[k]
+    out[7] = 0.0
+    for k in range(4):
+        out[8 + k] = r[7 + k]
+
+
+__all__ = ["hm_contact", "hm_contact_array", "hm_parameters", "damping_factor", "HM_E", "HM_G",
+           "HM_MU", "HM_DAMP", "HM_MUR", "HM_NPARAM", "HM_S", "HM_NHIST", "OUT_DAMP", "OUT_FRIC",
+           "OUT_ROLL", "OUT_ELASTIC", "HM_NOUT"]
