@@ -1,0 +1,554 @@
+"""TOML scenario files: a DEM run described as data, with units at the boundary.
+
+Every dimensional value is a string with a unit, parsed by pint (``"1.2 um"``, ``"150 GPa"``,
+``"-9.81 m/s^2"``); a bare number is accepted only for dimensionless keys (and for 0).  Inside,
+everything is SI.  :func:`load` reads and validates the whole file *before* anything runs:
+unknown keys, missing materials, bad units, NaN, particles cutting a wall, walls that overlap
+each other, stages naming unknown walls -- each raises :class:`adhesio.errors.ParameterError`
+naming the key (as a dotted path such as ``walls[1].normal``), the value and the valid range.
+
+Layout (see ``examples/settle_and_compress.toml`` for a complete file)::
+
+    [simulation]   dt = "auto" | "<time>", dt_fraction, force_dt, gravity, periodic, seed, threads
+    [domain]       lo, hi                          box of the run (periodic axes wrap here)
+    [materials.NAME]  preset = "limestone" and/or inline Tomas values (d, E, nu, C_H, a0, p_f,
+                   mu_i, kappa_A, F_H0, kappa_p, ...), density, restitution, damping,
+                   rolling_friction
+    [particles]    count + radius (+ radius_max, region, seed) for a random packing, or
+                   file = "bed.xyz" (+ radius); material
+    [contacts]     model = "tomas2007" | "hertz-mindlin" for all pairs, and
+                   [[contacts.pair]] materials = ["a", "b"], model = ... per pair
+    [[walls]]      name, point, normal, material, velocity
+    [[stages]]     kind = "settle" | "move_wall" | "servo"; steps; wall, velocity, stress, ...
+    [output]       vtk_every, contacts_vtk, trajectory_every, energy_every, checkpoint_every,
+                   checkpoint_keep, guard_every, progress
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..material import TomasMaterial, preset, preset_names
+
+MODELS = ("hertz-mindlin", "tomas2007")
+STAGE_KINDS = ("settle", "move_wall", "servo")
+AXES = {"x": 0, "y": 1, "z": 2}
+
+# dimension of every dimensional key, as a unit it must be convertible to (SI result)
+LENGTH, TIME, ACCEL, PRESSURE, DENSITY, VELOCITY, ENERGY, FORCE = (
+    "m", "s", "m/s^2", "Pa", "kg/m^3", "m/s", "J", "N")
+
+
+@lru_cache(maxsize=1)
+def _ureg():
+    import pint
+
+    return pint.UnitRegistry()
+
+
+# ----------------------------------------------------------------------------- value parsing
+def quantity(key: str, value, unit: str | None) -> float:
+    """``value`` (a string with a unit, or a number) as a finite SI float in ``unit``'s
+    dimension; ``unit=None`` means dimensionless."""
+    if isinstance(value, bool):
+        raise ParameterError(key, value, "a number" if unit is None else f"a quantity in {unit}")
+    if isinstance(value, (int, float)):
+        if unit is not None and value != 0:
+            raise ParameterError(key, value, f"a quantity with a unit convertible to {unit}",
+                                 f"write e.g. \"{value} {unit}\"")
+        v = float(value)
+    elif isinstance(value, str):
+        import pint
+
+        try:
+            q = _ureg().Quantity(value)
+        except (pint.errors.PintError, ValueError, TypeError, SyntaxError, AttributeError) as exc:
+            raise ParameterError(key, value, f"a quantity convertible to {unit or 'a pure number'}",
+                                 f"cannot parse: {exc}") from None
+        target = unit or "dimensionless"
+        if not q.is_compatible_with(target):
+            raise ParameterError(key, value, f"a quantity convertible to {target}",
+                                 f"its unit is {q.units}")
+        v = float(q.to(target).magnitude)
+    else:
+        raise ParameterError(key, value, f"a quantity in {unit}" if unit else "a number")
+    if not math.isfinite(v):
+        raise ParameterError(key, value, "a finite value (NaN and infinity are refused)")
+    return v
+
+
+def vector(key, value, unit) -> np.ndarray:
+    if not isinstance(value, list) or len(value) != 3:
+        raise ParameterError(key, value, f"a list of 3 quantities in {unit or 'pure numbers'}")
+    return np.array([quantity(f"{key}[{k}]", v, unit) for k, v in enumerate(value)])
+
+
+def _positive(key, value, unit=None) -> float:
+    v = quantity(key, value, unit)
+    if not v > 0:
+        raise ParameterError(key, value, "(0, inf)")
+    return v
+
+
+def _int(key, value, lo=0, hi=None) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ParameterError(key, value, f"an integer in [{lo}, {hi if hi is not None else 'inf'})")
+    if value < lo or (hi is not None and value > hi):
+        raise ParameterError(key, value, f"an integer in [{lo}, {hi if hi is not None else 'inf'}]")
+    return value
+
+
+def _bool(key, value) -> bool:
+    if not isinstance(value, bool):
+        raise ParameterError(key, value, "true or false")
+    return value
+
+
+def _str(key, value, choices=None) -> str:
+    if not isinstance(value, str) or (choices is not None and value not in choices):
+        raise ParameterError(key, value, " | ".join(choices) if choices else "a string")
+    return value
+
+
+def _table(key, value) -> dict:
+    if not isinstance(value, dict):
+        raise ParameterError(key, value, "a table")
+    return value
+
+
+def _check_keys(where: str, table: dict, allowed, required=()):
+    for k in table:
+        if k not in allowed:
+            raise ParameterError(f"{where}.{k}" if where else k, table[k],
+                                 "one of the keys " + ", ".join(sorted(allowed)), "unknown key")
+    for k in required:
+        if k not in table:
+            raise ParameterError(f"{where}.{k}" if where else k, None, "required")
+
+
+# ----------------------------------------------------------------------------- the SI model
+@dataclass
+class MaterialSpec:
+    """One material: its Tomas parameters (per particle: ``d`` is ignored, the particle radii
+    are the geometry) and the DEM-only data."""
+
+    name: str
+    tomas: TomasMaterial
+    density: float                 # [kg/m^3]
+    restitution: float = 0.5       # [-] hertz-mindlin damping
+    damping: float = 0.0           # [-] tomas2007 viscous damping ratio (quasi-static relaxation)
+    rolling_friction: float = 0.0  # [-] hertz-mindlin constant rolling resistance
+
+
+@dataclass
+class WallSpec:
+    name: str
+    point: np.ndarray              # [m]
+    normal: np.ndarray             # unit, pointing into the particles' side
+    material: str
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))  # [m/s]
+
+
+@dataclass
+class StageSpec:
+    name: str
+    kind: str
+    steps: int
+    wall: str | None = None
+    velocity: np.ndarray | None = None   # [m/s] move_wall
+    stress: float | None = None          # [Pa] servo target normal stress
+    max_velocity: float | None = None    # [m/s] servo speed limit
+    gain: float | None = None            # [m/(s Pa)] servo gain
+    area: float | None = None            # [m^2] servo wall area (default: domain cross-section)
+
+
+@dataclass
+class OutputSpec:
+    vtk_every: int = 0
+    contacts_vtk: bool = False
+    trajectory_every: int = 0
+    energy_every: int = 100
+    checkpoint_every: int = 0
+    checkpoint_keep: int = 2
+    guard_every: int = 100
+    progress: bool = True
+
+
+@dataclass
+class Scenario:
+    """A validated scenario, SI throughout."""
+
+    path: Path | None
+    text: str
+    dt: float | None                     # None = automatic
+    dt_fraction: float
+    force_dt: bool
+    gravity: np.ndarray
+    periodic: tuple[int, ...]
+    seed: int
+    threads: int                         # 0 = all cores
+    lo: np.ndarray
+    hi: np.ndarray
+    materials: dict[str, MaterialSpec]
+    x: np.ndarray                        # (N,3) initial positions [m]
+    radius: np.ndarray                   # (N,) [m]
+    material: np.ndarray                 # (N,) int32 index into material_names
+    default_model: str
+    pair_models: dict[tuple[str, str], str]
+    walls: list[WallSpec]
+    stages: list[StageSpec]
+    output: OutputSpec
+
+    @property
+    def material_names(self) -> list[str]:
+        return list(self.materials)
+
+    def model_of(self, a: str, b: str) -> str:
+        return self.pair_models.get(tuple(sorted((a, b))), self.default_model)
+
+    @property
+    def total_steps(self) -> int:
+        return sum(s.steps for s in self.stages)
+
+
+# ----------------------------------------------------------------------------- sections
+_TOMAS_UNITS = {"d": LENGTH, "r1": LENGTH, "r2": LENGTH, "C_H": ENERGY, "a0": LENGTH,
+                "p_f": PRESSURE, "E": PRESSURE, "E1": PRESSURE, "E2": PRESSURE, "nu": None,
+                "nu1": None, "nu2": None, "mu_i": None, "kappa_A": None, "F_H0": FORCE,
+                "kappa_p": None}
+_TOMAS_STR = ("adhesion_in_limits", "tangential_modulus", "description", "source")
+_DEM_KEYS = {"density", "restitution", "damping", "rolling_friction", "preset"}
+
+
+def _material(name, t) -> MaterialSpec:
+    where = f"materials.{name}"
+    t = _table(where, t)
+    _check_keys(where, t, set(_TOMAS_UNITS) | set(_TOMAS_STR) | _DEM_KEYS, ["density"])
+    values = {}
+    for k, v in t.items():
+        if k in _TOMAS_UNITS:
+            values[k] = quantity(f"{where}.{k}", v, _TOMAS_UNITS[k])
+        elif k in _TOMAS_STR:
+            values[k] = _str(f"{where}.{k}", v)
+    pname = _str(f"{where}.preset", t["preset"], preset_names()) if "preset" in t else None
+    try:
+        if pname is not None:
+            tomas = preset(pname, **values)
+        else:
+            tomas = TomasMaterial.from_dict(values, name=name)
+    except ParameterError as exc:  # name the scenario key, keep the material's own reason
+        raise ParameterError(f"{where}.{exc.name}", exc.value, exc.valid) from None
+    spec = MaterialSpec(name=name, tomas=tomas, density=_positive(f"{where}.density", t["density"], DENSITY))
+    if "restitution" in t:
+        e = quantity(f"{where}.restitution", t["restitution"], None)
+        if not 0.0 < e <= 1.0:
+            raise ParameterError(f"{where}.restitution", t["restitution"], "(0, 1]")
+        spec.restitution = e
+    for k in ("damping", "rolling_friction"):
+        if k in t:
+            v = quantity(f"{where}.{k}", t[k], None)
+            if v < 0:
+                raise ParameterError(f"{where}.{k}", t[k], "[0, inf)")
+            setattr(spec, k, v)
+    return spec
+
+
+def random_packing(count, rmin, rmax, lo, hi, seed, periodic=(), max_tries=2000) -> tuple[np.ndarray, np.ndarray]:
+    """Non-overlapping spheres by seeded random sequential addition in the box [lo, hi].
+
+    Radii are uniform in [rmin, rmax]; sphere surfaces stay inside the box except along
+    periodic axes, where the distance check wraps.  Raises ParameterError if the box is too
+    full (random addition jams near a packing fraction of 0.38)."""
+    rng = np.random.default_rng(seed)
+    radius = np.sort(rng.uniform(rmin, rmax, count))[::-1].copy()  # big first: packs easier
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    box = hi - lo
+    per = np.zeros(3, bool)
+    per[list(periodic)] = True
+    cell = 2.0 * rmax
+    ncell = np.maximum(1, (box // cell).astype(int))
+    csize = box / ncell
+    grid: dict[tuple, list[int]] = {}
+    x = np.empty((count, 3))
+    for k in range(count):
+        r = radius[k]
+        a = np.where(per, lo, lo + r)
+        b = np.where(per, hi, hi - r)
+        if np.any(b <= a):
+            raise ParameterError("particles.radius", float(r), "smaller than half the region")
+        for _ in range(max_tries):
+            p = a + rng.random(3) * (b - a)
+            c = np.minimum((p - lo) // csize, ncell - 1).astype(int)
+            ok = True
+            for dx in (-1, 0, 1):
+                for dy in (-1, 0, 1):
+                    for dz in (-1, 0, 1):
+                        cc = c + (dx, dy, dz)
+                        cc = np.where(per, cc % ncell, cc)
+                        for q in grid.get(tuple(cc), ()):
+                            d = p - x[q]
+                            d = np.where(per, d - box * np.round(d / box), d)
+                            if d @ d < (r + radius[q]) ** 2:
+                                ok = False
+                                break
+                        if not ok:
+                            break
+                    if not ok:
+                        break
+                if not ok:
+                    break
+            if ok:
+                x[k] = p
+                grid.setdefault(tuple(c), []).append(k)
+                break
+        else:
+            phi = float(np.sum(4 / 3 * np.pi * radius ** 3) / np.prod(box))
+            raise ParameterError("particles.count", count,
+                                 f"fewer particles: random addition jammed at particle {k}",
+                                 f"solid fraction {phi:.3f} of the region; keep it below about 0.3")
+    return x, radius
+
+
+def _read_xyz(key, path: Path) -> np.ndarray:
+    try:
+        x = np.loadtxt(path, ndmin=2)
+    except (OSError, ValueError) as exc:
+        raise ParameterError(key, str(path), "a readable text file of 'x y z' lines in metres",
+                             str(exc).splitlines()[0]) from None
+    if x.shape[1] != 3 or len(x) == 0:
+        raise ParameterError(key, str(path), "a file of 'x y z' lines (3 columns)")
+    if not np.all(np.isfinite(x)):
+        bad = int(np.flatnonzero(~np.isfinite(x).all(1))[0])
+        raise ParameterError(key, str(path), "finite coordinates", f"line {bad + 1} is not")
+    return x
+
+
+# ----------------------------------------------------------------------------- load
+_TOP = {"simulation", "domain", "materials", "particles", "contacts", "walls", "stages", "output",
+        "title", "description"}
+
+
+def loads(text: str, path: str | Path | None = None) -> Scenario:
+    """Parse and validate a scenario from TOML text (``path`` resolves relative file names)."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError("scenario", str(path or "<text>"), "a well-formed TOML file",
+                             f"TOML error: {exc}") from None
+    base = Path(path).parent if path is not None else Path.cwd()
+    _check_keys("", doc, _TOP, ["domain", "materials", "particles", "stages"])
+
+    # -- simulation
+    sim = _table("simulation", doc.get("simulation", {}))
+    _check_keys("simulation", sim, {"dt", "dt_fraction", "force_dt", "gravity", "periodic", "seed",
+                                    "threads"})
+    dt = None
+    if sim.get("dt", "auto") != "auto":
+        dt = _positive("simulation.dt", sim["dt"], TIME)
+    dt_fraction = quantity("simulation.dt_fraction", sim.get("dt_fraction", 0.2), None)
+    if not 0 < dt_fraction <= 1:
+        raise ParameterError("simulation.dt_fraction", dt_fraction, "(0, 1]")
+    force_dt = _bool("simulation.force_dt", sim.get("force_dt", False))
+    gravity = vector("simulation.gravity", sim.get("gravity", [0, 0, 0]), ACCEL)
+    per = sim.get("periodic", [])
+    if not isinstance(per, list) or any(a not in AXES for a in per) or len(set(per)) != len(per):
+        raise ParameterError("simulation.periodic", per, "a list of distinct axes from x, y, z")
+    periodic = tuple(sorted(AXES[a] for a in per))
+    seed = _int("simulation.seed", sim.get("seed", 0))
+    threads = _int("simulation.threads", sim.get("threads", 0))
+
+    # -- domain
+    dom = _table("domain", doc["domain"])
+    _check_keys("domain", dom, {"lo", "hi"}, ["lo", "hi"])
+    lo, hi = vector("domain.lo", dom["lo"], LENGTH), vector("domain.hi", dom["hi"], LENGTH)
+    if not np.all(hi > lo):
+        raise ParameterError("domain.hi", dom["hi"], "greater than domain.lo on every axis")
+
+    # -- materials
+    mats_t = _table("materials", doc["materials"])
+    if not mats_t:
+        raise ParameterError("materials", mats_t, "at least one [materials.NAME] table")
+    materials = {name: _material(name, t) for name, t in mats_t.items()}
+    names = list(materials)
+
+    def mat_ref(key, value):
+        if value not in materials:
+            raise ParameterError(key, value, "one of the materials defined: " + ", ".join(names),
+                                 "missing material")
+        return value
+
+    # -- particles
+    pt = _table("particles", doc["particles"])
+    _check_keys("particles", pt, {"count", "radius", "radius_max", "region", "seed", "file", "material"},
+                ["radius", "material"])
+    pmat = mat_ref("particles.material", pt["material"])
+    r0 = _positive("particles.radius", pt["radius"], LENGTH)
+    if "file" in pt:
+        for k in ("count", "region", "radius_max", "seed"):
+            if k in pt:
+                raise ParameterError(f"particles.{k}", pt[k], "absent when particles.file is given")
+        fpath = Path(_str("particles.file", pt["file"]))
+        x = _read_xyz("particles.file", fpath if fpath.is_absolute() else base / fpath)
+        radius = np.full(len(x), r0)
+    else:
+        if "count" not in pt:
+            raise ParameterError("particles.count", None, "required (or particles.file)")
+        count = _int("particles.count", pt["count"], 1, 10_000_000)
+        rmax = _positive("particles.radius_max", pt["radius_max"], LENGTH) if "radius_max" in pt else r0
+        if rmax < r0:
+            raise ParameterError("particles.radius_max", pt["radius_max"], f">= particles.radius = {r0:g} m")
+        rlo, rhi = lo.copy(), hi.copy()
+        if "region" in pt:
+            reg = _table("particles.region", pt["region"])
+            _check_keys("particles.region", reg, {"lo", "hi"}, ["lo", "hi"])
+            rlo = vector("particles.region.lo", reg["lo"], LENGTH)
+            rhi = vector("particles.region.hi", reg["hi"], LENGTH)
+            if not np.all(rhi > rlo):
+                raise ParameterError("particles.region.hi", reg["hi"], "greater than region.lo on every axis")
+            if np.any(rlo < lo - 1e-12 * np.abs(lo)) or np.any(rhi > hi + 1e-12 * np.abs(hi)):
+                raise ParameterError("particles.region", reg, "inside the domain")
+        pseed = _int("particles.seed", pt.get("seed", seed))
+        # a region spanning a periodic axis of the domain wraps; otherwise surfaces stay inside
+        wrap = tuple(a for a in periodic if rlo[a] <= lo[a] and rhi[a] >= hi[a])
+        x, radius = random_packing(count, r0, rmax, rlo, rhi, pseed, wrap)
+    material = np.full(len(x), names.index(pmat), np.int32)
+    for a in range(3):
+        if a in periodic:
+            continue
+        out = (x[:, a] - radius < lo[a]) | (x[:, a] + radius > hi[a])
+        if out.any():
+            k = int(np.flatnonzero(out)[0])
+            raise ParameterError("particles", f"particle {k} at {x[k].tolist()}",
+                                 "inside the domain on non-periodic axes")
+
+    # -- contacts
+    ct = _table("contacts", doc.get("contacts", {}))
+    _check_keys("contacts", ct, {"model", "pair"})
+    default_model = _str("contacts.model", ct.get("model", "tomas2007"), MODELS)
+    pair_models = {}
+    pairs = ct.get("pair", [])
+    if not isinstance(pairs, list):
+        raise ParameterError("contacts.pair", pairs, "an array of tables [[contacts.pair]]")
+    for k, p in enumerate(pairs):
+        where = f"contacts.pair[{k}]"
+        p = _table(where, p)
+        _check_keys(where, p, {"materials", "model"}, ["materials", "model"])
+        ms = p["materials"]
+        if not isinstance(ms, list) or len(ms) != 2:
+            raise ParameterError(f"{where}.materials", ms, "a list of two material names")
+        a, b = (mat_ref(f"{where}.materials[{q}]", m) for q, m in enumerate(ms))
+        pair_models[tuple(sorted((a, b)))] = _str(f"{where}.model", p["model"], MODELS)
+
+    # -- walls
+    walls_t = doc.get("walls", [])
+    if not isinstance(walls_t, list):
+        raise ParameterError("walls", walls_t, "an array of tables [[walls]]")
+    walls = []
+    for k, w in enumerate(walls_t):
+        where = f"walls[{k}]"
+        w = _table(where, w)
+        _check_keys(where, w, {"name", "point", "normal", "material", "velocity"},
+                    ["name", "point", "normal", "material"])
+        name = _str(f"{where}.name", w["name"])
+        if any(o.name == name for o in walls):
+            raise ParameterError(f"{where}.name", name, "a name not used by another wall")
+        n = vector(f"{where}.normal", w["normal"], None)
+        if not np.linalg.norm(n) > 0:
+            raise ParameterError(f"{where}.normal", w["normal"], "a non-zero vector")
+        n = n / np.linalg.norm(n)
+        for a in periodic:
+            if abs(n[a]) > 1e-12:
+                raise ParameterError(f"{where}.normal", w["normal"],
+                                     "perpendicular to the periodic axes "
+                                     + ", ".join("xyz"[q] for q in periodic))
+        walls.append(WallSpec(name=name, point=vector(f"{where}.point", w["point"], LENGTH), normal=n,
+                              material=mat_ref(f"{where}.material", w["material"]),
+                              velocity=vector(f"{where}.velocity", w.get("velocity", [0, 0, 0]), VELOCITY)))
+    rmax_all = float(radius.max())
+    for k, w in enumerate(walls):
+        gap = (x - w.point) @ w.normal - radius
+        if np.any(gap < 0):
+            q = int(np.argmin(gap))
+            raise ParameterError(f"walls[{k}].point", w.point.tolist(),
+                                 "a plane that leaves every particle on its normal side",
+                                 f"wall {w.name!r} cuts particle {q} (overlap {-gap[q]:.3g} m)")
+        for m in range(k):
+            o = walls[m]
+            # facing walls (anti-parallel normals) must leave room for a particle between them
+            if np.dot(w.normal, o.normal) < -1 + 1e-9:
+                room = (o.point - w.point) @ w.normal
+                if room < 2 * rmax_all:
+                    raise ParameterError(f"walls[{k}].point", w.point.tolist(),
+                                         f"at least one particle diameter ({2 * rmax_all:.3g} m) "
+                                         f"from facing wall {o.name!r}",
+                                         f"walls {o.name!r} and {w.name!r} overlap (gap {room:.3g} m)")
+            elif np.allclose(w.normal, o.normal) and abs((w.point - o.point) @ w.normal) < 1e-15:
+                raise ParameterError(f"walls[{k}]", w.name, "a plane not identical to another wall",
+                                     f"same plane as {o.name!r}")
+
+    # -- stages
+    st = doc["stages"]
+    if not isinstance(st, list) or not st:
+        raise ParameterError("stages", st, "a non-empty array of tables [[stages]]")
+    stages = []
+    wall_names = [w.name for w in walls]
+    for k, s in enumerate(st):
+        where = f"stages[{k}]"
+        s = _table(where, s)
+        kind = _str(f"{where}.kind", s.get("kind"), STAGE_KINDS)
+        allowed = {"name", "kind", "steps"} | {"settle": set(), "move_wall": {"wall", "velocity"},
+                                               "servo": {"wall", "stress", "max_velocity", "gain",
+                                                         "area"}}[kind]
+        req = ["steps"] + {"settle": [], "move_wall": ["wall", "velocity"], "servo": ["wall", "stress"]}[kind]
+        _check_keys(where, s, allowed, req)
+        spec = StageSpec(name=_str(f"{where}.name", s.get("name", f"{kind}{k}")), kind=kind,
+                         steps=_int(f"{where}.steps", s["steps"], 1))
+        if "wall" in s:
+            spec.wall = _str(f"{where}.wall", s["wall"], wall_names)
+        if kind == "move_wall":
+            spec.velocity = vector(f"{where}.velocity", s["velocity"], VELOCITY)
+        if kind == "servo":
+            spec.stress = _positive(f"{where}.stress", s["stress"], PRESSURE)
+            if "max_velocity" in s:
+                spec.max_velocity = _positive(f"{where}.max_velocity", s["max_velocity"], VELOCITY)
+            if "gain" in s:
+                spec.gain = _positive(f"{where}.gain", s["gain"], "m/(s*Pa)")
+            if "area" in s:
+                spec.area = _positive(f"{where}.area", s["area"], "m^2")
+        stages.append(spec)
+
+    # -- output
+    ot = _table("output", doc.get("output", {}))
+    out = OutputSpec()
+    _check_keys("output", ot, set(vars(out)))
+    for k, v in ot.items():
+        default = getattr(out, k)
+        setattr(out, k, _bool(f"output.{k}", v) if isinstance(default, bool) else _int(f"output.{k}", v))
+    if out.checkpoint_keep < 1:
+        raise ParameterError("output.checkpoint_keep", out.checkpoint_keep, "[1, inf)")
+
+    return Scenario(path=Path(path) if path else None, text=text, dt=dt, dt_fraction=dt_fraction,
+                    force_dt=force_dt, gravity=gravity, periodic=periodic, seed=seed, threads=threads,
+                    lo=lo, hi=hi, materials=materials, x=x, radius=radius, material=material,
+                    default_model=default_model, pair_models=pair_models, walls=walls, stages=stages,
+                    output=out)
+
+
+def load(path: str | Path) -> Scenario:
+    """Read and validate a scenario file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ParameterError("scenario", str(path), "a readable TOML file", exc.strerror or str(exc)) from None
+    return loads(text, path)
+
+
+__all__ = ["Scenario", "MaterialSpec", "WallSpec", "StageSpec", "OutputSpec", "load", "loads",
+           "quantity", "random_packing", "MODELS", "STAGE_KINDS"]

@@ -1,0 +1,153 @@
+"""Scenario files: units at the boundary, and every bad input refused before a run, by key."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from adhesio.dem import scenario as sc
+from adhesio.errors import ParameterError
+
+BASE = """
+[simulation]
+dt = "auto"
+gravity = ["0 m/s^2", "0 m/s^2", "-9.81 m/s^2"]
+periodic = ["x", "y"]
+seed = 3
+
+[domain]
+lo = ["0 um", "0 um", "0 um"]
+hi = ["10 um", "10 um", "20 um"]
+
+[materials.lime]
+preset = "limestone"
+density = "2700 kg/m^3"
+E = "150 GPa"
+restitution = 0.5
+
+[particles]
+count = 40
+radius = "0.6 um"
+material = "lime"
+region = { lo = ["0 um", "0 um", "1 um"], hi = ["10 um", "10 um", "15 um"] }
+
+[contacts]
+model = "tomas2007"
+
+[[walls]]
+name = "floor"
+point = ["0 um", "0 um", "0 um"]
+normal = [0, 0, 1]
+material = "lime"
+
+[[walls]]
+name = "lid"
+point = ["0 um", "0 um", "18 um"]
+normal = [0, 0, -1]
+material = "lime"
+
+[[stages]]
+kind = "settle"
+steps = 100
+
+[[stages]]
+kind = "servo"
+wall = "lid"
+stress = "10 kPa"
+steps = 50
+
+[output]
+vtk_every = 50
+"""
+
+
+def test_base_scenario_parses_to_si():
+    s = sc.loads(BASE)
+    np.testing.assert_allclose(s.gravity, [0, 0, -9.81])
+    np.testing.assert_allclose(s.hi, [1e-5, 1e-5, 2e-5])
+    assert s.periodic == (0, 1) and s.dt is None
+    assert s.materials["lime"].density == 2700.0
+    assert s.materials["lime"].tomas.E1 == 1.5e11
+    assert s.materials["lime"].tomas.mu_i == 0.76  # from the preset
+    assert s.radius.shape == (40,) and np.all(s.radius == 6e-7)
+    assert s.stages[1].stress == 1e4 and s.stages[1].wall == "lid"
+    assert s.total_steps == 150
+    assert s.model_of("lime", "lime") == "tomas2007"
+    assert s.output.vtk_every == 50 and s.output.energy_every == 100
+
+
+def test_random_packing_has_no_overlaps_and_respects_region_and_seed():
+    s = sc.loads(BASE)
+    x, r = s.x, s.radius
+    box = s.hi - s.lo
+    d = x[:, None, :] - x[None, :, :]
+    d[..., :2] -= box[:2] * np.round(d[..., :2] / box[:2])  # periodic in x, y
+    dist = np.linalg.norm(d, axis=2) + np.eye(len(x)) * 1.0
+    assert np.all(dist >= r[:, None] + r[None, :])
+    assert np.all(x[:, 2] - r >= 1e-6) and np.all(x[:, 2] + r <= 15e-6)
+    np.testing.assert_array_equal(sc.loads(BASE).x, x)  # same seed, same bed
+    assert not np.array_equal(sc.loads(BASE.replace("seed = 3", "seed = 4")).x, x)
+
+
+def test_xyz_file_particles(tmp_path):
+    (tmp_path / "bed.xyz").write_text("1e-6 1e-6 2e-6\n3e-6 3e-6 2e-6\n")
+    text = BASE.replace('count = 40\n', 'file = "bed.xyz"\n').replace(
+        'region = { lo = ["0 um", "0 um", "1 um"], hi = ["10 um", "10 um", "15 um"] }\n', "")
+    (tmp_path / "s.toml").write_text(text)
+    s = sc.load(tmp_path / "s.toml")
+    np.testing.assert_array_equal(s.x, [[1e-6, 1e-6, 2e-6], [3e-6, 3e-6, 2e-6]])
+
+
+@pytest.mark.parametrize("old,new,key", [
+    ("seed = 3", "seed = 3\nspeed = 1", "simulation.speed"),                 # unknown key
+    ('[output]', '[outputs]', "outputs"),                                    # unknown section
+    ('material = "lime"\nregion', 'material = "sand"\nregion', "particles.material"),  # missing material
+    ('name = "lid"\npoint = ["0 um", "0 um", "18 um"]\nnormal = [0, 0, -1]\nmaterial = "lime"',
+     'name = "lid"\npoint = ["0 um", "0 um", "18 um"]\nnormal = [0, 0, -1]\nmaterial = "steel"',
+     "walls[1].material"),
+    ('"10 kPa"', '"10 kg"', "stages[1].stress"),                             # wrong dimension
+    ('"10 kPa"', '"10 kPascalz"', "stages[1].stress"),                       # unknown unit
+    ('radius = "0.6 um"', 'radius = 0.6', "particles.radius"),               # missing unit
+    ('radius = "0.6 um"', 'radius = "nan um"', "particles.radius"),          # NaN
+    ('E = "150 GPa"', 'E = nan', "materials.lime.E"),                        # NaN literal
+    ('E = "150 GPa"', 'E = "-1 GPa"', "materials.lime.E1"),                  # material's own check
+    ('model = "tomas2007"', 'model = "jkr"', "contacts.model"),
+    ('wall = "lid"', 'wall = "roof"', "stages[1].wall"),
+    ('kind = "settle"', 'kind = "relax"', "stages[0].kind"),
+    ('steps = 100', 'steps = -5', "stages[0].steps"),
+    ('"18 um"]\nnormal', '"0.5 um"]\nnormal', "walls[1].point"),             # facing walls overlap
+    ('"0 um"]\nnormal = [0, 0, 1]', '"5 um"]\nnormal = [0, 0, 1]', "walls[0].point"),  # cuts particles
+    ('normal = [0, 0, 1]', 'normal = [1, 0, 0]', "walls[0].normal"),         # along a periodic axis
+    ('normal = [0, 0, 1]', 'normal = [0, 0, 0]', "walls[0].normal"),
+    ('count = 40', 'count = 4000', "particles.count"),                       # cannot pack
+    ('dt = "auto"', 'dt = "-1 ns"', "simulation.dt"),
+    ('periodic = ["x", "y"]', 'periodic = ["x", "w"]', "simulation.periodic"),
+    ('vtk_every = 50', 'vtk_every = "often"', "output.vtk_every"),
+    ('restitution = 0.5', 'restitution = 1.5', "materials.lime.restitution"),
+    ('preset = "limestone"', 'preset = "chalk"', "materials.lime.preset"),
+])
+def test_bad_input_is_refused_naming_the_key(old, new, key):
+    assert old in BASE
+    with pytest.raises(ParameterError) as exc:
+        sc.loads(BASE.replace(old, new, 1))
+    assert exc.value.name == key, str(exc.value)
+    assert key in str(exc.value) and "valid" in str(exc.value)
+
+
+def test_malformed_toml_and_missing_file(tmp_path):
+    with pytest.raises(ParameterError, match="TOML"):
+        sc.loads("[simulation\n")
+    with pytest.raises(ParameterError, match="scenario"):
+        sc.load(tmp_path / "nope.toml")
+
+
+def test_quantity_converts_and_refuses():
+    assert sc.quantity("k", "1.2um", "m") == pytest.approx(1.2e-6)
+    assert sc.quantity("k", "150GPa", "Pa") == 1.5e11
+    assert sc.quantity("k", 0, "m") == 0.0
+    assert sc.quantity("k", "50 %", None) == pytest.approx(0.5)
+    for bad in ("inf m", "1 s"):
+        with pytest.raises(ParameterError):
+            sc.quantity("k", bad, "m")
+    assert math.isfinite(sc.quantity("k", 0.3, None))
