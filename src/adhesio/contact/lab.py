@@ -143,12 +143,13 @@ class ContactLab:
         """Approach h that brings the contact from its current state to F_target along a
         monotone path; None if F_target is below the pull-off force (the contact breaks)."""
         p, base = self.p, self.hist
-        h0, F0 = base[H.N_H], base[H.N_F]
+        h0 = base[H.N_H]
 
         def force_at(h):
             trial = base.copy()
             return normal_update(p, trial, H.NORMAL, h)
 
+        F0 = force_at(h0)   # a fresh contact sits at the jump-in point h = 0, F = -F_H0
         if F_target == F0:
             return h0
         scale = max(self.material.h_yield, abs(h0), 1e-12)
@@ -222,11 +223,16 @@ class ContactLab:
         stored = np.zeros((n, 4))
         e0 = np.zeros(4)
         K.contact_stored_energy(self.p, self.hist, e0)
+        fresh = not self.hist.any()
         h_prev = self.hist[H.N_H]
-        F_prev = self.hist[H.N_F]
         prev_out = np.zeros(K.NOUT)
-        prev_out[K.OUT_FN] = F_prev
+        prev_out[K.OUT_FN] = self.hist[H.N_F]
         _drive(self.p, self.hist, h_path, tan, roll, tw, out, lim, branch, slip, stored)
+        if fresh and n:
+            # a fresh contact is placed at the first normal sample: no normal work before it
+            h_prev = h_path[0]
+            prev_out[K.OUT_FN] = out[0, K.OUT_FN]
+            e0[0] = stored[0, 0]
         # trapezoidal work per DOF, starting from the state before the path
         full = np.vstack([prev_out, out])
         work = {}

@@ -277,26 +277,34 @@ def unloading_stiffness(p, hist, base):
 
 @njit(cache=True)
 def normal_stored_energy(p, hist, base):
-    """Elastic energy that unloading from the current state would give back [J].
+    """Recoverable energy of the normal DOF, relative to infinite separation [J].
 
-    Yielded contacts: the integral of the current unloading curve (Eq. 12, or its O9 form from
-    the current point) from h_A to h.  Never-yielded contacts: Eq. 3 integrated from the
-    jump-in point h = 0, 4/15 E* sqrt(r12) h^(5/2) - F_H0 h.  Zero when approaching or detached
-    (those branches are conservative and are not counted as stored).  Energy balances use it as
-    dissipation = work done on the contact - change of this energy, so closed cycles are exact."""
+    The potential whose slope is the force on every reversible branch: Eq. 1 integrated,
+    -F_H0 a0^2/(a0 - h), while approaching; Eq. 3 added above the jump-in point; Eq. 15
+    integrated, -F_H0 a0^2/a - pi r12 kappa_p p_f h_A a0^3/(2 a^2), when detached; and inside the
+    elastic domain the value at A plus the integral of the current unloading curve (Eq. 12 or its
+    O9 form from the current point) from h_A to h.  Energy balances use it as dissipation = work
+    done on the contact - change of this energy, so every closed cycle gives its loop area and a
+    never-yielded contact dissipates nothing."""
     b = int(hist[base + H.N_BR])
     h = hist[base + H.N_H]
     F = hist[base + H.N_F]
-    if b == H.APPROACH or b == H.DETACHED:
-        return 0.0
+    F_H0 = p[P.F_H0]
+    a0 = p[P.A0]
     h_U = hist[base + H.N_HU]
     if h_U <= p[P.H_F]:
-        # Eq. 3 integrated from 0 to h
-        return 4.0 / 15.0 * p[P.E_STAR] * math.sqrt(p[P.R12]) * h ** 2.5 - p[P.F_H0] * h
+        if h < 0.0:
+            return -F_H0 * a0 * a0 / (a0 - h)
+        return -F_H0 * a0 + 4.0 / 15.0 * p[P.E_STAR] * math.sqrt(p[P.R12]) * h ** 2.5 - F_H0 * h
     h_A = hist[base + H.N_HA]
-    F_A = adhesion_limit_force(h_A, p[P.R12], p[P.KAPPA_P] * p[P.P_F], p[P.F_H0])
+    c = _PI * p[P.R12] * p[P.KAPPA_P] * p[P.P_F] * h_A
+    if b == H.DETACHED or h < h_A:
+        a = a0 + h_A - h
+        return -F_H0 * a0 * a0 / a - c * a0 * a0 * a0 / (2.0 * a * a)
+    U_A = -F_H0 * a0 - 0.5 * c * a0
+    F_A = -c - F_H0
     # integral of F_A + (F - F_A) q^(3/2), q from 0 to 1 over [h_A, h]
-    return (h - h_A) * (F_A + 0.4 * (F - F_A))
+    return U_A + (h - h_A) * (F_A + 0.4 * (F - F_A))
 
 
 __all__ = [
