@@ -72,12 +72,13 @@ def damping_factor(e) -> float:
 
 
 @njit(cache=True)
-def hm_contact(p, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz, wx, wy, wz, dt):
+def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz, wx, wy, wz, dt):
     """One Hertz-Mindlin contact over one step; scalar in, scalar out (no arrays created).
 
     Parameters
     ----------
-    p : float64[HM_NPARAM]  pair parameters (:func:`hm_parameters`)
+    p, q : parameter table and row: p[q] is the pair's vector (:func:`hm_parameters`); a
+        table and a row index rather than a row view, so the engine's hot loop creates no views
     hist, c : the history array and this contact's row (updated in place)
     delta : overlap > 0 [m];  r_eff : R* [m];  m_eff : m* [kg]
     nx, ny, nz : unit normal from i to j
@@ -91,11 +92,11 @@ def hm_contact(p, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz, w
     (F_N, F_Tx, F_Ty, F_Tz, M_Rx, M_Ry, M_Rz, W_damp, W_fric, W_roll, E_elastic)
     """
     sq = math.sqrt(r_eff * delta)
-    E = p[HM_E]
+    E = p[q, HM_E]
     Fe = 4.0 / 3.0 * E * sq * delta
-    kt = 8.0 * p[HM_G] * sq
-    gn = p[HM_DAMP] * math.sqrt(2.0 * E * sq * m_eff)
-    gt = p[HM_DAMP] * math.sqrt(kt * m_eff)
+    kt = 8.0 * p[q, HM_G] * sq
+    gn = p[q, HM_DAMP] * math.sqrt(2.0 * E * sq * m_eff)
+    gt = p[q, HM_DAMP] * math.sqrt(kt * m_eff)
     Fn = Fe + gn * vn
     w_damp = gn * vn * vn * dt
     # shear displacement: project the stored s into the current plane, keep its length
@@ -117,7 +118,7 @@ def hm_contact(p, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz, w
     sy += vty * dt
     sz += vtz * dt
     s2 = sx * sx + sy * sy + sz * sz
-    Fcap = p[HM_MU] * max(Fn, 0.0)
+    Fcap = p[q, HM_MU] * max(Fn, 0.0)
     w_fric = 0.0
     if kt * kt * s2 > Fcap * Fcap:
         # gross sliding: shorten the spring to the Coulomb limit; the cut is dissipated
@@ -139,10 +140,10 @@ def hm_contact(p, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz, w
     hist[c, H.N_BR] = H.ELASTIC
     Mx = My = Mz = 0.0
     w_roll = 0.0
-    if p[HM_MUR] > 0.0:
+    if p[q, HM_MUR] > 0.0:
         w2 = wx * wx + wy * wy + wz * wz
         if w2 > 0.0:
-            m = p[HM_MUR] * r_eff * max(Fn, 0.0) / math.sqrt(w2)
+            m = p[q, HM_MUR] * r_eff * max(Fn, 0.0) / math.sqrt(w2)
             Mx, My, Mz = m * wx, m * wy, m * wz
             w_roll = m * w2 * dt
     e_el = 0.4 * Fe * delta + 0.5 * kt * s2
@@ -154,7 +155,7 @@ def hm_contact_array(p, hist_row, delta, r_eff, m_eff, n, vn, vt, wroll, dt, out
     """:func:`hm_contact` with array arguments (for the lab and tests): ``out`` gets HM_NOUT
     values, [F_N, F_T (3), M_R (3), M_to = 0, W_damp, W_fric, W_roll, E_elastic]."""
     h2 = hist_row.reshape((1, hist_row.shape[0]))
-    r = hm_contact(p, h2, 0, delta, r_eff, m_eff, n[0], n[1], n[2], vn, vt[0], vt[1], vt[2],
+    r = hm_contact(p.reshape((1, p.shape[0])), 0, h2, 0, delta, r_eff, m_eff, n[0], n[1], n[2], vn, vt[0], vt[1], vt[2],
                    wroll[0], wroll[1], wroll[2], dt)
     for k in range(7):
         out[k] = r[k]

@@ -77,16 +77,16 @@ class LabResult:
 
 
 @njit(cache=True)
-def _drive(p, hist, h, tan, roll, twist, out, lim, branch, slip, stored):
+def _drive(p, hist, h, tan, roll, twist, tan0, roll0, twist0, out, lim, branch, slip, stored):
     normal = np.array([0.0, 0.0, 1.0])
     dtan = np.zeros(3)
     droll = np.zeros(3)
     e = np.zeros(4)
     for k in range(h.shape[0]):
         for c in range(3):
-            dtan[c] = tan[k, c] - (tan[k - 1, c] if k > 0 else 0.0)
-            droll[c] = roll[k, c] - (roll[k - 1, c] if k > 0 else 0.0)
-        dtw = twist[k] - (twist[k - 1] if k > 0 else 0.0)
+            dtan[c] = tan[k, c] - (tan[k - 1, c] if k > 0 else tan0[c])
+            droll[c] = roll[k, c] - (roll[k - 1, c] if k > 0 else roll0[c])
+        dtw = twist[k] - (twist[k - 1] if k > 0 else twist0)
         K.tomas_contact(p, hist, h[k], normal, dtan, droll, dtw, out[k])
         branch[k] = int(hist[H.NORMAL + H.N_BR])
         slip[k, 0] = masing.slip_state(hist, H.TANGENTIAL)
@@ -100,9 +100,9 @@ def _drive(p, hist, h, tan, roll, twist, out, lim, branch, slip, stored):
             stored[k, c] = e[c]
 
 
-def _as_path(name, x, n, vector):
-    if x is None:
-        return np.zeros((n, 3)) if vector else np.zeros(n), False
+def _as_path(name, x, n, vector, hold):
+    if x is None:       # not driven: held where the previous path left it
+        return (np.tile(hold, (n, 1)) if vector else np.full(n, hold)), False
     a = np.asarray(x, dtype=float)
     if not np.all(np.isfinite(a)):
         bad = a[~np.isfinite(a)].flat[0]
@@ -134,9 +134,18 @@ class ContactLab:
         self.material = material
         self.p = contact_parameters(material)
         self.hist = H.new_history(1)[0]
+        self._reset_positions()
+
+    def _reset_positions(self):
+        # where the previous path ended: paths are absolute, successive drives continue
+        self.last_tan = np.zeros(3)
+        self.last_roll = np.zeros(3)
+        self.last_twist = 0.0
 
     def reset(self):
+        """A fresh contact at zero tangential displacement, rolling and twist angle."""
         self.hist[:] = 0.0
+        self._reset_positions()
 
     # --------------------------------------------------------------- force control
     def _h_for_force(self, F_target):
@@ -212,9 +221,9 @@ class ContactLab:
         return self._run(h_path, n, F_full, delta, gamma, phi, pull_off)
 
     def _run(self, h_path, n, n_full, delta, gamma, phi, pull_off):
-        tan, tan2d = _as_path("delta", delta, n_full, True)
-        roll, roll2d = _as_path("gamma", gamma, n_full, True)
-        tw, _ = _as_path("phi", phi, n_full, False)
+        tan, tan2d = _as_path("delta", delta, n_full, True, self.last_tan)
+        roll, roll2d = _as_path("gamma", gamma, n_full, True, self.last_roll)
+        tw, _ = _as_path("phi", phi, n_full, False, self.last_twist)
         tan, roll, tw = tan[:n], roll[:n], tw[:n]
         out = np.zeros((n, K.NOUT))
         lim = np.zeros((n, K.NLIMITS))
@@ -227,7 +236,10 @@ class ContactLab:
         h_prev = self.hist[H.N_H]
         prev_out = np.zeros(K.NOUT)
         prev_out[K.OUT_FN] = self.hist[H.N_F]
-        _drive(self.p, self.hist, h_path, tan, roll, tw, out, lim, branch, slip, stored)
+        tan0, roll0, tw0 = self.last_tan.copy(), self.last_roll.copy(), self.last_twist
+        _drive(self.p, self.hist, h_path, tan, roll, tw, tan0, roll0, tw0, out, lim, branch, slip, stored)
+        if n:
+            self.last_tan, self.last_roll, self.last_twist = tan[-1].copy(), roll[-1].copy(), float(tw[-1])
         if fresh and n:
             # a fresh contact is placed at the first normal sample: no normal work before it
             h_prev = h_path[0]
@@ -238,13 +250,13 @@ class ContactLab:
         work = {}
         dh = np.diff(np.concatenate([[h_prev], h_path]))
         work["normal"] = np.cumsum(0.5 * (full[:-1, 0] + full[1:, 0]) * dh)
-        dtan = np.diff(np.vstack([np.zeros(3), tan]), axis=0)
+        dtan = np.diff(np.vstack([tan0, tan]), axis=0)
         ft = full[:, K.OUT_FT:K.OUT_FT + 3]
         work["tangential"] = np.cumsum(np.sum(0.5 * (ft[:-1] + ft[1:]) * dtan, axis=1))
-        droll = np.diff(np.vstack([np.zeros(3), roll]), axis=0)
+        droll = np.diff(np.vstack([roll0, roll]), axis=0)
         mr = full[:, K.OUT_MR:K.OUT_MR + 3]
         work["rolling"] = np.cumsum(np.sum(0.5 * (mr[:-1] + mr[1:]) * droll, axis=1))
-        dtw = np.diff(np.concatenate([[0.0], tw]))
+        dtw = np.diff(np.concatenate([[tw0], tw]))
         work["twisting"] = np.cumsum(0.5 * (full[:-1, K.OUT_MTO] + full[1:, K.OUT_MTO]) * dtw)
         st = {d: stored[:, k] for k, d in enumerate(DOFS)}
         diss = {d: work[d] - (st[d] - e0[k]) for k, d in enumerate(DOFS)}

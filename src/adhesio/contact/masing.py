@@ -228,7 +228,8 @@ def vector_step(law, hist, base, normal, dx, x_C):
     s = hist[base + H.MS_S]
     # perpendicular motion rotates the axis (and the force) at constant mobilisation
     p0, p1, p2 = d0 - dpar * e0, d1 - dpar * e1, d2 - dpar * e2
-    if s != 0.0 and (p0 != 0.0 or p1 != 0.0 or p2 != 0.0):
+    # (perpendicular parts at round-off level of the increment are noise, not motion)
+    if s != 0.0 and p0 * p0 + p1 * p1 + p2 * p2 > 1e-18 * nd * nd:
         w0 = s * e0 + p0 / x_C
         w1 = s * e1 + p1 / x_C
         w2 = s * e2 + p2 / x_C
