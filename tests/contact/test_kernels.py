@@ -1,0 +1,74 @@
+"""The 6-DOF kernel as the DEM calls it: batch = scalar, history contract, limits table."""
+import numpy as np
+import pytest
+
+from adhesio.contact import history as H
+from adhesio.contact import kernels as K
+from adhesio.contact.limits import MATERIAL_KEYS, POINT_KEYS, limits_at, limits_table
+from adhesio.contact.params import contact_parameters
+
+
+def test_batch_equals_scalar(lime):
+    p = contact_parameters(lime)
+    rng = np.random.default_rng(0)
+    C = 64
+    hist_a = H.new_history(C)
+    hist_b = H.new_history(C)
+    n = rng.normal(size=(C, 3))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    out_a = np.zeros((C, K.NOUT))
+    out_b = np.zeros((C, K.NOUT))
+    for step in range(30):
+        h = rng.uniform(-0.2e-9, 0.6e-9, C)
+        dt = rng.normal(size=(C, 3)) * 1e-11
+        dr = rng.normal(size=(C, 3)) * 1e-5
+        dt -= np.sum(dt * n, axis=1)[:, None] * n
+        dr -= np.sum(dr * n, axis=1)[:, None] * n
+        tw = rng.normal(size=C) * 1e-3
+        K.tomas_contacts(p, hist_a, h, n, dt, dr, tw, out_a)
+        for c in range(C):
+            K.tomas_contact(p, hist_b[c], h[c], n[c], dt[c], dr[c], tw[c], out_b[c])
+        assert np.array_equal(out_a, out_b)
+        assert np.array_equal(hist_a, hist_b)
+    # forces stay in the contact plane
+    ft = out_a[:, K.OUT_FT:K.OUT_FT + 3]
+    assert np.abs(ft).max() > 0
+    assert np.allclose(np.sum(ft * n, axis=1), 0, atol=1e-12 * np.abs(ft).max())
+
+
+def test_zero_row_is_fresh_contact(lime):
+    p = contact_parameters(lime)
+    hist = H.new_history(1)[0]
+    out = np.zeros(K.NOUT)
+    z = np.zeros(3)
+    K.tomas_contact(p, hist, -1e-9, np.array([0, 0, 1.0]), z, z, 0.0, out)
+    assert out[K.OUT_FN] == pytest.approx(-lime.F_H0 * lime.a0 ** 2 / (lime.a0 + 1e-9) ** 2)  # Eq. 1
+    assert hist[H.N_BR] == H.APPROACH
+
+
+def test_limits_table_keys_and_values(lime):
+    doc = limits_table(lime, [20e-9, 50e-9])
+    assert set(MATERIAL_KEYS) <= set(doc["material"])
+    assert all(set(POINT_KEYS) <= set(pt) for pt in doc["points"])
+    pt = limits_at(lime, 50e-9)
+    assert pt["F_H_linear"] == pytest.approx((1 + lime.kappa) * lime.F_H0 + lime.kappa * 50e-9)   # Eq. 17
+    assert pt["F_H_nonlinear"] == pytest.approx(-pt["F_A"], rel=1e-9)                            # Eq. 16 = -F(A)
+    assert pt["F_T_C"] == pytest.approx(lime.mu_i * (50e-9 + pt["F_H_linear"]))                  # Eq. 25
+    assert pt["r_K"] ** 2 == pytest.approx((50e-9 + lime.F_H0) / (np.pi * lime.p_f * (lime.kappa_A - lime.kappa_p)), rel=2e-3)  # Eq. 23 (R9 rounding)
+    with pytest.raises(ValueError, match="F_N"):
+        limits_at(lime, -1e-6)
+
+
+def test_nonlinear_adhesion_option(lime):
+    m = lime.with_(adhesion_in_limits="nonlinear")
+    pt = limits_at(m, 50e-9)
+    assert pt["F_H_used"] == pytest.approx(pt["F_H_nonlinear"], rel=1e-9)
+    assert pt["F_T_C"] == pytest.approx(m.mu_i * (50e-9 + pt["F_H_nonlinear"]), rel=1e-9)
+
+
+def test_constant_adhesion_limit_kappa_p_zero(lime):
+    # kappa_p -> 0: kappa = 0, adhesion no longer grows with pre-consolidation
+    m = lime.with_(kappa_p=0.0)
+    a, b = limits_at(m, 20e-9), limits_at(m, 120e-9)
+    assert a["F_H_linear"] == pytest.approx(m.F_H0) and b["F_H_linear"] == pytest.approx(m.F_H0)
+    assert a["F_H_nonlinear"] == pytest.approx(m.F_H0) and b["F_H_nonlinear"] == pytest.approx(m.F_H0)
