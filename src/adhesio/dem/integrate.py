@@ -1,0 +1,167 @@
+"""Velocity-Verlet translation and rotation of spheres, and the compiled step loop.
+
+One step (state holds v, omega at integer times and the forces F(t)):
+
+1. kick + drift (:func:`kick_drift`): v += F/m dt/2, w += T/I dt/2, x += v dt; count particles
+   that moved more than skin/2 since the last neighbour build; tally the work of gravity;
+2. walls move (x_w += v_w dt);
+3. if the Verlet list may be stale, return to Python for a rebuild (the step resumes at 4);
+4. contact pass (:func:`adhesio.dem.forces.contact_forces`);
+5. gather + kick (:func:`gather_kick`): F = sum of rows + m g, v += F/m dt/2, w += T/I dt/2;
+6. wall forces, wall work, servo update.
+
+Spheres need no orientation for the dynamics, so none is integrated.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .forces import contact_forces
+
+# ---- slots of the scalar tally array (besides forces.NTALLY contact tallies)
+TL_GRAVITY = 9      # work done by gravity [J]
+TL_WALLS = 10       # work done by the walls on the particles [J]
+NTALLY_ALL = 11
+
+
+@njit(cache=True, parallel=True)
+def kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2):
+    """First half kick and drift; returns (number of particles beyond skin/2, gravity work)."""
+    n = x.shape[0]
+    nfar = 0
+    wg = 0.0
+    for a in prange(n):
+        im = hdt / mass[a]
+        ii = hdt / inertia[a]
+        vx = v[a, 0] + force[a, 0] * im
+        vy = v[a, 1] + force[a, 1] * im
+        vz = v[a, 2] + force[a, 2] * im
+        v[a, 0] = vx
+        v[a, 1] = vy
+        v[a, 2] = vz
+        om[a, 0] += torque[a, 0] * ii
+        om[a, 1] += torque[a, 1] * ii
+        om[a, 2] += torque[a, 2] * ii
+        x[a, 0] += vx * dt
+        x[a, 1] += vy * dt
+        x[a, 2] += vz * dt
+        wg += mass[a] * (g[0] * vx + g[1] * vy + g[2] * vz) * dt
+        d0 = x[a, 0] - x0[a, 0]
+        d1 = x[a, 1] - x0[a, 1]
+        d2 = x[a, 2] - x0[a, 2]
+        if d0 * d0 + d1 * d1 + d2 * d2 > lim2:
+            nfar += 1
+    return nfar, wg
+
+
+@njit(cache=True, parallel=True)
+def gather_kick(istart, jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt):
+    """Sum the contact rows of every particle (fixed order), add gravity, second half kick."""
+    n = force.shape[0]
+    for a in prange(n):
+        fx = fy = fz = 0.0
+        tx = ty = tz = 0.0
+        for c in range(istart[a], istart[a + 1]):
+            if live[c]:
+                fx += fo[c, 0]
+                fy += fo[c, 1]
+                fz += fo[c, 2]
+                tx += fo[c, 3]
+                ty += fo[c, 4]
+                tz += fo[c, 5]
+        for q in range(jstart[a], jstart[a + 1]):
+            c = jlist[q]
+            if live[c]:
+                fx -= fo[c, 0]
+                fy -= fo[c, 1]
+                fz -= fo[c, 2]
+                tx += fo[c, 6]
+                ty += fo[c, 7]
+                tz += fo[c, 8]
+        m = mass[a]
+        fx += m * g[0]
+        fy += m * g[1]
+        fz += m * g[2]
+        force[a, 0] = fx
+        force[a, 1] = fy
+        force[a, 2] = fz
+        torque[a, 0] = tx
+        torque[a, 1] = ty
+        torque[a, 2] = tz
+        im = hdt / m
+        ii = hdt / inertia[a]
+        v[a, 0] += fx * im
+        v[a, 1] += fy * im
+        v[a, 2] += fz * im
+        om[a, 0] += tx * ii
+        om[a, 1] += ty * ii
+        om[a, 2] += tz * ii
+
+
+@njit(cache=True)
+def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
+    """Forces of the particles on the walls, work of the walls, servo velocities.
+
+    servo[k] = (on, target force [N], gain [m/(N s)], max speed [m/s])."""
+    nw = wf.shape[0]
+    for k in range(nw):
+        wf[k, 0] = 0.0
+        wf[k, 1] = 0.0
+        wf[k, 2] = 0.0
+    for q in range(n_wall):
+        c = wall_c[q]
+        if live[c]:
+            k = -1 - cj[c]
+            wf[k, 0] -= fo[c, 0]
+            wf[k, 1] -= fo[c, 1]
+            wf[k, 2] -= fo[c, 2]
+    for k in range(nw):
+        tally[10] -= (wf[k, 0] * wv[k, 0] + wf[k, 1] * wv[k, 1] + wf[k, 2] * wv[k, 2]) * dt
+        if servo[k, 0] > 0.0:
+            P = -(wf[k, 0] * wn[k, 0] + wf[k, 1] * wn[k, 1] + wf[k, 2] * wn[k, 2])
+            s = servo[k, 2] * (servo[k, 1] - P)
+            s = min(max(s, -servo[k, 3]), servo[k, 3])
+            wv[k, 0] = s * wn[k, 0]
+            wv[k, 1] = s * wn[k, 1]
+            wv[k, 2] = s * wn[k, 2]
+
+
+@njit(cache=True)
+def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass, inertia, mat,
+            x0, L, ci, cj, img, hist, live, fo, istart, jstart, jlist, n_rows, wall_c, n_wall,
+            wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, cuttab, sc_p, sc_v, tally):
+    """Run up to ``nsteps`` steps; returns (completed steps, True if a rebuild is needed).
+
+    When a rebuild is needed the returned step has been drifted but not yet evaluated: call
+    again with ``resume=True`` after the rebuild."""
+    hdt = 0.5 * dt
+    lim2 = half_skin * half_skin
+    nw = wp.shape[0]
+    for s in range(nsteps):
+        if not (resume and s == 0):
+            nfar, wg = kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2)
+            tally[TL_GRAVITY] += wg
+            far = nfar > 0
+            for k in range(nw):
+                sp = math.sqrt(wv[k, 0] ** 2 + wv[k, 1] ** 2 + wv[k, 2] ** 2)
+                wp[k, 0] += wv[k, 0] * dt
+                wp[k, 1] += wv[k, 1] * dt
+                wp[k, 2] += wv[k, 2] * dt
+                wdisp[k] += sp * dt
+                if wdisp[k] > half_skin:
+                    far = True
+            if far:
+                return s, True
+        contact_forces(n_rows, ci, cj, img, hist, live, fo, x, v, om, rad, mass, mat, L, wp, wn,
+                       wv, wmat, model_id, ptab, cuttab, dt, sc_p, sc_v, tally)
+        gather_kick(istart, jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt)
+        wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally)
+    return nsteps, False
+
+
+__all__ = ["kick_drift", "gather_kick", "wall_update", "advance", "TL_GRAVITY", "TL_WALLS",
+           "NTALLY_ALL"]
+_ = np

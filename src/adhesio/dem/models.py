@@ -1,0 +1,206 @@
+"""Contact models of the engine, per material and per material pair.
+
+A :class:`ContactModel` holds a table of materials (index = ``state.material`` value, and the
+``material`` of a wall) and, for every ordered pair, an integer model id and a parameter row.
+The compiled contact loop switches on the id (LAMMPS-style); kernels are stateless.
+
+* :class:`HertzMindlin` -- the peer-standard law (:mod:`adhesio.contact.hertz_mindlin`).
+  Unlike pairs are mixed by an explicit rule: moduli combined as in Hertz/Mindlin, mu, e and
+  mu_r by arithmetic mean; give ``pairs={(a, b): HertzMindlin(...)}`` to override.
+* :class:`Tomas2007` -- the Tomas (2007) 6-DOF kernel :func:`adhesio.contact.kernels.tomas_contact`,
+  from a :class:`adhesio.material.TomasMaterial`.  A TomasMaterial describes a *pair*, so an
+  unlike pair (a, b) of Tomas materials must be given in ``pairs``.  Sizes: the pair's r_1,2 is
+  taken from the two particles at every contact (particle-wall: r_1,2 = r_particle) and the
+  size-dependent entries are rescaled from the material's reference r_1,2 (:func:`scale_tomas`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..contact import params as P
+from ..contact.hertz_mindlin import HM_NHIST, HM_NPARAM, hm_parameters
+from ..contact.history import NHIST
+from ..errors import ParameterError
+from ..material import TomasMaterial
+
+MODEL_NONE = 0
+MODEL_HERTZ_MINDLIN = 1
+MODEL_TOMAS = 2
+MODEL_NAMES = {MODEL_NONE: "none", MODEL_HERTZ_MINDLIN: "hertz-mindlin", MODEL_TOMAS: "tomas2007"}
+
+# ---- engine-side entries of a Tomas parameter row, after the kernel's NPARAM
+T_R12REF = P.NPARAM        # r_1,2 the material's size-dependent entries refer to [m]
+T_CUTOFF = P.NPARAM + 1    # interaction range: separation -h_K beyond which the row is reset [m]
+T_ZETA_N = P.NPARAM + 2    # normal viscous damping, fraction of critical [-]
+T_ZETA_T = P.NPARAM + 3    # tangential viscous damping, fraction of critical [-]
+T_NPARAM = P.NPARAM + 4
+NP_TABLE = max(T_NPARAM, HM_NPARAM)
+
+
+def _real(name, v, lo=None, hi=None, lo_open=False, valid=None):
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(float(v)):
+        raise ParameterError(name, v, valid or "a finite real number")
+    v = float(v)
+    if lo is not None and (v < lo or (lo_open and v == lo)):
+        raise ParameterError(name, v, valid)
+    if hi is not None and v > hi:
+        raise ParameterError(name, v, valid)
+    return v
+
+
+@dataclass(frozen=True)
+class HertzMindlin:
+    """A Hertz-Mindlin material (or pair override), SI.
+
+    E [Pa] > 0, nu [-] in (-1, 0.5], mu [-] >= 0, restitution e in (0, 1] (1: no damping),
+    rolling_friction mu_r [-] >= 0 (constant directional torque mu_r R* F_n).
+    """
+
+    E: float
+    nu: float
+    mu: float
+    restitution: float = 1.0
+    rolling_friction: float = 0.0
+    name: str = "hertz-mindlin"
+
+    def __post_init__(self):
+        _real("E", self.E, 0.0, lo_open=True, valid="(0, inf) Pa")
+        _real("nu", self.nu, -1.0, 0.5, lo_open=True, valid="(-1, 0.5]")
+        _real("mu", self.mu, 0.0, valid="[0, inf)")
+        _real("restitution", self.restitution, 0.0, 1.0, lo_open=True, valid="(0, 1]")
+        _real("rolling_friction", self.rolling_friction, 0.0, valid="[0, inf)")
+
+    @property
+    def G(self) -> float:
+        return self.E / (2 * (1 + self.nu))
+
+
+@dataclass(frozen=True)
+class Tomas2007:
+    """A Tomas (2007) material for the engine.
+
+    material : TomasMaterial -- the contact pair (its r1, r2 set the reference r_1,2).
+    cutoff : interaction range beyond the equilibrium separation a_F=0 [m]; a pair separated by
+        more (h_K < -cutoff) is out of interaction and its history row is reset.  Default
+        10 a0 (where Eq. 1 has fallen to < 1 % of F_H0).
+    damping_normal, damping_tangential : optional viscous damping for quasi-static relaxation,
+        as a fraction of critical of the current Hertz stiffness, [0, 1] (default 0).
+    """
+
+    material: TomasMaterial
+    cutoff: float | None = None
+    damping_normal: float = 0.0
+    damping_tangential: float = 0.0
+    name: str = "tomas2007"
+
+    def __post_init__(self):
+        if not isinstance(self.material, TomasMaterial):
+            raise ParameterError("material", type(self.material).__name__, "a TomasMaterial")
+        if self.cutoff is not None:
+            _real("cutoff", self.cutoff, 0.0, valid="[0, inf) m")
+        _real("damping_normal", self.damping_normal, 0.0, 1.0, valid="[0, 1]")
+        _real("damping_tangential", self.damping_tangential, 0.0, 1.0, valid="[0, 1]")
+
+    @property
+    def range(self) -> float:
+        return 10.0 * self.material.a0 if self.cutoff is None else float(self.cutoff)
+
+
+def _hm_pair(a: HertzMindlin, b: HertzMindlin) -> np.ndarray:
+    return hm_parameters(a.E, a.nu, b.E, b.nu, 0.5 * (a.mu + b.mu), 0.5 * (a.restitution + b.restitution),
+                         0.5 * (a.rolling_friction + b.rolling_friction))
+
+
+def _tomas_row(t: Tomas2007) -> np.ndarray:
+    row = np.zeros(NP_TABLE)
+    row[:P.NPARAM] = P.contact_parameters(t.material)
+    row[T_R12REF] = t.material.r12
+    row[T_CUTOFF] = t.range
+    row[T_ZETA_N] = t.damping_normal
+    row[T_ZETA_T] = t.damping_tangential
+    return row
+
+
+class ContactModel:
+    """Materials and pair laws of a simulation.
+
+    Parameters
+    ----------
+    materials : list of HertzMindlin | Tomas2007
+        Material ``k`` is used by particles and walls with ``material == k``.
+    pairs : dict {(a, b): HertzMindlin | Tomas2007}, optional
+        Explicit laws of pairs (symmetric: (a, b) also sets (b, a)).
+    """
+
+    def __init__(self, materials, pairs=None):
+        materials = list(materials)
+        if not materials:
+            raise ParameterError("materials", materials, "a non-empty list of HertzMindlin/Tomas2007")
+        for k, m in enumerate(materials):
+            if not isinstance(m, (HertzMindlin, Tomas2007)):
+                raise ParameterError(f"materials[{k}]", type(m).__name__, "HertzMindlin or Tomas2007")
+        self.materials = tuple(materials)
+        nm = len(materials)
+        self.model_id = np.zeros((nm, nm), np.int32)
+        self.params = np.zeros((nm, nm, NP_TABLE))
+        self.cutoff = np.zeros((nm, nm))
+        given = {}
+        for key, law in dict(pairs or {}).items():
+            try:
+                a, b = (int(key[0]), int(key[1]))
+            except (TypeError, ValueError, IndexError):
+                raise ParameterError("pairs", key, "keys (a, b) of material indices") from None
+            if not (0 <= a < nm and 0 <= b < nm):
+                raise ParameterError(f"pairs[{key}]", key, f"material indices in [0, {nm})")
+            if not isinstance(law, (HertzMindlin, Tomas2007)):
+                raise ParameterError(f"pairs[{key}]", type(law).__name__, "HertzMindlin or Tomas2007")
+            given[(a, b)] = given[(b, a)] = law
+        for a in range(nm):
+            for b in range(nm):
+                law = given.get((a, b))
+                ma, mb = materials[a], materials[b]
+                if law is None:
+                    if isinstance(ma, HertzMindlin) and isinstance(mb, HertzMindlin):
+                        self._set(a, b, MODEL_HERTZ_MINDLIN, _hm_pair(ma, mb), 0.0)
+                        continue
+                    if a == b:
+                        law = ma
+                    else:
+                        raise ParameterError(f"pairs[({min(a, b)}, {max(a, b)})]", None,
+                                             "a HertzMindlin or Tomas2007 law for this pair",
+                                             f"materials {ma.name!r} and {mb.name!r} have no mixing rule")
+                if isinstance(law, HertzMindlin):
+                    self._set(a, b, MODEL_HERTZ_MINDLIN, _hm_pair(law, law), 0.0)
+                else:
+                    self._set(a, b, MODEL_TOMAS, _tomas_row(law), law.range)
+
+    def _set(self, a, b, mid, row, cut):
+        self.model_id[a, b] = mid
+        self.params[a, b, :len(row)] = row
+        self.cutoff[a, b] = cut
+
+    @property
+    def n_materials(self) -> int:
+        return len(self.materials)
+
+    @property
+    def nhist(self) -> int:
+        """History columns per contact: NHIST with any Tomas pair, else HM_NHIST."""
+        return NHIST if np.any(self.model_id == MODEL_TOMAS) else HM_NHIST
+
+    @property
+    def max_cutoff(self) -> float:
+        return float(self.cutoff.max())
+
+    def names(self) -> dict:
+        """{(a, b): model name} of all pairs."""
+        nm = self.n_materials
+        return {(a, b): MODEL_NAMES[int(self.model_id[a, b])] for a in range(nm) for b in range(nm)}
+
+
+__all__ = ["ContactModel", "HertzMindlin", "Tomas2007", "MODEL_NONE", "MODEL_HERTZ_MINDLIN",
+           "MODEL_TOMAS", "MODEL_NAMES", "T_R12REF", "T_CUTOFF", "T_ZETA_N", "T_ZETA_T", "NP_TABLE"]

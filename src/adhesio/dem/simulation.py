@@ -1,0 +1,363 @@
+"""The simulation: state + contact model + walls + box, advanced by the compiled step loop.
+
+    sim = Simulation(state, model, walls=box_walls(lo, hi, faces=("x-", "x+", "z-")), dt=5e-6)
+    sim.run(10000, operations=[VTKWriter("out", every=1000)])
+
+``sim.state`` (:class:`~adhesio.dem.state.ParticleState`), ``sim.contacts``
+(:class:`~adhesio.dem.contacts.ContactList`), ``sim.walls``, ``sim.energy`` (dict of lists:
+one entry per sample, see :data:`ENERGY_KEYS`), ``sim.dt``, ``sim.timestep`` (the estimate).
+
+Operations: objects with ``trigger`` (an int N: run after every step that is a multiple of N)
+and ``__call__(sim)``.
+"""
+from __future__ import annotations
+
+import math
+import time as _time
+
+import numba
+import numpy as np
+
+from ..contact import params as P
+from ..errors import ParameterError
+from . import timestep as _ts
+from .contacts import ContactList
+from .forces import NTALLY, contact_forces, tomas_stored_energy
+from .integrate import NTALLY_ALL, TL_GRAVITY, TL_WALLS, advance, gather_kick, wall_update
+from .models import MODEL_TOMAS, ContactModel
+from .neighbors import cell_sort, count_candidates, fill_candidates, index_j, make_grid
+from .state import ParticleState
+from .walls import PlaneWall
+
+#: keys of ``sim.energy`` (each a list of samples) [J, except time, step]
+ENERGY_KEYS = ("step", "time", "kinetic_translational", "kinetic_rotational", "kinetic",
+               "work_gravity", "work_walls", "elastic",
+               "elastic_normal", "elastic_tangential", "elastic_rolling", "elastic_twisting",
+               "dissipated_damping", "dissipated_friction", "dissipated_rolling",
+               "contact_work_normal", "contact_work_tangential", "contact_work_rolling",
+               "contact_work_twisting", "dissipated_contacts", "balance_error")
+
+
+class Simulation:
+    """A DEM simulation of spheres.
+
+    Parameters
+    ----------
+    state : ParticleState
+    model : ContactModel
+    walls : sequence of PlaneWall
+    box : (lo, hi), optional
+        Box corners [m]; required on periodic axes (the box length is the period).
+    periodic : (bool, bool, bool)
+        Periodic axes.
+    dt : float, optional
+        Time step [s]; default: the recommended step of :func:`adhesio.dem.timestep.estimate`.
+        A dt above the stable limit is refused (ParameterError, a ValueError) unless ``force``.
+    gravity : 3-vector [m/s^2]
+    skin : Verlet skin [m] (default 0.1 mean diameter)
+    sort_every : spatially sort the particles at every n-th neighbour rebuild (0: never; the
+        first build always sorts unless 0)
+    energy_every : sample ``sim.energy`` every n steps (0: only at the start and end of runs)
+    capacity : initial contact-list capacity (rows); it grows as needed
+    threads : numba thread count for this simulation's runs (default: numba's current)
+    max_overlap, max_normal_force : inputs of the time-step estimate (see timestep.py)
+    """
+
+    def __init__(self, state: ParticleState, model: ContactModel, walls=(), box=None,
+                 periodic=(False, False, False), dt=None, gravity=(0.0, 0.0, -9.81), skin=None,
+                 force: bool = False, sort_every: int = 10, energy_every: int = 100,
+                 capacity: int = 0, threads: int | None = None, max_overlap: float = 0.01,
+                 max_normal_force: float | None = None):
+        if not isinstance(state, ParticleState):
+            raise ParameterError("state", type(state).__name__, "a ParticleState")
+        if not isinstance(model, ContactModel):
+            raise ParameterError("model", type(model).__name__, "a ContactModel")
+        state.validate()
+        self.state = state
+        self.model = model
+        n = state.n
+        if n and int(state.material.max()) >= model.n_materials:
+            bad = int(np.flatnonzero(state.material >= model.n_materials)[0])
+            raise ParameterError(f"material[{bad}]", int(state.material[bad]),
+                                 f"[0, {model.n_materials}) (materials of the model)")
+        self.walls = list(walls)
+        for k, w in enumerate(self.walls):
+            if not isinstance(w, PlaneWall):
+                raise ParameterError(f"walls[{k}]", type(w).__name__, "a PlaneWall")
+            if w.material >= model.n_materials:
+                raise ParameterError(f"walls[{k}].material", w.material, f"[0, {model.n_materials})")
+        self.periodic = tuple(bool(p) for p in periodic)
+        if len(self.periodic) != 3:
+            raise ParameterError("periodic", periodic, "three booleans")
+        if box is None:
+            if any(self.periodic):
+                raise ParameterError("box", None, "(lo, hi) corners when an axis is periodic")
+            self.box_lo = np.zeros(3)
+            self.box_hi = np.zeros(3)
+        else:
+            self.box_lo = np.array(box[0], dtype=np.float64).reshape(3)
+            self.box_hi = np.array(box[1], dtype=np.float64).reshape(3)
+            if not (np.all(np.isfinite(self.box_lo)) and np.all(np.isfinite(self.box_hi))
+                    and np.all(self.box_hi > self.box_lo)):
+                raise ParameterError("box", (self.box_lo.tolist(), self.box_hi.tolist()),
+                                     "finite corners with hi > lo")
+        self.box_length = np.where(self.periodic, self.box_hi - self.box_lo, 0.0)
+        self.gravity = np.array(gravity, dtype=np.float64).reshape(3)
+        if not np.all(np.isfinite(self.gravity)):
+            raise ParameterError("gravity", gravity, "a finite 3-vector")
+        dmean = 2.0 * float(state.radius.mean()) if n else 1.0
+        self.skin = 0.1 * dmean if skin is None else float(skin)
+        if not (math.isfinite(self.skin) and self.skin > 0):
+            raise ParameterError("skin", skin, "(0, inf) m")
+        self.sort_every = int(sort_every)
+        self.energy_every = int(energy_every)
+        self.threads = threads
+        self.timestep = _ts.estimate(state, model, self.walls, max_overlap, max_normal_force)
+        if dt is None:
+            dt = self.timestep.recommended
+        if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) \
+                or not math.isfinite(dt) or dt <= 0:
+            raise ParameterError("dt", dt, "(0, inf) s")
+        if dt > self.timestep.limit and not force:
+            raise ParameterError("dt", float(dt), f"(0, {self.timestep.limit:.4g}] s",
+                                 f"above the stable limit: {self.timestep}; pass force=True to run anyway")
+        self.dt = float(dt)
+
+        # ---- engine arrays (walls as views so PlaneWall objects stay current)
+        nw = len(self.walls)
+        self._wp = np.zeros((nw, 3))
+        self._wn = np.zeros((nw, 3))
+        self._wv = np.zeros((nw, 3))
+        self._wf = np.zeros((nw, 3))
+        self._wmat = np.zeros(nw, np.int32)
+        self._wdisp = np.zeros(nw)
+        self._servo = np.zeros((nw, 4))
+        for k, w in enumerate(self.walls):
+            self._wp[k], self._wn[k], self._wv[k] = w.point, w.normal, w.velocity
+            self._wmat[k] = w.material
+            if w.servo is not None:
+                self._servo[k] = (1.0, w.servo.target_force, w.servo.k, w.servo.max_speed)
+            w.point, w.velocity, w.force = self._wp[k], self._wv[k], self._wf[k]
+        self._ptab = np.ascontiguousarray(model.params.reshape(model.n_materials ** 2, -1))
+        self._cut = np.ascontiguousarray(model.cutoff)
+        self._cutmax = model.max_cutoff
+        self._x0 = state.x.copy()
+        self.contacts = ContactList(n, model.nhist, capacity)
+        self.tally = np.zeros(NTALLY_ALL)
+        nt = numba.config.NUMBA_NUM_THREADS
+        self._sc_p = np.zeros((nt, P.NPARAM))
+        self._sc_v = np.zeros((nt, 17))
+        self.energy: dict[str, list] = {k: [] for k in ENERGY_KEYS}
+        self.rebuilds = 0
+        self.sorts = 0
+        self._resume = False
+        self._ready = False
+        self._e0 = None
+        self.wall_time = 0.0
+
+    # ------------------------------------------------------------------ public
+    def run(self, nsteps: int, operations=()):
+        """Advance ``nsteps`` steps, calling each operation after steps that are multiples of
+        its ``trigger``; samples ``sim.energy`` every ``energy_every`` steps and at the end."""
+        nsteps = int(nsteps)
+        if nsteps < 0:
+            raise ParameterError("nsteps", nsteps, "[0, inf)")
+        ops = list(operations)
+        for op in ops:
+            if int(getattr(op, "trigger", 0)) < 1:
+                raise ParameterError("operation.trigger", getattr(op, "trigger", None), "an int >= 1")
+        old_threads = numba.get_num_threads()
+        if self.threads is not None:
+            numba.set_num_threads(int(self.threads))
+        t0 = _time.perf_counter()
+        try:
+            self.setup()
+            st = self.state
+            end = st.step + nsteps
+            while st.step < end:
+                nxt = end
+                for per in [int(op.trigger) for op in ops] + ([self.energy_every] if self.energy_every > 0 else []):
+                    nxt = min(nxt, (st.step // per + 1) * per)
+                self._advance(nxt - st.step)
+                for op in ops:
+                    if st.step % int(op.trigger) == 0:
+                        op(self)
+                if self.energy_every > 0 and st.step % self.energy_every == 0 and st.step != end:
+                    self.sample_energy()
+            self.sample_energy()
+        finally:
+            self.wall_time += _time.perf_counter() - t0
+            if self.threads is not None:
+                numba.set_num_threads(old_threads)
+        return self
+
+    def setup(self) -> None:
+        """Build the contact list and evaluate the initial forces (done by the first run)."""
+        if self._ready:
+            return
+        self.rebuild()
+        self._evaluate()
+        self._ready = True
+        self.sample_energy()
+
+    def rebuild(self, sort: bool | None = None) -> None:
+        """Rebuild the Verlet list now (history is carried over); ``sort`` forces/forbids the
+        spatial sort (default: every ``sort_every``-th rebuild)."""
+        st = self.state
+        cl = self.contacts
+        n = st.n
+        for ax in range(3):  # wrap periodic positions into the box
+            if self.periodic[ax]:
+                L = self.box_length[ax]
+                st.x[:, ax] -= np.floor((st.x[:, ax] - self.box_lo[ax]) / L) * L
+        rc = 2.0 * float(st.radius.max()) + self._cutmax + self.skin
+        grid = make_grid(st.x, rc, self.box_lo, self.box_hi, self.periodic, max(8 * n, 1000))
+        cstart, order = cell_sort(st.x, grid.lo, grid.inv, grid.nc)
+        if sort is None:
+            sort = self.sort_every > 0 and self.rebuilds % self.sort_every == 0
+        first = self.rebuilds == 0 and cl.n_active == 0
+        if sort:
+            st.permute(order)
+            self._x0[...] = self._x0[order]
+            old_of_new = order.astype(np.int32)
+            new_of_old = np.empty(n, np.int32)
+            new_of_old[order] = np.arange(n, dtype=np.int32)
+            cpart = np.arange(n, dtype=np.int32)
+            self.sorts += 1
+        else:
+            old_of_new = np.arange(n, dtype=np.int32)
+            new_of_old = old_of_new
+            cpart = order
+        if first:
+            old_of_new = np.full(n, -1, np.int32)
+        counts = np.zeros(n, np.int32)
+        args = (st.x, st.radius, st.id, st.material, self._cut, self.skin, self._wp, self._wn,
+                self._wmat, cstart, cpart, grid.lo, grid.inv, grid.nc, grid.periodic, self.box_length)
+        oi = cl.istart.copy()
+        olds = (cl.i, cl.j, cl.img, cl.hist, cl.live, oi, cl.j, cl.hist, cl.live, old_of_new, new_of_old)
+        count_candidates(*args, counts, *olds)
+        istart = np.zeros(n + 1, np.int32)
+        np.cumsum(counts, out=istart[1:])
+        total = int(istart[-1])
+        sp = cl.spare(total)  # grows when needed: no contact is ever dropped
+        fill_candidates(*args, istart, sp["i"], sp["j"], sp["img"], sp["hist"], sp["live"],
+                        oi, cl.j, cl.hist, cl.live, old_of_new, new_of_old)
+        cl.swap(total)
+        cl.istart[...] = istart
+        cl.n_wall = index_j(n, total, cl.i, cl.j, cl.jstart, cl.jlist, cl.wall_c)
+        self._x0[...] = st.x
+        self._wdisp[...] = 0.0
+        self.rebuilds += 1
+
+    def contact_arrays(self) -> dict:
+        """Interacting particle-particle contacts (i, j, fn, branch, overlap) and wall contacts
+        (wall_i, wall_k, wall_fn, wall_branch, wall_overlap), rows in current particle order."""
+        from ..contact import history as H
+        cl = self.contacts
+        n = cl.n_active
+        live = cl.live[:n].astype(bool)
+        i, j = cl.i[:n], cl.j[:n]
+        pp = live & (j >= 0)
+        pw = live & (j < 0)
+        st = self.state
+        d = st.x[j[pp]] + cl.img[:n][pp] * self.box_length - st.x[i[pp]]
+        ov = st.radius[i[pp]] + st.radius[j[pp]] - np.linalg.norm(d, axis=1)
+        k = -1 - j[pw]
+        dist = np.einsum("ij,ij->i", st.x[i[pw]] - self._wp[k], self._wn[k])
+        return {"i": i[pp].copy(), "j": j[pp].copy(), "fn": cl.hist[:n, H.N_F][pp].copy(),
+                "branch": cl.hist[:n, H.N_BR][pp].astype(np.int32), "overlap": ov,
+                "wall_i": i[pw].copy(), "wall_k": k.astype(np.int32),
+                "wall_fn": cl.hist[:n, H.N_F][pw].copy(),
+                "wall_branch": cl.hist[:n, H.N_BR][pw].astype(np.int32),
+                "wall_overlap": st.radius[i[pw]] - dist}
+
+    def nbytes(self) -> int:
+        """Memory of the state, contact list and engine arrays [bytes]."""
+        return self.state.nbytes() + self.contacts.nbytes() + self._x0.nbytes
+
+    # ------------------------------------------------------------------ energy
+    def stored_energy(self) -> tuple[float, float, float, float, float]:
+        """(total, normal, tangential, rolling, twisting) elastic energy of the contacts [J].
+
+        Hertz-Mindlin contacts count in total (normal + tangential, not split); Tomas contacts
+        through :func:`adhesio.contact.kernels.contact_stored_energy`."""
+        e_hm = float(self.tally[3])
+        parts = np.zeros(4)
+        if np.any(self.model.model_id == MODEL_TOMAS) and self.contacts.n_active:
+            parts = _tomas_stored(self)
+        return e_hm + float(parts.sum()), *[float(v) for v in parts]
+
+    def sample_energy(self) -> None:
+        """Append one sample to ``sim.energy``."""
+        st = self.state
+        et, er = st.kinetic_energy()
+        tl = self.tally
+        el, en, etn, erl, etw = self.stored_energy()
+        wc = float(tl[4] + tl[5] + tl[6] + tl[7])
+        e = self.energy
+        vals = {"step": int(st.step), "time": float(st.time), "kinetic_translational": et,
+                "kinetic_rotational": er, "kinetic": et + er, "work_gravity": float(tl[TL_GRAVITY]),
+                "work_walls": float(tl[TL_WALLS]), "elastic": el, "elastic_normal": en,
+                "elastic_tangential": etn, "elastic_rolling": erl, "elastic_twisting": etw,
+                "dissipated_damping": float(tl[0]), "dissipated_friction": float(tl[1]),
+                "dissipated_rolling": float(tl[2]), "contact_work_normal": float(tl[4]),
+                "contact_work_tangential": float(tl[5]), "contact_work_rolling": float(tl[6]),
+                "contact_work_twisting": float(tl[7]),
+                "dissipated_contacts": wc - (en + etn + erl + etw)}
+        # balance: KE + stored + dissipated - W_gravity - W_walls is constant
+        total = (et + er + float(tl[3]) + wc + float(tl[0] + tl[1] + tl[2])
+                 - float(tl[TL_GRAVITY]) - float(tl[TL_WALLS]))
+        if self._e0 is None:
+            self._e0 = total
+        vals["balance_error"] = total - self._e0
+        for k in ENERGY_KEYS:
+            e[k].append(vals[k])
+
+    # ------------------------------------------------------------------ internals
+    def _evaluate(self) -> None:
+        """Forces of the current state without moving (initial evaluation)."""
+        st, cl = self.state, self.contacts
+        tl = np.zeros(NTALLY)
+        contact_forces(cl.n_active, cl.i, cl.j, cl.img, cl.hist, cl.live, cl.fo, st.x, st.v, st.omega,
+                       st.radius, st.mass, st.material, self.box_length, self._wp, self._wn, self._wv,
+                       self._wmat, self.model.model_id, self._ptab, self._cut, 0.0, self._sc_p,
+                       self._sc_v, tl)
+        self.tally[3] = tl[3]
+        self.tally[8] = tl[8]
+        gather_kick(cl.istart, cl.jstart, cl.jlist, cl.live, cl.fo, st.force, st.torque, st.v,
+                    st.omega, st.mass, st.inertia, self.gravity, 0.0)
+        wall_update(cl.n_wall, cl.wall_c, cl.j, cl.live, cl.fo, self._wf, self._wv, self._wn,
+                    self._servo, 0.0, self.tally)
+
+    def _advance(self, nsteps: int) -> None:
+        st = self.state
+        done = 0
+        while done < nsteps:
+            cl = self.contacts
+            k, need = advance(nsteps - done, self._resume, self.dt, self.gravity, 0.5 * self.skin,
+                              st.x, st.v, st.omega, st.force, st.torque, st.radius, st.mass,
+                              st.inertia, st.material, self._x0, self.box_length, cl.i, cl.j, cl.img,
+                              cl.hist, cl.live, cl.fo, cl.istart, cl.jstart, cl.jlist, cl.n_active,
+                              cl.wall_c, cl.n_wall, self._wp, self._wn, self._wv, self._wf,
+                              self._wmat, self._wdisp, self._servo, self.model.model_id, self._ptab,
+                              self._cut, self._sc_p, self._sc_v, self.tally)
+            done += k
+            st.step += k
+            st.time += k * self.dt
+            if need:
+                self.rebuild()
+                self._resume = True
+            else:
+                self._resume = False
+
+
+def _tomas_stored(sim) -> np.ndarray:
+    """Stored energy per DOF of the live Tomas contacts (evaluated at sampling only)."""
+    cl, st = sim.contacts, sim.state
+    out = np.zeros(4)
+    tomas_stored_energy(cl.n_active, cl.i, cl.j, cl.live, cl.hist, st.material, st.radius,
+                        sim._wmat, sim.model.model_id, sim._ptab, out)
+    return out
+
+
+__all__ = ["Simulation", "ENERGY_KEYS"]

@@ -1,0 +1,109 @@
+"""Time-step estimate: Rayleigh time and the stiffest contact branch.
+
+* Rayleigh time of the smallest sphere of each material,
+  T_R = pi r sqrt(rho/G) / (0.1631 nu + 0.8766);
+* contact period of the stiffest branch, T_k = 2 pi sqrt(m*/k_max), for the smallest pair of
+  each material pair present (particle-particle and particle-wall):
+
+  - Hertz-Mindlin: k_max = 2 E_eff sqrt(R* delta_max), the Hertz tangent at the overlap
+    delta_max = ``max_overlap`` R*;
+  - Tomas (2007): the Hertz unloading stiffness E* sqrt(r12 (h_U - h_A)) at the load
+    F_max = ``max_normal_force`` (default 1000 F_H0), with h_U - h_A the elastic recovery of a
+    Hertz contact under F_max + F_H0, (3 (F_max + F_H0) / (2 E* sqrt(r12)))^(2/3) (Eqs. 3, 12).
+
+The stable limit is ``min(0.3 T_R, 0.2 T_k)`` (velocity Verlet is unstable beyond T_k/pi ~ 0.32 T_k
+for a linear spring; 0.3 T_R is the usual upper end of DEM practice); the recommended step is
+half of it.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..contact import params as P
+from .models import MODEL_HERTZ_MINDLIN, MODEL_TOMAS, HertzMindlin, Tomas2007
+
+RAYLEIGH_FRACTION = 0.3
+CONTACT_FRACTION = 0.2
+
+
+def rayleigh_time(radius, density, G, nu):
+    """Rayleigh time pi r sqrt(rho/G) / (0.1631 nu + 0.8766) [s]."""
+    return math.pi * radius * math.sqrt(density / G) / (0.1631 * nu + 0.8766)
+
+
+def _shear(m):
+    if isinstance(m, HertzMindlin):
+        return m.G, m.nu
+    t = m.material
+    return t.G1, t.nu1
+
+
+@dataclass(frozen=True)
+class TimeStepEstimate:
+    limit: float        # largest accepted dt [s]
+    recommended: float  # dt used when none is given [s]
+    rayleigh: float     # smallest Rayleigh time [s]
+    contact: float      # smallest contact period of the stiffest branch [s]
+    governed_by: str    # which criterion sets the limit
+
+    def __str__(self):
+        return (f"dt limit {self.limit:.4g} s (recommended {self.recommended:.4g} s; Rayleigh time "
+                f"{self.rayleigh:.4g} s, stiffest contact period {self.contact:.4g} s; governed by "
+                f"{self.governed_by})")
+
+
+def estimate(state, model, walls=(), max_overlap=0.01, max_normal_force=None) -> TimeStepEstimate:
+    """Stable and recommended time steps of a particle state under a contact model."""
+    mats = np.unique(state.material)
+    r = state.radius
+    rho = state.mass / (4.0 / 3.0 * math.pi * r ** 3)
+    t_r = math.inf
+    small = {}
+    for a in mats:
+        sel = state.material == a
+        G, nu = _shear(model.materials[a])
+        k = int(np.argmin(r[sel]))
+        rr, mm = float(r[sel][k]), float(state.mass[sel][k])
+        small[int(a)] = (rr, mm)
+        t_r = min(t_r, float(np.min([rayleigh_time(x, d, G, nu) for x, d in
+                                     zip(r[sel][[k]], rho[sel][[k]])])))
+    pairs = []
+    ms = sorted(small)
+    for ia, a in enumerate(ms):
+        for b in ms[ia:]:
+            ra, ma = small[a]
+            rb, mb = small[b]
+            pairs.append((a, b, ra * rb / (ra + rb), ma * mb / (ma + mb)))
+    for w in walls:
+        for a in ms:
+            ra, ma = small[a]
+            pairs.append((a, int(w.material), ra, ma))
+    t_k = math.inf
+    for a, b, reff, meff in pairs:
+        mid = int(model.model_id[a, b])
+        p = model.params[a, b]
+        if mid == MODEL_HERTZ_MINDLIN:
+            k = 2.0 * p[0] * math.sqrt(reff * max_overlap * reff)
+        elif mid == MODEL_TOMAS:
+            s = reff / p[P.R12]
+            E = p[P.E_STAR]
+            fh0 = p[P.F_H0] * s
+            fmax = 1000.0 * fh0 if max_normal_force is None else float(max_normal_force)
+            dh = (3.0 * (fmax + fh0) / (2.0 * E * math.sqrt(reff))) ** (2.0 / 3.0)
+            k = E * math.sqrt(reff * dh)
+        else:
+            continue
+        t_k = min(t_k, 2.0 * math.pi * math.sqrt(meff / k))
+    lim_r = RAYLEIGH_FRACTION * t_r
+    lim_k = CONTACT_FRACTION * t_k
+    limit = min(lim_r, lim_k)
+    which = f"{RAYLEIGH_FRACTION:g} Rayleigh time" if lim_r <= lim_k else \
+        f"{CONTACT_FRACTION:g} period of the stiffest contact branch"
+    return TimeStepEstimate(limit, 0.5 * limit, t_r, t_k, which)
+
+
+__all__ = ["rayleigh_time", "estimate", "TimeStepEstimate", "RAYLEIGH_FRACTION", "CONTACT_FRACTION"]
+_ = Tomas2007
