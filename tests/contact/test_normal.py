@@ -79,12 +79,15 @@ def test_eq13_at_yield_and_below(lime):
     assert N.frozen_plastic_displacement(0.5 * lime.h_yield, lime.h_yield, lime.kappa, 0.0)[0] == 0.0
 
 
-def test_eq13_fallback_for_large_kappa():
-    # kappa >= 3/2: the fixed point map need not contract; the bracketed solve still finds the root
-    hU, hf, kappa = 1e-9, 1e-11, 4.0
-    hA, it = N.frozen_plastic_displacement(hU, hf, kappa, 0.0, 1e-13, 50)
+@pytest.mark.parametrize("kappa", [0.01, 0.224, 1.0, 4.0, 50.0])
+@pytest.mark.parametrize("start", [0.0, 0.5, 1.0])
+def test_eq13_converges_for_any_kappa_and_start(kappa, start):
+    # the plain iteration contracts only for kappa < 3/2; the Newton solve of the same fixed
+    # point converges from any start value (O12)
+    hU, hf = 1e-9, 1e-11
+    hA, it = N.frozen_plastic_displacement(hU, hf, kappa, start * hU)
     assert (hU - hA) ** 3 == pytest.approx(hf * (hU + kappa * hA) ** 2, rel=1e-9)
-    assert 0 < hA < hU
+    assert 0 < hA < hU and it < 20
 
 
 def test_secant_stiffness_range(lime):

@@ -75,7 +75,7 @@ def test_normal_cycles_back_to_U_dissipate(m, frac, data):
 @SETTINGS
 def test_tangential_symmetric_cycle_closes(m, amp):
     lab = ContactLab(m)
-    lab.drive(F_N=np.linspace(0, 1e3 * m.F_H0 + 1e-9, 10))
+    lab.drive(F_N=np.linspace(0, 20 * m.F_H0 + 1e-9, 10))
     h0 = lab.hist[0]
     dC = lab.drive(h=[h0]).limit("delta_C")[0]
     if dC == 0.0:

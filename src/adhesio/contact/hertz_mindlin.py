@@ -71,7 +71,7 @@ def damping_factor(e) -> float:
     return -2.0 * math.sqrt(5.0 / 6.0) * le / math.sqrt(le * le + math.pi ** 2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz, wx, wy, wz, dt):
     """One Hertz-Mindlin contact over one step; scalar in, scalar out (no arrays created).
 

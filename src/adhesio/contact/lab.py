@@ -166,7 +166,7 @@ class ContactLab:
             lo, hi = h0, h0 + scale
             while force_at(hi) < F_target:
                 lo, hi = hi, hi + 2 * (hi - h0)
-                if hi - h0 > 1e3 * self.material.r12:
+                if hi - h0 > 1e6 * self.material.r12:
                     raise ParameterError("F_N", F_target, "a force the contact can reach")
         else:
             yielded = base[H.N_HU] > self.material.h_yield

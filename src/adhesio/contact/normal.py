@@ -89,42 +89,31 @@ def secant_unloading_stiffness(F_U, F_A, h_U, h_A):
 
 
 @njit(cache=True)
-def frozen_plastic_displacement(h_U, h_f, kappa, h_A0, rtol=1e-13, max_iter=200):
+def frozen_plastic_displacement(h_U, h_f, kappa, h_A0, rtol=1e-13, max_iter=100):
     """Eq. 13: frozen plastic displacement h_K,A for the unloading point h_K,U [m].
 
-    h_A(1) = h_U - cbrt(h_f (h_U + kappa h_A(0))^2), iterated from the start value ``h_A0``
-    (the previous h_K,A, O12) until |change| <= rtol h_U.  Valid beyond yield only (R7): for
-    h_U <= h_f the result is 0.  The map contracts with factor <= 2 kappa/3; if it has not
-    converged after ``max_iter`` steps (kappa >= 3/2), a bracketed Newton-bisection solve of
-    (h_U-h_A)^3 = h_f (h_U + kappa h_A)^2 on [0, h_U] (one root, the left side minus the right
-    decreases) takes over.  Returns ``(h_A, iterations)``; iterations > max_iter flags the
-    fallback.
+    The paper iterates h_A(1) = h_U - cbrt(h_f (h_U + kappa h_A(0))^2).  adhesio solves the same
+    fixed point as the root of its residual r(x) = x - h_U + cbrt(h_f (h_U + kappa x)^2) by
+    Newton's method from the start value ``h_A0`` (the previous h_K,A, O12).  r is increasing
+    (r' >= 1) and concave, so Newton converges monotonically from any start, for every kappa,
+    in 2-4 steps where the plain iteration needs ~15 (its contraction factor is 2 kappa/3).
+    Valid beyond yield only (R7): for h_U <= h_f the result is 0.
+    Returns ``(h_A, iterations)``.
     """
     if h_U <= h_f:
         return 0.0, 0
     x = min(max(h_A0, 0.0), h_U)
+    c = np.cbrt(h_f)
     for it in range(1, max_iter + 1):
-        y = h_U - np.cbrt(h_f * (h_U + kappa * x) ** 2)
-        if abs(y - x) <= rtol * h_U:
-            return y, it
-        x = y
-    # fallback: safeguarded Newton on g(x) = (h_U - x)^3 - h_f (h_U + kappa x)^2, g(0) >= 0 > g(h_U)
-    lo, hi = 0.0, h_U
-    x = 0.5 * (lo + hi)
-    for it in range(max_iter + 1, 2 * max_iter + 200):
-        g = (h_U - x) ** 3 - h_f * (h_U + kappa * x) ** 2
-        if g > 0.0:
-            lo = x
-        else:
-            hi = x
-        dg = -3.0 * (h_U - x) ** 2 - 2.0 * kappa * h_f * (h_U + kappa * x)
-        xn = x - g / dg
-        if not (lo < xn < hi):
-            xn = 0.5 * (lo + hi)
-        if abs(xn - x) <= rtol * h_U or hi - lo <= rtol * h_U:
-            return xn, it
-        x = xn
-    return x, 2 * max_iter + 200
+        u = np.cbrt(h_U + kappa * x)
+        r = x - h_U + c * u * u
+        dx = r / (1.0 + 2.0 / 3.0 * kappa * c / u)
+        x -= dx
+        if x < 0.0:
+            x = 0.0
+        if abs(dx) <= rtol * h_U:
+            return x, it
+    return x, max_iter
 
 
 # ----------------------------------------------------------------------------- partial cycles (O9)
