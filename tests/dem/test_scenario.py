@@ -55,6 +55,7 @@ steps = 100
 kind = "servo"
 wall = "lid"
 stress = "10 kPa"
+max_speed = "0.01 m/s"
 steps = 50
 
 [output]

@@ -95,7 +95,8 @@ def write_particles_vtk(path, state, coord=None, extra: dict | None = None) -> s
         "force": _vec(state.force),
         "torque": _vec(state.torque),
         "material": np.ascontiguousarray(state.material, dtype=np.int32),
-        "id": np.arange(n, dtype=np.int32),
+        # the engine reorders rows spatially: the permanent label lets ParaView follow a particle
+        "id": np.ascontiguousarray(getattr(state, "id", np.arange(n)), dtype=np.int64),
     }
     if coord is not None:
         data["coordination"] = np.ascontiguousarray(coord, dtype=np.int32)
@@ -105,14 +106,21 @@ def write_particles_vtk(path, state, coord=None, extra: dict | None = None) -> s
     return pointsToVTK(str(path), x, y, z, data=data)
 
 
-def write_contacts_vtk(path, state, i, j, fn, branch, overlap=None) -> str:
-    """Write the contact network: one two-point polyline per contact, centre to centre."""
+def write_contacts_vtk(path, state, i, j, fn, branch, overlap=None, box_length=None) -> str:
+    """Write the contact network: one two-point polyline per contact, centre to centre (the
+    branch vector).  ``box_length`` (0 on non-periodic axes) draws a contact across a periodic
+    boundary from i to the nearest image of j instead of across the box."""
     from pyevtk.hl import polyLinesToVTK
 
     m = len(i)
     pts = np.empty((2 * m, 3))
     pts[0::2] = state.x[i]
     pts[1::2] = state.x[j]
+    if box_length is not None and np.any(np.asarray(box_length) > 0):
+        L = np.asarray(box_length, dtype=float)
+        per = L > 0
+        d = state.x[j] - state.x[i]
+        pts[1::2, per] -= L[per] * np.round(d[:, per] / L[per])
     if m == 0:  # pyevtk cannot write an empty file; one degenerate line keeps the series whole
         pts = np.zeros((2, 3))
         fn, branch, overlap = np.zeros(1), np.full(1, -1, np.int32), np.zeros(1)
@@ -151,7 +159,8 @@ class Trajectory:
     """An HDF5 trajectory that grows by one frame per :meth:`append`.
 
     Layout: ``/time (T,)``, ``/step (T,)``, ``/x (T,N,3)``, ``/v (T,N,3)``, and the constant
-    ``/radius (N,)`` and ``/material (N,)``; float32 frames when ``single=True`` halve the file.
+    ``/radius (N,)`` and ``/material (N,)``, rows in particle-id order; float32 frames when
+    ``single=True`` halve the file.
     """
 
     def __init__(self, path, n: int, fields=("x", "v"), single: bool = False, mode: str = "w"):
@@ -169,9 +178,12 @@ class Trajectory:
                                       chunks=(1, n, 3))
 
     def append(self, state):
+        # frames in permanent-id order: row k is the same particle in every frame although the
+        # engine reorders its arrays spatially
+        order = np.argsort(state.id, kind="stable") if hasattr(state, "id") else slice(None)
         if "radius" not in self.f:
-            self.f["radius"] = np.asarray(state.radius)
-            self.f["material"] = np.asarray(state.material)
+            self.f["radius"] = np.asarray(state.radius)[order]
+            self.f["material"] = np.asarray(state.material)[order]
         t = self.f["time"].shape[0]
         self.f["time"].resize((t + 1,))
         self.f["time"][t] = float(state.time)
@@ -180,7 +192,7 @@ class Trajectory:
         for k in self.fields:
             d = self.f[k]
             d.resize((t + 1, self.n, 3))
-            d[t] = getattr(state, k)
+            d[t] = getattr(state, k)[order]
         self.f.flush()
 
     def close(self):
@@ -237,7 +249,8 @@ def _walk(obj, prefix, seen, out):
                 elif isinstance(item, _SCALARS):
                     out[f"{key}/{k}"] = item
                 elif isinstance(item, list) and all(isinstance(e, (int, float)) for e in item):
-                    out[f"{key}/{k}"] = ("list", np.asarray(item, dtype=float))
+                    ints = all(isinstance(e, int) for e in item) and item
+                    out[f"{key}/{k}"] = ("list", np.asarray(item, dtype=np.int64 if ints else float))
         elif _is_engine_object(v):
             _walk(v, f"{key}/", seen, out)
 
@@ -337,7 +350,7 @@ def read_checkpoint(path) -> tuple[dict, dict]:
                 v = obj[()]
                 st = obj.attrs.get("scalar_type")
                 if obj.attrs.get("as_list"):
-                    v = [float(e) for e in v]
+                    v = [int(e) for e in v] if v.dtype.kind == "i" else [float(e) for e in v]
                 elif st is not None:
                     v = {"bool": bool, "int": int, "float": float}.get(st, lambda a: a)(v)
                     if isinstance(v, np.ndarray) and v.ndim == 0:

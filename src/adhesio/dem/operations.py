@@ -85,7 +85,8 @@ class VTKWriter(Operation):
         self.series.add(f, st.time)
         self.files.append(f)
         if self.contacts:
-            g = io.write_contacts_vtk(self.folder / f"contacts_{step:010d}", st, i, j, fn, br, ov)
+            g = io.write_contacts_vtk(self.folder / f"contacts_{step:010d}", st, i, j, fn, br, ov,
+                                      getattr(sim, "box_length", None))
             self.contact_series.add(g, st.time)
             self.files.append(g)
 
@@ -151,8 +152,11 @@ class Checkpointer(Operation):
 class EnergyLogger(Operation):
     """Time series of ``sim.energy`` as CSV: ``step, time, <one column per key>``.
 
-    Values that are lists (a time series kept by the engine) contribute their last element.
-    On resume, rows after the restart step are dropped so the series has no duplicates.
+    Values that are lists (a time series kept by the engine) contribute their last element;
+    when the engine's last sample is older than this step, ``sim.sample_energy()`` takes a new
+    one first (so the row is of this step; give the engine ``energy_every=0`` to avoid double
+    samples).  On resume, rows after the restart step are dropped so the series has no
+    duplicates.
     """
 
     def __init__(self, path, every: int = 100):
@@ -195,7 +199,12 @@ class EnergyLogger(Operation):
         self.writer.writerows(rows)
 
     def __call__(self, sim):
+        steps = (getattr(sim, "energy", None) or {}).get("step")
+        if hasattr(sim, "sample_energy") and (not steps or int(steps[-1]) != int(sim.state.step)):
+            sim.sample_energy()
         values = self._values(sim)
+        values.pop("step", None)
+        values.pop("time", None)
         if self.fh is None:
             self._open(sim, values)
         self.writer.writerow([int(sim.state.step), repr(float(sim.state.time)),

@@ -9,7 +9,8 @@ naming the key (as a dotted path such as ``walls[1].normal``), the value and the
 
 Layout (see ``examples/settle_and_compress.toml`` for a complete file)::
 
-    [simulation]   dt = "auto" | "<time>", dt_fraction, force_dt, gravity, periodic, seed, threads
+    [simulation]   dt = "auto" | "<time>", dt_fraction (of the stable limit, default 0.5),
+                   force_dt, gravity, periodic, seed, threads
     [domain]       lo, hi                          box of the run (periodic axes wrap here)
     [materials.NAME]  preset = "limestone" and/or inline Tomas values (d, E, nu, C_H, a0, p_f,
                    mu_i, kappa_A, F_H0, kappa_p, ...), density, restitution, damping,
@@ -163,8 +164,8 @@ class StageSpec:
     wall: str | None = None
     velocity: np.ndarray | None = None   # [m/s] move_wall
     stress: float | None = None          # [Pa] servo target normal stress
-    max_velocity: float | None = None    # [m/s] servo speed limit
-    gain: float | None = None            # [m/(s Pa)] servo gain
+    max_speed: float | None = None       # [m/s] servo speed limit
+    gain: float | None = None            # [m/(N s)] servo gain (default: max_speed / target force)
     area: float | None = None            # [m^2] servo wall area (default: domain cross-section)
 
 
@@ -351,7 +352,7 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
     dt = None
     if sim.get("dt", "auto") != "auto":
         dt = _positive("simulation.dt", sim["dt"], TIME)
-    dt_fraction = quantity("simulation.dt_fraction", sim.get("dt_fraction", 0.2), None)
+    dt_fraction = quantity("simulation.dt_fraction", sim.get("dt_fraction", 0.5), None)
     if not 0 < dt_fraction <= 1:
         raise ParameterError("simulation.dt_fraction", dt_fraction, "(0, 1]")
     force_dt = _bool("simulation.force_dt", sim.get("force_dt", False))
@@ -492,6 +493,15 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
                 raise ParameterError(f"walls[{k}]", w.name, "a plane not identical to another wall",
                                      f"same plane as {o.name!r}")
 
+    # unlike materials that meet (particles-walls) need a law without a missing mixing rule
+    for k, w in enumerate(walls):
+        if w.material != pmat and (pair_models.get(tuple(sorted((pmat, w.material))), default_model)
+                                   == "tomas2007"):
+            raise ParameterError(f"walls[{k}].material", w.material,
+                                 f"the particles' material {pmat!r}, or a [[contacts.pair]] "
+                                 f"materials = [{pmat!r}, {w.material!r}] with model = \"hertz-mindlin\"",
+                                 "tomas2007 between unlike materials has no mixing rule yet")
+
     # -- stages
     st = doc["stages"]
     if not isinstance(st, list) or not st:
@@ -503,9 +513,9 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
         s = _table(where, s)
         kind = _str(f"{where}.kind", s.get("kind"), STAGE_KINDS)
         allowed = {"name", "kind", "steps"} | {"settle": set(), "move_wall": {"wall", "velocity"},
-                                               "servo": {"wall", "stress", "max_velocity", "gain",
+                                               "servo": {"wall", "stress", "max_speed", "gain",
                                                          "area"}}[kind]
-        req = ["steps"] + {"settle": [], "move_wall": ["wall", "velocity"], "servo": ["wall", "stress"]}[kind]
+        req = ["steps"] + {"settle": [], "move_wall": ["wall", "velocity"], "servo": ["wall", "stress", "max_speed"]}[kind]
         _check_keys(where, s, allowed, req)
         spec = StageSpec(name=_str(f"{where}.name", s.get("name", f"{kind}{k}")), kind=kind,
                          steps=_int(f"{where}.steps", s["steps"], 1))
@@ -515,10 +525,9 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
             spec.velocity = vector(f"{where}.velocity", s["velocity"], VELOCITY)
         if kind == "servo":
             spec.stress = _positive(f"{where}.stress", s["stress"], PRESSURE)
-            if "max_velocity" in s:
-                spec.max_velocity = _positive(f"{where}.max_velocity", s["max_velocity"], VELOCITY)
+            spec.max_speed = _positive(f"{where}.max_speed", s["max_speed"], VELOCITY)
             if "gain" in s:
-                spec.gain = _positive(f"{where}.gain", s["gain"], "m/(s*Pa)")
+                spec.gain = _positive(f"{where}.gain", s["gain"], "m/(N*s)")
             if "area" in s:
                 spec.area = _positive(f"{where}.area", s["area"], "m^2")
         stages.append(spec)
@@ -540,6 +549,61 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
                     output=out)
 
 
+# ----------------------------------------------------------------------------- build
+def build_simulation(scn: Scenario, threads: int | None = None):
+    """The :class:`adhesio.dem.Simulation` of a scenario at step 0 (walls as in ``[[walls]]``;
+    the runner applies the stages).  ``threads`` overrides ``simulation.threads``."""
+    from . import HertzMindlin, ParticleState, PlaneWall, Simulation, Tomas2007, estimate_timestep
+    from .models import ContactModel
+
+    names = scn.material_names
+    dens = np.array([scn.materials[n].density for n in names])[scn.material]
+    state = ParticleState.spheres(scn.x, scn.radius, dens, material=scn.material)
+
+    def hm(m: MaterialSpec) -> HertzMindlin:
+        t = m.tomas
+        return HertzMindlin(E=t.E1, nu=t.nu1, mu=t.mu_i, restitution=m.restitution,
+                            rolling_friction=m.rolling_friction, name=m.name)
+
+    laws = []
+    for n in names:
+        m = scn.materials[n]
+        if scn.model_of(n, n) == "hertz-mindlin":
+            laws.append(hm(m))
+        else:
+            laws.append(Tomas2007(m.tomas, damping_normal=m.damping, damping_tangential=m.damping,
+                                  name=n))
+    pairs = {}
+    for ia, a in enumerate(names):
+        for ib in range(ia + 1, len(names)):
+            b = names[ib]
+            model = scn.model_of(a, b)
+            if model == "hertz-mindlin" and not (isinstance(laws[ia], HertzMindlin)
+                                                 and isinstance(laws[ib], HertzMindlin)):
+                # one side is a Tomas material: arithmetic means of both sides' data
+                ha, hb = hm(scn.materials[a]), hm(scn.materials[b])
+                pairs[(ia, ib)] = HertzMindlin(E=0.5 * (ha.E + hb.E), nu=0.5 * (ha.nu + hb.nu),
+                                               mu=0.5 * (ha.mu + hb.mu),
+                                               restitution=0.5 * (ha.restitution + hb.restitution),
+                                               rolling_friction=0.5 * (ha.rolling_friction + hb.rolling_friction))
+            elif model == "tomas2007" and a != b and (a, b) in scn.pair_models:
+                raise ParameterError(f"contacts.pair[{a}, {b}].model", model, "hertz-mindlin",
+                                     "tomas2007 between unlike materials has no mixing rule yet")
+    try:
+        cm = ContactModel(laws, pairs)
+    except ParameterError as exc:  # a pair that meets nothing but lacks a law
+        raise ParameterError("contacts.pair", exc.value, exc.valid, str(exc)) from None
+    walls = [PlaneWall(w.point, w.normal, velocity=w.velocity, material=names.index(w.material),
+                       name=w.name) for w in scn.walls]
+    dt = scn.dt
+    if dt is None:
+        dt = scn.dt_fraction * estimate_timestep(state, cm, walls).limit
+    periodic = tuple(a in scn.periodic for a in range(3))
+    nthreads = threads if threads is not None else (scn.threads or None)
+    return Simulation(state, cm, walls=walls, box=(scn.lo, scn.hi), periodic=periodic, dt=dt,
+                      gravity=scn.gravity, force=scn.force_dt, energy_every=0, threads=nthreads)
+
+
 def load(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     path = Path(path)
@@ -551,4 +615,5 @@ def load(path: str | Path) -> Scenario:
 
 
 __all__ = ["Scenario", "MaterialSpec", "WallSpec", "StageSpec", "OutputSpec", "load", "loads",
+           "build_simulation",
            "quantity", "random_packing", "MODELS", "STAGE_KINDS"]

@@ -1,0 +1,116 @@
+"""Checkpoint/restart on the real engine: the restarted run is bitwise the uninterrupted one
+(one thread), and the outputs read the engine's arrays correctly."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from adhesio.dem import io
+from adhesio.dem import scenario as sc
+
+SMALL = """
+[simulation]
+gravity = ["0 m/s^2", "0 m/s^2", "-9.81 m/s^2"]
+seed = 7
+threads = 1
+[domain]
+lo = ["0 mm", "0 mm", "0 mm"]
+hi = ["5 mm", "5 mm", "12 mm"]
+[materials.coh]
+d = "1 mm"
+E = "10 MPa"
+nu = 0.28
+C_H = "1e-19 J"
+a0 = "0.4 nm"
+p_f = "300 kPa"
+mu_i = 0.5
+kappa_A = 0.8333
+F_H0 = "63 uN"
+kappa_p = 0.1
+density = "2700 kg/m^3"
+damping = 0.05
+[particles]
+count = 40
+radius = "0.5 mm"
+material = "coh"
+region = { lo = ["0 mm", "0 mm", "0 mm"], hi = ["5 mm", "5 mm", "4 mm"] }
+[[walls]]
+name = "floor"
+point = ["0 mm", "0 mm", "0 mm"]
+normal = [0, 0, 1]
+material = "coh"
+[[walls]]
+name = "lid"
+point = ["0 mm", "0 mm", "4.2 mm"]
+normal = [0, 0, -1]
+material = "coh"
+[[stages]]
+kind = "settle"
+steps = 100
+"""
+
+
+def _sim(model="tomas2007"):
+    scn = sc.loads(SMALL.replace("[particles]", f'[contacts]\nmodel = "{model}"\n[particles]'))
+    sim = sc.build_simulation(scn, threads=1)
+    rng = np.random.default_rng(0)
+    c = sim.state.x.mean(0)
+    d = c - sim.state.x
+    # particles thrown at each other and spinning: contacts form, load, slide and separate
+    sim.state.v[...] = 0.3 * d / np.linalg.norm(d, axis=1)[:, None] + rng.normal(0, 0.02, (sim.state.n, 3))
+    sim.state.omega[...] = rng.normal(0, 50, (sim.state.n, 3))
+    return sim
+
+
+def _same(a, b):
+    na, nb = a.contacts.n_active, b.contacts.n_active
+    assert na == nb
+    for k in ("x", "v", "omega", "force", "torque", "id"):
+        np.testing.assert_array_equal(getattr(a.state, k), getattr(b.state, k), err_msg=k)
+    for k in ("i", "j", "hist", "live"):
+        np.testing.assert_array_equal(getattr(a.contacts, k)[:na], getattr(b.contacts, k)[:nb], err_msg=k)
+    np.testing.assert_array_equal(a._wp, b._wp)
+    assert a.state.step == b.state.step and a.state.time == b.state.time
+
+
+@pytest.mark.parametrize("model", ["tomas2007", "hertz-mindlin"])
+def test_restart_is_bitwise_the_uninterrupted_run(tmp_path, model):
+    ref = _sim(model)
+    ref.run(500)
+    a = _sim(model)
+    a.run(200)
+    assert a.contacts.live[:a.contacts.n_active].sum() > 3   # the history matters here
+    path = io.save_checkpoint(tmp_path / "cp.h5", a)
+    b = _sim(model)
+    io.restore_checkpoint(b, path)
+    b.run(300)
+    assert ref.rebuilds > a.rebuilds  # neighbour rebuilds after the restart too
+    _same(ref, b)
+
+
+def test_restart_without_history_differs(tmp_path):
+    # the comparison above can fail: a restore that loses the contact history is caught
+    ref = _sim()
+    ref.run(400)
+    a = _sim()
+    a.run(200)
+    path = io.save_checkpoint(tmp_path / "cp.h5", a)
+    b = _sim()
+    io.restore_checkpoint(b, path)
+    b.contacts.hist[...] = 0.0
+    b.run(200)
+    assert not np.array_equal(ref.state.x, b.state.x)
+
+
+def test_contact_view_and_vtk_of_engine(tmp_path):
+    from adhesio.dem.operations import VTKWriter
+
+    sim = _sim()
+    sim.run(200)
+    i, j, fn, br, ov = io.contact_view(sim)
+    assert len(i) > 0 and np.all(j >= 0) and np.all(i != j)
+    d = sim.contact_arrays()
+    np.testing.assert_array_equal(fn, d["fn"])
+    w = VTKWriter(tmp_path, every=1, contacts=True)
+    w(sim)
+    assert len(w.files) == 2 and all((tmp_path / f).exists() for f in w.files)
