@@ -285,18 +285,24 @@ class Guard(Operation):
         try:
             i, j, fn, br, ov = io.contact_view(sim)
             sel = np.isin(i, bad) | np.isin(j, bad)
-            pairs = [(int(a), int(b)) for a, b in zip(i[sel], j[sel])]
+            pairs = list(zip(i[sel].tolist(), j[sel].tolist()))
         except Exception:  # noqa: BLE001 - a broken contact list must not hide the report
             pairs = []
+        # rows are reordered by the engine: report the permanent particle ids
+        ids_of = getattr(sim.state, "id", None)
+        if ids_of is not None:
+            bad = ids_of[bad]
+            pairs = [(int(ids_of[a]), int(ids_of[b])) for a, b in pairs]
         cp = None
         if self.checkpointer is not None:
             cp = str(self.checkpointer.save(sim))
         elif self.folder is not None:
             cp = str(io.save_checkpoint(Path(self.folder) / f"failed_{int(sim.state.step):012d}.h5", sim))
         ids = ", ".join(str(int(b)) for b in bad[:10]) + (" ..." if bad.size > 10 else "")
+        bad = np.asarray(bad)
         cs = ", ".join(f"{a}-{b}" for a, b in pairs[:10]) + (" ..." if len(pairs) > 10 else "")
         msg = (f"run stopped at step {int(sim.state.step)} (t = {sim.state.time:.6g} s): {what} "
-               f"in {bad.size} particle(s): {ids}; their contacts: {cs or 'none'}")
+               f"in {bad.size} particle(s) (ids): {ids}; their contacts: {cs or 'none'}")
         raise SimulationError(msg, cp, bad.tolist(), pairs)
 
 

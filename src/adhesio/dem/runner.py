@@ -108,8 +108,8 @@ def run_scenario(scn, out: Path, resume: bool = False, threads: int | None = Non
                  progress: bool = True, stream=None) -> dict:
     """Run a validated scenario into ``out``; returns the summary figures."""
     stream = stream or sys.stdout
+    sim = sc.build_simulation(scn, threads)  # refuses a bad set-up before any file is written
     out.mkdir(parents=True, exist_ok=True)
-    sim = sc.build_simulation(scn, threads)
     bounds = stage_bounds(scn)
     total = bounds[-1][1]
     start = 0
@@ -219,7 +219,7 @@ def _summary(scn, sim, out, wall, steps, final, vtk) -> dict:
     walls = []
     for w in sim.walls:
         fnorm = float(np.dot(w.force, w.normal))
-        walls.append({"name": w.name, "position": float(np.dot(w.point, w.normal)), "normal_force": fnorm})
+        walls.append({"name": w.name, "point": w.point.tolist(), "normal_force": fnorm})
     return {"scenario": str(scn.path or ""), "out": str(out), "particles": st.n, "steps": int(st.step),
             "steps_this_run": steps, "time": float(st.time), "dt": sim.dt, "wall_s": wall,
             "steps_per_s": steps / wall if wall > 0 else float("nan"),
@@ -244,8 +244,8 @@ def _print_summary(s: dict, f):
           f"energy-balance error {s['balance_error']:.3g} J ({rel:.2%} of the work put in)", file=f)
     print(f"  contacts: {s['contacts_pp']} particle-particle, mean coordination {s['coordination']:.2f}", file=f)
     for w in s["walls"]:
-        print(f"  wall {w['name']}: position {w['position']:.6g} m along its normal, "
-              f"normal force {w['normal_force']:.4g} N", file=f)
+        pt = ", ".join(f"{c:.6g}" for c in w["point"])
+        print(f"  wall {w['name']}: point ({pt}) m, normal force {w['normal_force']:.4g} N", file=f)
     files = [f"checkpoint {s['checkpoint']}"]
     if s["vtk_frames"]:
         files.insert(0, f"{s['out']}/vtk/particles.pvd ({s['vtk_frames']} frames)")

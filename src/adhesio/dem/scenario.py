@@ -600,8 +600,14 @@ def build_simulation(scn: Scenario, threads: int | None = None):
         dt = scn.dt_fraction * estimate_timestep(state, cm, walls).limit
     periodic = tuple(a in scn.periodic for a in range(3))
     nthreads = threads if threads is not None else (scn.threads or None)
-    return Simulation(state, cm, walls=walls, box=(scn.lo, scn.hi), periodic=periodic, dt=dt,
-                      gravity=scn.gravity, force=scn.force_dt, energy_every=0, threads=nthreads)
+    try:
+        return Simulation(state, cm, walls=walls, box=(scn.lo, scn.hi), periodic=periodic, dt=dt,
+                          gravity=scn.gravity, force=scn.force_dt, energy_every=0, threads=nthreads)
+    except ParameterError as exc:
+        if exc.name != "dt":
+            raise
+        raise ParameterError("simulation.dt", exc.value, exc.valid,
+                             "above the stable limit; set simulation.force_dt = true to run anyway") from None
 
 
 def load(path: str | Path) -> Scenario:
