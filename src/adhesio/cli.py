@@ -168,37 +168,37 @@ def cmd_limits(args) -> int:
 def _check_out(path):
     from .figures import _check_out_dir
 
-    return _check_out_dir(path)
+    return _check_out_dir(path, create=True)
 
 
 def cmd_figures(args) -> int:
     from . import figures, verification
 
+    if args.format not in figures.FORMATS:
+        raise UsageError(f"--format must be one of {', '.join(figures.FORMATS)}")
     m = _material(args)
     forces = _figure_forces(args, m)
+    stress = _stress_range(args)
     out = _check_out(args.out)
     say = _progress(args.quiet)
-    say(f"material {m.name}; figures into {out}")
-    paths = figures.write_figures(m, out, fmt=args.format, forces=forces,
-                                  stress_range=_stress_range(args), progress=say, dpi=args.dpi)
+    say(f"material {m.name}; figures ({args.format}) into {out}")
+    rendered = figures.render_all(m, forces, stress, progress=say)
     say("verification of the paper's limestone numbers ...")
     checks = verification.run_checks()
+    paths = figures.write_rendered(rendered, out, args.format, progress=say, dpi=args.dpi)
     vpaths = verification.write_verification(out, checks)
-    s = verification.summary(checks)
-    say(f"wrote {vpaths[0]} and {vpaths[1]}: {s}")
-    if not args.quiet:
-        for p in list(paths) + list(vpaths):
-            print(p)
+    say(f"wrote {vpaths[0]} and {vpaths[1]}: {verification.summary(checks)}")
     return 0
 
 
 def cmd_verify(args) -> int:
     from . import verification
+    from .figures import make_out_dir as figures_make
 
     checks = verification.run_checks()
     if args.out:
         out = _check_out(args.out)
-        for p in verification.write_verification(out, checks):
+        for p in verification.write_verification(figures_make(out), checks):
             print(p)
     else:
         print(verification.to_markdown(checks))
@@ -260,7 +260,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Figs. 5-10 of Tomas (2007) computed by adhesio, plus "
                                    "verification.md/.json of the paper's limestone numbers.")
     _add_material(q)
-    q.add_argument("--out", "-o", required=True, help="existing, writable output folder")
+    q.add_argument("--out", "-o", required=True,
+                   help="output folder (created if its parent exists)")
     q.add_argument("--format", choices=("png", "svg", "pdf"), default="png")
     q.add_argument("--dpi", type=int, default=150, help="resolution of PNG files (default 150)")
     fig_opts(q)
@@ -325,7 +326,7 @@ def main(argv=None) -> int:
     except AdhesioError as exc:
         return _err(str(exc))
     except OSError as exc:                  # unwritable file, disk full ...
-        return _err(f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc))
+        return _err(f"cannot write {exc.filename}: {exc.strerror}" if exc.filename else str(exc))
     except KeyboardInterrupt:
         print("adhesio: interrupted", file=sys.stderr)
         return 130

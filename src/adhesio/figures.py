@@ -444,12 +444,45 @@ def draw(name: str, data: dict):
     return FIGURES[name][1](data)
 
 
-def _check_out_dir(out):
+def writable(folder) -> bool:
+    """True if a file can be created in ``folder`` (tried for real: root ignores permissions
+    but not read-only file systems; the probe file is removed at once)."""
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".adhesio-probe-", dir=folder)
+    except OSError:
+        return False
+    os.close(fd)
+    os.unlink(tmp)
+    return True
+
+
+def _check_out_dir(out, create=False):
+    """The output folder: an existing writable folder, or (``create``) a new folder whose parent
+    exists and is writable -- it is created by :func:`make_out_dir` only once everything has
+    been computed, so a failure leaves nothing behind."""
     out = Path(out)
-    if not out.is_dir():
-        raise ParameterError("--out", str(out), "an existing folder", "create it first")
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise ParameterError("--out", str(out), "a writable folder")
+    if out.exists():
+        if not out.is_dir():
+            raise ParameterError("--out", str(out), "a folder", "it is a file")
+        if not writable(out):
+            raise ParameterError("--out", str(out), "a writable folder")
+        return out
+    parent = out.parent if str(out.parent) else Path(".")
+    if not create:
+        raise ParameterError("--out", str(out), "an existing folder")
+    if not parent.is_dir():
+        raise ParameterError("--out", str(out), "a new folder in an existing one",
+                             f"{parent} does not exist")
+    if not writable(parent):
+        raise ParameterError("--out", str(out), "a folder that can be created",
+                             f"{parent} is not writable")
+    return out
+
+
+def make_out_dir(out):
+    """Create the (checked) output folder if needed (one level, like mkdir)."""
+    out = Path(out)
+    out.mkdir(exist_ok=True)
     return out
 
 
@@ -498,16 +531,9 @@ def render_all(material, forces=None, stress_range=DEFAULT_STRESS_RANGE, names=N
     return out
 
 
-def write_figures(material, out_dir, fmt="png", forces=None, stress_range=DEFAULT_STRESS_RANGE,
-                  names=None, progress=None, dpi=150):
-    """Write the figures into ``out_dir`` (must exist and be writable); returns the paths.
-
-    All figures are computed and drawn before the first file is written, and each file is
-    written to a temporary name and renamed, so a failure leaves no half-written file."""
-    if fmt not in FORMATS:
-        raise ParameterError("--format", fmt, " | ".join(FORMATS))
-    out = _check_out_dir(out_dir)
-    rendered = render_all(material, forces, stress_range, names, progress)
+def write_rendered(rendered, out_dir, fmt="png", progress=None, dpi=150):
+    """Write figures from :func:`render_all` into ``out_dir`` (each atomically)."""
+    out = make_out_dir(out_dir)
     paths = []
     for name, (_, fig) in rendered.items():
         path = out / f"{FIGURES[name][2]}.{fmt}"
@@ -518,6 +544,21 @@ def write_figures(material, out_dir, fmt="png", forces=None, stress_range=DEFAUL
     return paths
 
 
-__all__ = ["FIGURES", "figure_data", "draw", "write_figures", "render_all", "default_forces",
+def write_figures(material, out_dir, fmt="png", forces=None, stress_range=DEFAULT_STRESS_RANGE,
+                  names=None, progress=None, dpi=150, create=True):
+    """Write the figures into ``out_dir``; returns the paths.
+
+    ``out_dir`` must be a writable folder, or (``create``) a new one inside an existing writable
+    folder.  All figures are computed and drawn before the folder is created and the first file
+    is written, and each file goes to a temporary name and is renamed, so a failure leaves no
+    half-written file."""
+    if fmt not in FORMATS:
+        raise ParameterError("--format", fmt, " | ".join(FORMATS))
+    _check_out_dir(out_dir, create=create)
+    rendered = render_all(material, forces, stress_range, names, progress)
+    return write_rendered(rendered, out_dir, fmt, progress, dpi)
+
+
+__all__ = ["FIGURES", "figure_data", "draw", "write_figures", "write_rendered", "render_all", "default_forces",
            "force_at_contact_radius", "save_atomic", "write_text_atomic", "DEFAULT_RK_RANGE",
            "DEFAULT_STRESS_RANGE", "particle_diameter"]
