@@ -37,7 +37,8 @@ HM_G = 1         # G_eff [Pa]
 HM_MU = 2        # Coulomb friction coefficient [-]
 HM_DAMP = 3      # -2 sqrt(5/6) beta >= 0 [-] (0: elastic)
 HM_MUR = 4       # rolling friction coefficient [-]
-HM_NPARAM = 5
+HM_GTR = 5       # eta_t / eta_n = sqrt(k_t / k_n) = sqrt(4 G_eff / E_eff) [-]
+HM_NPARAM = 6
 
 # ---- history columns
 HM_S = 3
@@ -60,6 +61,7 @@ def hm_parameters(E1, nu1, E2, nu2, mu, restitution, mu_roll=0.0) -> np.ndarray:
     p[HM_MU] = mu
     p[HM_DAMP] = damping_factor(restitution)
     p[HM_MUR] = mu_roll
+    p[HM_GTR] = math.sqrt(4.0 * p[HM_G] / p[HM_E])
     return p
 
 
@@ -71,7 +73,7 @@ def damping_factor(e) -> float:
     return -2.0 * math.sqrt(5.0 / 6.0) * le / math.sqrt(le * le + math.pi ** 2)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=True)
 def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz, wx, wy, wz, dt):
     """One Hertz-Mindlin contact over one step; scalar in, scalar out (no arrays created).
 
@@ -95,8 +97,10 @@ def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz
     E = p[q, HM_E]
     Fe = 4.0 / 3.0 * E * sq * delta
     kt = 8.0 * p[q, HM_G] * sq
-    gn = p[q, HM_DAMP] * math.sqrt(2.0 * E * sq * m_eff)
-    gt = p[q, HM_DAMP] * math.sqrt(kt * m_eff)
+    gn = 0.0
+    if p[q, HM_DAMP] > 0.0:
+        gn = p[q, HM_DAMP] * math.sqrt(2.0 * E * sq * m_eff)
+    gt = gn * p[q, HM_GTR]  # eta_t from S_t = k_t: a constant multiple of eta_n
     Fn = Fe + gn * vn
     w_damp = gn * vn * vn * dt
     # shear displacement: project the stored s into the current plane, keep its length
@@ -165,5 +169,5 @@ def hm_contact_array(p, hist_row, delta, r_eff, m_eff, n, vn, vt, wroll, dt, out
 
 
 __all__ = ["hm_contact", "hm_contact_array", "hm_parameters", "damping_factor", "HM_E", "HM_G",
-           "HM_MU", "HM_DAMP", "HM_MUR", "HM_NPARAM", "HM_S", "HM_NHIST", "OUT_DAMP", "OUT_FRIC",
+           "HM_MU", "HM_DAMP", "HM_MUR", "HM_GTR", "HM_NPARAM", "HM_S", "HM_NHIST", "OUT_DAMP", "OUT_FRIC",
            "OUT_ROLL", "OUT_ELASTIC", "HM_NOUT"]

@@ -5,11 +5,20 @@ A simulation in a few lines::
     from adhesio import dem
     state = dem.ParticleState.spheres(x, radius=0.5e-3, density=2700)
     model = dem.ContactModel([dem.HertzMindlin(E=1e7, nu=0.28, mu=0.5, restitution=0.5)])
-    sim = dem.Simulation(state, model, walls=[dem.PlaneWall((0, 0, 0), (0, 0, 1))], dt=5e-6)
+    walls = dem.box_walls((0, 0, 0), (0.02, 0.02, 0.04), faces=("x-", "x+", "y-", "y+", "z-"))
+    sim = dem.Simulation(state, model, walls=walls, dt=5e-6)
     sim.run(1000)
 
 See docs/dem.md for the design, the sign conventions and the validation.
 """
+from .contacts import ContactList
+from .models import ContactModel, HertzMindlin, Tomas2007
+from .simulation import ENERGY_KEYS, Simulation
 from .state import ParticleState
+from .timestep import estimate as estimate_timestep
+from .timestep import rayleigh_time
+from .walls import PlaneWall, Servo, box_walls
 
-__all__ = ["ParticleState"]
+__all__ = ["ParticleState", "ContactList", "ContactModel", "HertzMindlin", "Tomas2007",
+           "Simulation", "ENERGY_KEYS", "PlaneWall", "Servo", "box_walls", "estimate_timestep",
+           "rayleigh_time"]

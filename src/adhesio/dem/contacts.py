@@ -50,7 +50,7 @@ class ContactList:
     def _alloc(self, cap):
         for k, a in self._arrays(cap, self.nhist).items():
             setattr(self, k, a)
-        self.fo = np.zeros((cap, 9))
+        self.fo = np.zeros((cap, 6))
         self.jlist = np.zeros(cap, np.int32)
         self.wall_c = np.zeros(cap, np.int32)
         self.capacity = cap
@@ -83,7 +83,7 @@ class ContactList:
         if cap != self.capacity:
             if cap > self.capacity:
                 self.grows += 1
-            self.fo = np.zeros((cap, 9))
+            self.fo = np.zeros((cap, 6))
             self.jlist = np.zeros(cap, np.int32)
             self.wall_c = np.zeros(cap, np.int32)
             self.capacity = cap

@@ -15,8 +15,10 @@ along the displacement that loaded them) become
 * force on i: -F_N n + F_T,                 force on j: +F_N n - F_T,
 * torque on i: a_i n x F_T + M_R + M_to n,  torque on j: a_j n x F_T - M_R - M_to n.
 
-Rows ``fo[c]`` receive (force on i, torque on i, torque on j); the particle pass gathers them
-(race-free, in a fixed order, so results do not depend on the thread count).
+The pass runs over particles i (rows of i are contiguous): the i-side sums go straight into
+``force[i]``/``torque[i]``, the j-side (force on j, torque on j; for a wall row the force on
+the wall) into ``fo[c]``, which the particle pass gathers through ``jlist`` -- race-free and in
+a fixed order, so results do not depend on the thread count.
 
 Beyond its interaction range (h < -cutoff; Hertz-Mindlin: h <= 0) a row is reset to zeros.
 """
@@ -39,7 +41,7 @@ TALLY_NAMES = ("dissipated_damping", "dissipated_friction", "dissipated_rolling"
                "contact_work_twisting", "n_touching")
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def scale_tomas(ptab, q, r12, out):
     """Tomas parameters of pair row q for a contact of radius r12 into ``out`` (NPARAM).
 
@@ -56,7 +58,7 @@ def scale_tomas(ptab, q, r12, out):
         out[P.F_Y] = (ptab[q, P.F_Y] + ptab[q, P.F_H0]) * s * s - out[P.F_H0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _reset(hist, live, c):
     if live[c]:
         for m in range(hist.shape[1]):
@@ -64,10 +66,14 @@ def _reset(hist, live, c):
         live[c] = 0
 
 
-@njit(cache=True, parallel=True)
-def contact_forces(nrows, ci, cj, img, hist, live, fo, x, v, om, rad, mass, mat, L, wp, wn, wv,
-                   wmat, model_id, ptab, cuttab, dt, sc_p, sc_v, tally):
-    """Evaluate rows 0..nrows-1; add the step's energy increments to ``tally`` (NTALLY)."""
+@njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
+def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat, L,
+                   wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, sc_v, tally):
+    """Evaluate all rows, particle by particle (rows istart[a]:istart[a+1] have i = a).
+
+    The i-side sums go straight into ``force[a]``, ``torque[a]`` (a belongs to one iteration);
+    the j-side (force on j, torque on j) into ``fo[c]`` for the gather pass.  Adds the step's
+    energy increments to ``tally`` (NTALLY)."""
     nmat = model_id.shape[0]
     e_damp = 0.0
     e_fric = 0.0
@@ -78,128 +84,148 @@ def contact_forces(nrows, ci, cj, img, hist, live, fo, x, v, om, rad, mass, mat,
     w_r = 0.0
     w_w = 0.0
     n_touch = 0
-    for c in prange(nrows):
-        i = ci[c]
-        j = cj[c]
+    n = force.shape[0]
+    for i in prange(np.uint64(n)):
+        fix = fiy = fiz = 0.0
+        tix = tiy = tiz = 0.0
         ri = rad[i]
         mi = mat[i]
-        if j >= 0:
-            rj = rad[j]
-            mj = mat[j]
-            cut = cuttab[mi, mj]
-            dx = x[j, 0] + img[c, 0] * L[0] - x[i, 0]
-            dy = x[j, 1] + img[c, 1] * L[1] - x[i, 1]
-            dz = x[j, 2] + img[c, 2] * L[2] - x[i, 2]
-            d2 = dx * dx + dy * dy + dz * dz
-            rs = ri + rj + cut
-            if d2 >= rs * rs:
+        for c in range(np.uint64(istart[i]), np.uint64(istart[i + 1])):
+            j = cj[c]
+            if j >= 0:
+                j = np.uint64(j)  # unsigned indices: no negative-index wraparound code
+                rj = rad[j]
+                mj = mat[j]
+                cut = cuttab[mi, mj]
+                dx = x[j, 0] + img[c, 0] * L[0] - x[i, 0]
+                dy = x[j, 1] + img[c, 1] * L[1] - x[i, 1]
+                dz = x[j, 2] + img[c, 2] * L[2] - x[i, 2]
+                d2 = dx * dx + dy * dy + dz * dz
+                rs = ri + rj + cut
+                if d2 >= rs * rs:
+                    _reset(hist, live, c)
+                    continue
+                d = math.sqrt(d2)
+                inv = 1.0 / d
+                nx, ny, nz = dx * inv, dy * inv, dz * inv
+                h = ri + rj - d
+                # R* and m* with one division (the loop is bound by sqrt/div latency)
+                mim, mjm = mass[i], mass[j]
+                inv = 1.0 / ((ri + rj) * (mim + mjm))
+                reff = ri * rj * (mim + mjm) * inv
+                meff = mim * mjm * (ri + rj) * inv
+                ai = ri - 0.5 * h
+                aj = rj - 0.5 * h
+                vjx, vjy, vjz = v[j, 0], v[j, 1], v[j, 2]
+                wjx, wjy, wjz = om[j, 0], om[j, 1], om[j, 2]
+            else:
+                k = -1 - j
+                mj = wmat[k]
+                cut = cuttab[mi, mj]
+                dist = ((x[i, 0] - wp[k, 0]) * wn[k, 0] + (x[i, 1] - wp[k, 1]) * wn[k, 1]
+                        + (x[i, 2] - wp[k, 2]) * wn[k, 2])
+                if dist >= ri + cut:
+                    _reset(hist, live, c)
+                    continue
+                nx, ny, nz = -wn[k, 0], -wn[k, 1], -wn[k, 2]
+                h = ri - dist
+                reff = ri
+                meff = mass[i]
+                ai = ri - h
+                aj = 0.0
+                vjx, vjy, vjz = wv[k, 0], wv[k, 1], wv[k, 2]
+                wjx = wjy = wjz = 0.0
+            mid = model_id[mi, mj]
+            q = mi * nmat + mj
+            wix, wiy, wiz = om[i, 0], om[i, 1], om[i, 2]
+            # relative velocity of j's contact point with respect to i's
+            sx = ai * wix + aj * wjx
+            sy = ai * wiy + aj * wjy
+            sz = ai * wiz + aj * wjz
+            vrx = vjx - v[i, 0] - (sy * nz - sz * ny)
+            vry = vjy - v[i, 1] - (sz * nx - sx * nz)
+            vrz = vjz - v[i, 2] - (sx * ny - sy * nx)
+            vnr = vrx * nx + vry * ny + vrz * nz
+            vtx, vty, vtz = vrx - vnr * nx, vry - vnr * ny, vrz - vnr * nz
+            wrx, wry, wrz = wjx - wix, wjy - wiy, wjz - wiz
+            wrn = wrx * nx + wry * ny + wrz * nz
+            wrx -= wrn * nx
+            wry -= wrn * ny
+            wrz -= wrn * nz
+            Mto = 0.0
+            if mid == MODEL_HERTZ_MINDLIN:
+                Fn, Ftx, Fty, Ftz, Mrx, Mry, Mrz, wd, wf, wr_, ee = hm_contact(
+                    ptab, q, hist, c, h, reff, meff, nx, ny, nz, -vnr, vtx, vty, vtz, wrx, wry, wrz, dt)
+                e_damp += wd
+                e_fric += wf
+                e_roll += wr_
+                e_el += ee
+            elif mid == MODEL_TOMAS:
+                tid = get_thread_id()
+                p = sc_p[tid]
+                sv = sc_v[tid]
+                r12 = reff
+                scale_tomas(ptab, q, r12, p)
+                n3 = sv[0:3]
+                dt3 = sv[3:6]
+                dr3 = sv[6:9]
+                out = sv[9:17]
+                n3[0], n3[1], n3[2] = nx, ny, nz
+                dt3[0], dt3[1], dt3[2] = vtx * dt, vty * dt, vtz * dt
+                dr3[0], dr3[1], dr3[2] = wrx * dt, wry * dt, wrz * dt
+                dtw = wrn * dt
+                h_old = hist[c, H.N_H]
+                f_old = hist[c, H.N_F]
+                tomas_contact(p, hist[c], h, n3, dt3, dr3, dtw, out)
+                Fn = out[0]
+                Ftx, Fty, Ftz = out[1], out[2], out[3]
+                Mrx, Mry, Mrz = out[4], out[5], out[6]
+                Mto = out[7]
+                if live[c]:
+                    w_n += 0.5 * (Fn + f_old) * (h - h_old)
+                w_t += Ftx * dt3[0] + Fty * dt3[1] + Ftz * dt3[2]
+                w_r += Mrx * dr3[0] + Mry * dr3[1] + Mrz * dr3[2]
+                w_w += Mto * dtw
+                if h > 0.0 and (ptab[q, T_ZETA_N] > 0.0 or ptab[q, T_ZETA_T] > 0.0):
+                    # relaxation damping, a fraction of critical of the Hertz tangent stiffness
+                    cc = 2.0 * math.sqrt(meff * p[P.E_STAR] * math.sqrt(r12 * h))
+                    gn = ptab[q, T_ZETA_N] * cc
+                    gt = ptab[q, T_ZETA_T] * cc
+                    Fn -= gn * vnr
+                    Ftx += gt * vtx
+                    Fty += gt * vty
+                    Ftz += gt * vtz
+                    e_damp += (gn * vnr * vnr + gt * (vtx * vtx + vty * vty + vtz * vtz)) * dt
+            else:
                 _reset(hist, live, c)
                 continue
-            d = math.sqrt(d2)
-            nx, ny, nz = dx / d, dy / d, dz / d
-            h = ri + rj - d
-            reff = ri * rj / (ri + rj)
-            meff = mass[i] * mass[j] / (mass[i] + mass[j])
-            ai = ri - 0.5 * h
-            aj = rj - 0.5 * h
-            vjx, vjy, vjz = v[j, 0], v[j, 1], v[j, 2]
-            wjx, wjy, wjz = om[j, 0], om[j, 1], om[j, 2]
-        else:
-            k = -1 - j
-            mj = wmat[k]
-            cut = cuttab[mi, mj]
-            dist = ((x[i, 0] - wp[k, 0]) * wn[k, 0] + (x[i, 1] - wp[k, 1]) * wn[k, 1]
-                    + (x[i, 2] - wp[k, 2]) * wn[k, 2])
-            if dist >= ri + cut:
-                _reset(hist, live, c)
-                continue
-            nx, ny, nz = -wn[k, 0], -wn[k, 1], -wn[k, 2]
-            h = ri - dist
-            reff = ri
-            meff = mass[i]
-            ai = ri - h
-            aj = 0.0
-            vjx, vjy, vjz = wv[k, 0], wv[k, 1], wv[k, 2]
-            wjx = wjy = wjz = 0.0
-        mid = model_id[mi, mj]
-        q = mi * nmat + mj
-        wix, wiy, wiz = om[i, 0], om[i, 1], om[i, 2]
-        # relative velocity of j's contact point with respect to i's
-        sx = ai * wix + aj * wjx
-        sy = ai * wiy + aj * wjy
-        sz = ai * wiz + aj * wjz
-        vrx = vjx - v[i, 0] - (sy * nz - sz * ny)
-        vry = vjy - v[i, 1] - (sz * nx - sx * nz)
-        vrz = vjz - v[i, 2] - (sx * ny - sy * nx)
-        vnr = vrx * nx + vry * ny + vrz * nz
-        vtx, vty, vtz = vrx - vnr * nx, vry - vnr * ny, vrz - vnr * nz
-        wrx, wry, wrz = wjx - wix, wjy - wiy, wjz - wiz
-        wrn = wrx * nx + wry * ny + wrz * nz
-        wrx -= wrn * nx
-        wry -= wrn * ny
-        wrz -= wrn * nz
-        Mto = 0.0
-        if mid == MODEL_HERTZ_MINDLIN:
-            Fn, Ftx, Fty, Ftz, Mrx, Mry, Mrz, wd, wf, wr_, ee = hm_contact(
-                ptab, q, hist, c, h, reff, meff, nx, ny, nz, -vnr, vtx, vty, vtz, wrx, wry, wrz, dt)
-            e_damp += wd
-            e_fric += wf
-            e_roll += wr_
-            e_el += ee
-        elif mid == MODEL_TOMAS:
-            tid = get_thread_id()
-            p = sc_p[tid]
-            sv = sc_v[tid]
-            r12 = reff
-            scale_tomas(ptab, q, r12, p)
-            n3 = sv[0:3]
-            dt3 = sv[3:6]
-            dr3 = sv[6:9]
-            out = sv[9:17]
-            n3[0], n3[1], n3[2] = nx, ny, nz
-            dt3[0], dt3[1], dt3[2] = vtx * dt, vty * dt, vtz * dt
-            dr3[0], dr3[1], dr3[2] = wrx * dt, wry * dt, wrz * dt
-            dtw = wrn * dt
-            h_old = hist[c, H.N_H]
-            f_old = hist[c, H.N_F]
-            tomas_contact(p, hist[c], h, n3, dt3, dr3, dtw, out)
-            Fn = out[0]
-            Ftx, Fty, Ftz = out[1], out[2], out[3]
-            Mrx, Mry, Mrz = out[4], out[5], out[6]
-            Mto = out[7]
-            if live[c]:
-                w_n += 0.5 * (Fn + f_old) * (h - h_old)
-            w_t += Ftx * dt3[0] + Fty * dt3[1] + Ftz * dt3[2]
-            w_r += Mrx * dr3[0] + Mry * dr3[1] + Mrz * dr3[2]
-            w_w += Mto * dtw
-            if h > 0.0 and (ptab[q, T_ZETA_N] > 0.0 or ptab[q, T_ZETA_T] > 0.0):
-                # relaxation damping, a fraction of critical of the Hertz tangent stiffness
-                cc = 2.0 * math.sqrt(meff * p[P.E_STAR] * math.sqrt(r12 * h))
-                gn = ptab[q, T_ZETA_N] * cc
-                gt = ptab[q, T_ZETA_T] * cc
-                Fn -= gn * vnr
-                Ftx += gt * vtx
-                Fty += gt * vty
-                Ftz += gt * vtz
-                e_damp += (gn * vnr * vnr + gt * (vtx * vtx + vty * vty + vtz * vtz)) * dt
-        else:
-            _reset(hist, live, c)
-            continue
-        live[c] = 1
-        n_touch += 1
-        # force and torques (see module docstring)
-        fo[c, 0] = -Fn * nx + Ftx
-        fo[c, 1] = -Fn * ny + Fty
-        fo[c, 2] = -Fn * nz + Ftz
-        cx = ny * Ftz - nz * Fty
-        cy = nz * Ftx - nx * Ftz
-        cz = nx * Fty - ny * Ftx
-        fo[c, 3] = ai * cx + Mrx + Mto * nx
-        fo[c, 4] = ai * cy + Mry + Mto * ny
-        fo[c, 5] = ai * cz + Mrz + Mto * nz
-        fo[c, 6] = aj * cx - Mrx - Mto * nx
-        fo[c, 7] = aj * cy - Mry - Mto * ny
-        fo[c, 8] = aj * cz - Mrz - Mto * nz
+            live[c] = 1
+            n_touch += 1
+            # force and torques (see module docstring)
+            fx = -Fn * nx + Ftx
+            fy = -Fn * ny + Fty
+            fz = -Fn * nz + Ftz
+            cx = ny * Ftz - nz * Fty
+            cy = nz * Ftx - nx * Ftz
+            cz = nx * Fty - ny * Ftx
+            fix += fx
+            fiy += fy
+            fiz += fz
+            tix += ai * cx + Mrx + Mto * nx
+            tiy += ai * cy + Mry + Mto * ny
+            tiz += ai * cz + Mrz + Mto * nz
+            fo[c, 0] = -fx
+            fo[c, 1] = -fy
+            fo[c, 2] = -fz
+            fo[c, 3] = aj * cx - Mrx - Mto * nx
+            fo[c, 4] = aj * cy - Mry - Mto * ny
+            fo[c, 5] = aj * cz - Mrz - Mto * nz
+        force[i, 0] = fix
+        force[i, 1] = fiy
+        force[i, 2] = fiz
+        torque[i, 0] = tix
+        torque[i, 1] = tiy
+        torque[i, 2] = tiz
     tally[0] += e_damp
     tally[1] += e_fric
     tally[2] += e_roll
@@ -211,7 +237,7 @@ def contact_forces(nrows, ci, cj, img, hist, live, fo, x, v, om, rad, mass, mat,
     tally[8] = n_touch
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tomas_stored_energy(nrows, ci, cj, live, hist, mat, rad, wmat, model_id, ptab, out):
     """Elastic energy stored in the live Tomas rows, per DOF, into ``out`` (4) [J]."""
     nmat = model_id.shape[0]

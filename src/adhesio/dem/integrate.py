@@ -27,7 +27,7 @@ TL_WALLS = 10       # work done by the walls on the particles [J]
 NTALLY_ALL = 11
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2):
     """First half kick and drift; returns (number of particles beyond skin/2, gravity work)."""
     n = x.shape[0]
@@ -57,14 +57,16 @@ def kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2):
     return nfar, wg
 
 
-@njit(cache=True, parallel=True)
-def gather_kick(istart, jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt):
-    """Sum the contact rows of every particle (fixed order), add gravity, second half kick."""
+@njit(cache=True, parallel=True, error_model="numpy")
+def gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt):
+    """Add the j-side rows of every particle (fixed order) and gravity to the i-side sums that
+    the contact pass left in force/torque, then the second half kick."""
     n = force.shape[0]
     for a in prange(n):
-        fx = fy = fz = 0.0
-        tx = ty = tz = 0.0
-        for c in range(istart[a], istart[a + 1]):
+        fx, fy, fz = force[a, 0], force[a, 1], force[a, 2]
+        tx, ty, tz = torque[a, 0], torque[a, 1], torque[a, 2]
+        for q in range(jstart[a], jstart[a + 1]):
+            c = jlist[q]
             if live[c]:
                 fx += fo[c, 0]
                 fy += fo[c, 1]
@@ -72,15 +74,6 @@ def gather_kick(istart, jstart, jlist, live, fo, force, torque, v, om, mass, ine
                 tx += fo[c, 3]
                 ty += fo[c, 4]
                 tz += fo[c, 5]
-        for q in range(jstart[a], jstart[a + 1]):
-            c = jlist[q]
-            if live[c]:
-                fx -= fo[c, 0]
-                fy -= fo[c, 1]
-                fz -= fo[c, 2]
-                tx += fo[c, 6]
-                ty += fo[c, 7]
-                tz += fo[c, 8]
         m = mass[a]
         fx += m * g[0]
         fy += m * g[1]
@@ -101,7 +94,7 @@ def gather_kick(istart, jstart, jlist, live, fo, force, torque, v, om, mass, ine
         om[a, 2] += tz * ii
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
     """Forces of the particles on the walls, work of the walls, servo velocities.
 
@@ -115,9 +108,9 @@ def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
         c = wall_c[q]
         if live[c]:
             k = -1 - cj[c]
-            wf[k, 0] -= fo[c, 0]
-            wf[k, 1] -= fo[c, 1]
-            wf[k, 2] -= fo[c, 2]
+            wf[k, 0] += fo[c, 0]
+            wf[k, 1] += fo[c, 1]
+            wf[k, 2] += fo[c, 2]
     for k in range(nw):
         tally[10] -= (wf[k, 0] * wv[k, 0] + wf[k, 1] * wv[k, 1] + wf[k, 2] * wv[k, 2]) * dt
         if servo[k, 0] > 0.0:
@@ -129,7 +122,7 @@ def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
             wv[k, 2] = s * wn[k, 2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass, inertia, mat,
             x0, L, ci, cj, img, hist, live, fo, istart, jstart, jlist, n_rows, wall_c, n_wall,
             wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, cuttab, sc_p, sc_v, tally):
@@ -155,9 +148,9 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
                     far = True
             if far:
                 return s, True
-        contact_forces(n_rows, ci, cj, img, hist, live, fo, x, v, om, rad, mass, mat, L, wp, wn,
-                       wv, wmat, model_id, ptab, cuttab, dt, sc_p, sc_v, tally)
-        gather_kick(istart, jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt)
+        contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat,
+                       L, wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, sc_v, tally)
+        gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt)
         wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally)
     return nsteps, False
 

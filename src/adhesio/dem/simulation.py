@@ -318,13 +318,13 @@ class Simulation:
         """Forces of the current state without moving (initial evaluation)."""
         st, cl = self.state, self.contacts
         tl = np.zeros(NTALLY)
-        contact_forces(cl.n_active, cl.i, cl.j, cl.img, cl.hist, cl.live, cl.fo, st.x, st.v, st.omega,
-                       st.radius, st.mass, st.material, self.box_length, self._wp, self._wn, self._wv,
-                       self._wmat, self.model.model_id, self._ptab, self._cut, 0.0, self._sc_p,
-                       self._sc_v, tl)
+        contact_forces(cl.istart, cl.i, cl.j, cl.img, cl.hist, cl.live, cl.fo, st.force, st.torque,
+                       st.x, st.v, st.omega, st.radius, st.mass, st.material, self.box_length,
+                       self._wp, self._wn, self._wv, self._wmat, self.model.model_id, self._ptab,
+                       self._cut, 0.0, self._sc_p, self._sc_v, tl)
         self.tally[3] = tl[3]
         self.tally[8] = tl[8]
-        gather_kick(cl.istart, cl.jstart, cl.jlist, cl.live, cl.fo, st.force, st.torque, st.v,
+        gather_kick(cl.jstart, cl.jlist, cl.live, cl.fo, st.force, st.torque, st.v,
                     st.omega, st.mass, st.inertia, self.gravity, 0.0)
         wall_update(cl.n_wall, cl.wall_c, cl.j, cl.live, cl.fo, self._wf, self._wv, self._wn,
                     self._servo, 0.0, self.tally)
