@@ -1,6 +1,8 @@
 """Figs. 5-10: the plotted data are checked against the library (and the paper's closed forms)
 at sample points, not only that the files exist."""
 import math
+import os
+import stat
 
 import numpy as np
 import pytest
@@ -215,6 +217,9 @@ def test_write_figures_all_formats_and_no_leftovers(tmp_path):
     paths = FIG.write_figures(M, tmp_path / "png", names=["fig10"], dpi=60)
     assert [p.name for p in paths] == ["fig10_friction_limits.png"]
     assert paths[0].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(paths[0].stat().st_mode) == 0o666 & ~umask      # not mkstemp's 0600
     p = FIG.write_figures(M, tmp_path / "svg", fmt="svg", names=["fig10"])[0]
     assert p.read_text().lstrip().startswith("<?xml") and "<svg" in p.read_text()
     p = FIG.write_figures(M, tmp_path / "pdf", fmt="pdf", names=["fig10"])[0]

@@ -486,6 +486,12 @@ def make_out_dir(out):
     return out
 
 
+def _umask_mode():
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def save_atomic(fig, path, fmt, dpi=150):
     """Write ``fig`` to ``path`` through a temporary file in the same folder, then rename."""
     path = Path(path)
@@ -493,6 +499,7 @@ def save_atomic(fig, path, fmt, dpi=150):
     try:
         with os.fdopen(fd, "wb") as fh:
             fig.savefig(fh, format=fmt, dpi=dpi, metadata={"Software": None} if fmt == "png" else None)
+        os.chmod(tmp, _umask_mode())          # mkstemp makes 0600; a figure is an ordinary file
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -510,6 +517,7 @@ def write_text_atomic(path, text):
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
+        os.chmod(tmp, _umask_mode())
         os.replace(tmp, path)
     except BaseException:
         try:
