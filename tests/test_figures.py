@@ -251,3 +251,13 @@ def test_failure_leaves_nothing_behind(tmp_path, monkeypatch):
 def test_missing_output_parent_is_refused(tmp_path):
     with pytest.raises(ParameterError, match="--out"):
         FIG.write_figures(M, tmp_path / "a" / "b", names=["fig10"])
+
+
+def test_default_forces_for_a_material_that_yields_late():
+    m = limestone().with_(d=5e-6, E=70e9)            # F_N,Y ~ 158 nN, above F_N(r_K = 6 nm)
+    F = FIG.default_forces(m)
+    assert np.all(F > m.F_N_yield) and np.all(np.diff(F) > 0.1 * F[0])
+    # same ratio of (F_N + F_H0) as r_K^2 over 6-14 nm
+    assert (F[-1] + m.F_H0) / (F[0] + m.F_H0) == pytest.approx((14 / 6) ** 2)
+    d = FIG.figure_data("fig6", m)
+    assert len({round(L["F_NU"] * 1e12) for L in d["loops"]}) == 4

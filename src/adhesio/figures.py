@@ -57,13 +57,19 @@ def default_forces(material, n: int = 4):
     """The default pre-consolidation forces F_N,U of Figs. 6-9 [N].
 
     ``n`` forces whose contact radii are evenly spaced over r_K = 6-14 nm (the range the paper
-    quotes for limestone, Fig. 7 caption), each above the yield force (by 5 % of |F_N,Y| + F_H0) so that
-    every contact is elastic-plastic."""
-    r = np.linspace(DEFAULT_RK_RANGE[0], DEFAULT_RK_RANGE[1], n)
-    F = np.asarray(force_at_contact_radius(material, r), dtype=float)
+    quotes for limestone, Fig. 7 caption; 20.4-123 nN for limestone).  For a material whose
+    yield force lies above the force at 6 nm, the range starts just above the yield force
+    (by 5 % of |F_N,Y| + F_H0) and spans the same ratio of (F_N + F_H0) as for r_K = 6-14 nm
+    (i.e. of r_K^2), so that every contact is elastic-plastic and the curves stay distinct."""
     m = material
+    r = np.linspace(DEFAULT_RK_RANGE[0], DEFAULT_RK_RANGE[1], n)
+    F = np.asarray(force_at_contact_radius(m, r), dtype=float)
     floor = m.F_N_yield + 0.05 * (abs(m.F_N_yield) + m.F_H0)
-    return np.maximum(F, floor)
+    if F[0] >= floor:
+        return F
+    # same radii ratio, shifted to start at the floor: F + F_H0 ~ r_K^2 (Eq. 23)
+    x = (floor + m.F_H0) * (r / r[0]) ** 2
+    return x - m.F_H0
 
 
 def _forces(material, forces):

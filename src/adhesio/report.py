@@ -158,7 +158,8 @@ def build_html(material, forces=None, figure_forces=None, stress_range=FIG.DEFAU
              f"<p class='small'>Tomas (2007) adhesive elastic–plastic contact model "
              f"(J. Tomas, Chem. Eng. Sci. 62 (2007) 1997–2010), computed by adhesio {_e(__version__)} "
              f"on {datetime.now(timezone.utc):%Y-%m-%d %H:%M UTC}. "
-             f"{_e(m.description)} {_e(m.source)}</p>"]
+             + (f"<br>{_e(m.description)}." if m.description else "")
+             + (f" Source: {_e(m.source)}." if m.source else "") + "</p>"]
     # parameters
     parts.append("<h2 id='parameters'>Material parameters</h2>"
                  "<p>SI values shown in the paper's units. <em>given</em>: an input; <em>derived</em>: "

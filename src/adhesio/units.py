@@ -218,7 +218,14 @@ def resolve_material(spec: str = "limestone", overrides=(), table: str | None = 
     if changes:
         if "d" in changes and ("r1" in changes or "r2" in changes):
             raise ParameterError("d", changes["d"], "either d or r1/r2, not both")
+        import dataclasses
+
+        base = m
         m = m.with_(**changes)
+        text = ", ".join(s.strip() for s in overrides)
+        m = dataclasses.replace(m, name=f"{base.name} ({text})",
+                                description=f"{base.description or base.name}, with {text}",
+                                source=f"based on: {base.source}" if base.source else "")
     return m
 
 

@@ -114,3 +114,9 @@ def test_bad_toml_files(tmp_path, content, match):
 def test_missing_toml_file(tmp_path):
     with pytest.raises(ParameterError, match="existing TOML"):
         resolve_material(str(tmp_path / "nope.toml"))
+
+
+def test_overridden_material_is_named_after_its_changes():
+    m = resolve_material("limestone", ["d=5um", "E=70GPa"])
+    assert m.name == "limestone (d=5um, E=70GPa)" and "with d=5um" in m.description
+    assert resolve_material("limestone").name == "limestone"
