@@ -303,8 +303,27 @@ def _lazy(name, argv) -> int:
     return 0 if rc is None else int(rc)
 
 
+_VALUE_OPTIONS = ("--fn", "--fn-range", "--stress-range", "--set")
+
+
+def _join_negative_values(argv):
+    """``--fn -2nN`` -> ``--fn=-2nN`` (argparse would take ``-2nN`` for an option)."""
+    out, i = [], 0
+    while i < len(argv):
+        a = argv[i]
+        if a in _VALUE_OPTIONS and i + 1 < len(argv) and argv[i + 1][:2] in {f"-{d}" for d in "0123456789."}:
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] not in LAZY_COMMANDS:
+        argv = _join_negative_values(argv)
     try:
         if argv and argv[0] in LAZY_COMMANDS:
             return _lazy(argv[0], argv[1:])

@@ -69,6 +69,12 @@ def test_limits_json_is_strict_json(capsys):
     assert len(doc["points"]) == 2
 
 
+def test_negative_force_values_are_accepted(capsys):
+    rc, out, err = run(capsys, "limits", "--fn", "-1nN", "--fn", "10nN", "--json")
+    assert rc == 0, err
+    assert [p["F_N"] for p in json.loads(out)["points"]] == pytest.approx([-1e-9, 10e-9])
+
+
 def test_limits_table_is_readable_and_in_engineering_units(capsys):
     rc, out, _ = run(capsys, "limits", "--fn", "20nN", "--fn", "50nN")
     assert rc == 0
