@@ -104,6 +104,8 @@ def _figure_forces(args, material):
         return _forces(args.fn)
     if args.fn_range:
         lo, hi = _parse_range(args.fn_range, parse_force, "--fn-range")
+        if not 1 <= args.n_curves <= 12:
+            raise UsageError(f"--n-curves must be 1 ... 12, not {args.n_curves}")
         return list(np.linspace(lo, hi, args.n_curves))
     return None
 
@@ -218,6 +220,8 @@ def cmd_report(args) -> int:
         from .units import parse_force
 
         lo, hi = _parse_range(args.fn_range, parse_force, "--fn-range")
+        if not 1 <= args.n_curves <= 12:
+            raise UsageError(f"--n-curves must be 1 ... 12, not {args.n_curves}")
         fig_forces = list(np.linspace(lo, hi, args.n_curves))
     say = _progress(args.quiet)
     path = report.write_report(m, args.output, forces=table_forces, figure_forces=fig_forces,

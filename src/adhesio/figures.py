@@ -104,7 +104,12 @@ def data_fig5(material, forces=None, **_):
     h_U, h_A = lim["h_U"], lim["h_A"]
     h_start = -1.5 * m.a0
     h_end = h_A - 1.5 * m.a0
-    path = cycle(h_start, h_U, h_A, h_U, h_A, h_end, n=N_SEG)
+    h_zoom = max(3.0 * m.h_yield, 0.01e-9)       # dense sampling near the jump-in and Y (inset)
+    if h_zoom < h_U:
+        path = cycle(h_start, 0.0, 2.5 * h_zoom, h_U, h_A, h_U, h_A, h_end, n=N_SEG) \
+            if 2.5 * h_zoom < h_U else cycle(h_start, 0.0, h_U, h_A, h_U, h_A, h_end, n=N_SEG)
+    else:
+        path = cycle(h_start, h_U, h_A, h_U, h_A, h_end, n=N_SEG)
     res = ContactLab(m).drive(h=path)
     return {"h": res.h, "F_N": res.F_N, "branch": res.branch,
             "Y": (m.h_yield, m.F_N_yield), "U": (h_U, F_NU), "A": (h_A, lim["F_A"]),
@@ -227,7 +232,7 @@ def data_fig10(material, stress_range=DEFAULT_STRESS_RANGE, n=80, **_):
     F_N = sigma * d * d
     table = limits_table(m, F_N)["points"]
     col = {k: np.array([p[k] for p in table]) for k in ("F_H_linear", "F_T_C", "M_R_C", "M_to_C")}
-    return {"sigma": sigma, "F_N": F_N, "d": d, **col, "material": m.name}
+    return {"sigma": sigma, "F_N": F_N, "d": d, **col, "F_N_yield": m.F_N_yield, "material": m.name}
 
 
 # ----------------------------------------------------------------------------- drawing
@@ -285,8 +290,8 @@ def draw_fig5(d):
                     fontweight="bold")
     _style(ax, r"centre approach $h_K$ (nm)", r"normal force $F_N$ (nN)"
            "\n(compression +, tension −)")
-    ax.set_title(f"Fig. 5 – normal force–displacement, {d['material']} "
-                 f"($F_{{N,U}}$ = {d['F_NU'] / NN:.0f} nN)", fontsize=10)
+    ax.set_title(f"Fig. 5 – normal force–displacement ($F_{{N,U}}$ = {d['F_NU'] / NN:.0f} nN)\n"
+                 f"{d['material']}", fontsize=10)
     ax.legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 0.2))
     # inset: the neighbourhood of the jump-in and of Y
     hy, Fy = d["Y"]
@@ -305,7 +310,8 @@ def draw_fig5(d):
     ins.set_xlim(x0 / NM, x1 / NM)
     sel = (d["h"] >= x0) & (d["h"] <= x1) & np.isin(d["branch"], ["approach", "elastic", "plastic"])
     F_H0 = -d["jump_in"][1] / NN
-    ins.set_ylim(min(1.5 * F[sel].min(), -2.2 * F_H0), max(3.0 * F_H0, 2.0 * abs(hy and Fy / NN)))
+    lo = 1.5 * F[sel].min() if np.any(sel) else -2.2 * F_H0
+    ins.set_ylim(min(lo, -2.2 * F_H0), max(3.0 * F_H0, 2.0 * abs(Fy / NN)))
     ins.set_title("zoom: jump-in, Hertz branch and yield point Y", fontsize=7)
     ins.tick_params(labelsize=7)
     return fig
@@ -330,8 +336,8 @@ def draw_fig6(d):
     h, F = d["hertz"]
     ax.plot(h / NM, F / NN, color="#2ca02c", lw=1.2, label="Hertz, Eq. 3")
     _style(ax, r"centre approach $h_K$ (nm)", r"normal force $F_N$ (nN)")
-    ax.set_title(f"Fig. 6 – unloading/reloading loops (Eqs. 12, 14), {d['material']}; "
-                 "labels: secant unload stiffness", fontsize=9)
+    ax.set_title("Fig. 6 – unloading/reloading loops (Eqs. 12, 14), labels: secant unload "
+                 f"stiffness\n{d['material']}", fontsize=10)
     ax.legend(fontsize=8, loc="upper left")
     return fig
 
@@ -343,7 +349,7 @@ def draw_adhesion(d):
     ax.plot(d["F_NU_lab"] / NN, d["F_H_lab"] / NN, "ko", ms=5, label=r"lab: $-F_N(A)$ after unloading")
     ax.axhline(d["F_H0"] / NN, color="0.5", lw=0.9, ls=":", label=r"$F_{H0}$")
     _style(ax, r"pre-consolidation force $F_{N,U}$ (nN)", r"adhesion force $F_H$ (nN)")
-    ax.set_title(f"Load-dependent adhesion force, {d['material']} (κ = {d['kappa']:.3f})", fontsize=10)
+    ax.set_title(f"Load-dependent adhesion force (κ = {d['kappa']:.3f})\n{d['material']}", fontsize=10)
     ax.legend(fontsize=8, loc="upper left")
     return fig
 
@@ -379,7 +385,7 @@ def _draw_hysteretic(name, d):
                                                       lambda Fr: Fr * NN * r / M17))
         sec.set_ylabel(r"rolling resistance $F_R = M_R/r$ (nN)")
     _style(ax, xl, yl)
-    ax.set_title(f"{title}, {d['material']}", fontsize=10)
+    ax.set_title(f"{title}\n{d['material']}", fontsize=10)
     ax.legend(fontsize=8, loc="lower right")
     return fig
 
@@ -399,7 +405,13 @@ def draw_fig9(d):
 def draw_fig10(d):
     fig, ax = _new_figure()
     F = d["F_N"] / NN
-    ax.plot(F, d["F_H_linear"] / NN, lw=1.8, label=r"$F_H$ (nN), Eq. 17")
+    below = d["F_N"][0] < d["F_N_yield"]
+    ax.plot(F, d["F_H_linear"] / NN, lw=1.8,
+            label=r"$F_H$ (nN), Eq. 17" + (r" ($F_{H0}$ below yield, R7)" if below else ""))
+    if below and d["F_N_yield"] < d["F_N"][-1]:
+        ax.axvline(d["F_N_yield"] / NN, color="0.5", lw=0.8, ls=":")
+        ax.annotate("yield", (d["F_N_yield"] / NN, 0), textcoords="offset points", xytext=(3, 4),
+                    fontsize=8, color="0.4")
     ax.plot(F, d["F_T_C"] / NN, lw=1.8, label=r"$F_{T,C,H}$ (nN), Eq. 25")
     ax.plot(F, d["M_R_C"] / M17, lw=1.8, ls="--", label=r"$M_{R,C,H}$ ($10^{-17}$ N m), Eq. 37")
     ax.plot(F, d["M_to_C"] / M17, lw=1.8, ls="-.", label=r"$M_{to,C,H}$ ($10^{-17}$ N m), Eq. 46")
@@ -410,8 +422,8 @@ def draw_fig10(d):
     top.set_xlabel(r"macroscopic stress $\sigma \approx F_N/d^2$ (kPa)")
     ax.set_xlim(F[0], F[-1])
     ax.set_ylim(bottom=0)
-    ax.set_title(f"Fig. 10 – adhesion and friction limits, {d['material']} "
-                 f"(d = {dd * 1e6:.3g} µm)", fontsize=10)
+    ax.set_title(f"Fig. 10 – adhesion and friction limits (d = {dd * 1e6:.3g} µm)\n"
+                 f"{d['material']}", fontsize=10)
     ax.legend(fontsize=8, loc="upper left")
     return fig
 
