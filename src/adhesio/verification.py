@@ -150,6 +150,45 @@ def check_dataset(m):
                  "equal spheres r1 = r2 = d50/2", ok, values={k: v[0] for k, v in want.items()})
 
 
+def check_2(m):
+    rho = 2700.0                                           # calcite; the paper gives no density
+    d = 2 * m.r1
+    weight = rho * math.pi / 6 * d ** 3 * 9.81
+    ratio = m.F_H0 / weight
+    ok = 1e4 <= ratio <= 1e6
+    return Check("2", "2", "van der Waals force vs. particle weight", "Sect. 2",
+                 "≈ 10⁴–10⁶ times the gravitational force",
+                 f"F_H0 / (m g) = {ratio:.3g} (weight {weight:.3g} N of a 1.2 µm sphere)",
+                 "density 2700 kg/m³ (calcite; not given in the paper), g = 9.81 m/s²", ok,
+                 values={"ratio": ratio, "weight": weight, "density": rho})
+
+
+def check_3(m):
+    hU = limits_at(m, forces_for_radius(m, RK_NOMINAL[1]))["h_U"]
+    ratio = hU / (2 * m.r1)
+    return Check("3", "3", "small contact displacement", "Sect. 3", "h_K/d ≪ 1",
+                 f"h_K,U/d = {ratio:.2g} at the largest force of Figs. 6–9 (h_K,U = {_nm(hU)})",
+                 "“≪ 1” read as < 10⁻²; r_K = 14 nm", ratio < 1e-2, values={"ratio": ratio})
+
+
+def check_4_5(m):
+    ok = 0.2e-20 <= m.C_H <= 40e-20 and 0.3e-9 <= m.a0 <= 0.4e-9
+    return Check("4-5", "4, 5", "Hamaker constant and adhesion separation ranges", "Sect. 3.1",
+                 "C_H,sls = (0.2…40)×10⁻²⁰ J; a_F=0 ≈ 0.3–0.4 nm",
+                 f"limestone: C_H,sls = {m.C_H * 1e20:.3g}×10⁻²⁰ J, a_F=0 = {_nm(m.a0)}",
+                 "the preset's data (Sect. 3.7)", ok, values={"C_H": m.C_H, "a0": m.a0})
+
+
+def check_11(m):
+    F1 = 1e3 * particle_diameter(m) ** 2
+    ok = F1 >= 1e-9 * 0.9 and F1 > m.F_N_yield
+    return Check("11", "11", "process stresses and forces exclude purely elastic contacts", "Sect. 3.1",
+                 "σ ≳ 1 kPa ⇒ F_N ≳ 1 nN: no purely elastic contacts",
+                 f"σ = 1 kPa gives F_N = σ d² = {_nN(F1)}, above the yield force F_N,Y = {_nN(m.F_N_yield)}",
+                 "F_N = σ d², d = 1.2 µm; relation symbols read as “at least about” (±1 unit: 1 nN ≥ 0.9 nN)",
+                 ok, values={"F_N_1kPa": F1, "F_N_yield": m.F_N_yield})
+
+
 def check_7(m):
     lab = ContactLab(m)
     res = lab.drive(h=np.linspace(-3 * m.a0, 0.0, 61))
@@ -322,7 +361,7 @@ def check_20(m):
     ratio = dC / d0
     ok = bool(np.allclose(ratio, 1.5, rtol=1e-12) and np.all(np.diff(dC) > 0) and np.all(np.diff(d0) > 0))
     return Check("20", "20", "tangential limit ratio", "Sect. 3.3", "δ_C,H = 1.5 δ_0,H; both increase with F_N",
-                 f"δ_C,H/δ_0,H = {ratio.min():.6g}–{ratio.max():.6g}; δ_C,H {_nm(dC[0])}→{_nm(dC[-1])}, "
+                 f"δ_C,H/δ_0,H = 1.5 (deviation ≤ {np.abs(ratio - 1.5).max():.1e}); δ_C,H {_nm(dC[0])}→{_nm(dC[-1])}, "
                  f"δ_0,H {_nm(d0[0])}→{_nm(d0[-1])} over F_N = 20.4–123 nN",
                  "Eqs. 26, 27 with the library's r_K", ok, values={"ratio": [ratio.min(), ratio.max()]})
 
@@ -348,7 +387,7 @@ def check_23(m):
     r = np.array([x["gamma_C"] / (3 * x["F_R_C"] / x["k_R0"]) for x in L])
     ok = bool(np.allclose(r, 1.0, rtol=1e-10))
     return Check("23", "23", "rolling limit ratio", "Sect. 3.4", "γ_C,H = 3γ_0,H = 3F_R,C,H/k_R,H0",
-                 f"γ_C,H / (3F_R,C,H/k_R,H0) = {r.min():.10g}–{r.max():.10g} over F_N = 20.4–123 nN",
+                 f"γ_C,H / (3F_R,C,H/k_R,H0) = 1 (deviation ≤ {np.abs(r - 1).max():.1e}) over F_N = 20.4–123 nN",
                  "Eqs. 33–35 with R5", ok, values={"ratio": [r.min(), r.max()]})
 
 
@@ -390,7 +429,7 @@ def check_28(m):
     r = np.array([x["phi_C"] / (3 * x["M_to_C"] / x["k_to0"]) for x in L])
     ok = bool(np.allclose(r, 1.0, rtol=1e-10))
     return Check("28", "28", "twist limit ratio", "Eq. 52", "φ_C,H = 3φ_0,H = 3M_to,C,H/k_to,H0",
-                 f"φ_C,H / (3M_to,C,H/k_to,H0) = {r.min():.10g}–{r.max():.10g}", "Eqs. 45, 46, 50",
+                 f"φ_C,H / (3M_to,C,H/k_to,H0) = 1 (deviation ≤ {np.abs(r - 1).max():.1e})", "Eqs. 45, 46, 50",
                  ok, values={"ratio": [r.min(), r.max()]})
 
 
@@ -412,7 +451,7 @@ def check_31(m):
     ratio = np.array([p["M_R_C"] / p["M_to_C"] for p in pts])
     ok = bool(np.all(ratio > 1) and np.allclose(ratio, 1.5 / m.mu_i, rtol=1e-10))
     return Check("31", "31", "rolling vs. twisting", "Sect. 3.7, Fig. 10", "M_R,C,H > M_to,C,H (1–50 kPa)",
-                 f"M_R,C,H/M_to,C,H = {ratio.min():.6g}–{ratio.max():.6g} = 3/(2μ_i) = {1.5 / m.mu_i:.6g}",
+                 f"M_R,C,H/M_to,C,H = {ratio.min():.6g} … {ratio.max():.6g} = 3/(2μ_i) = {1.5 / m.mu_i:.6g} > 1",
                  "F_N = σ d²; Eqs. 37, 46", ok, values={"ratio": [ratio.min(), ratio.max()]})
 
 
@@ -442,8 +481,8 @@ def check_kappa_p_eq10(m):
 
 
 CHECKS = {
-    "6": check_dataset, "7": check_7, "7b": check_7b, "8": check_8, "9": check_9, "10": check_10,
-    "12": check_12, "13": check_13, "14": check_14, "16": check_16, "18": check_18,
+    "2": check_2, "3": check_3, "4-5": check_4_5, "6": check_dataset, "7": check_7, "7b": check_7b, "8": check_8, "9": check_9, "10": check_10,
+    "11": check_11, "12": check_12, "13": check_13, "14": check_14, "16": check_16, "18": check_18,
     "19": check_19_gstar, "19G": check_19_g, "20": check_20, "21": check_21, "22": check_22,
     "23": check_23, "24": check_24, "26": check_26, "27": check_27, "28": check_28,
     "30": check_30, "31": check_31, "G*": check_gstar, "κ": check_kappa, "κ_p": check_kappa_p_eq10,
