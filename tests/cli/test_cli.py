@@ -183,3 +183,13 @@ def test_value_out_of_range_in_report(capsys, tmp_path):
     rc, _, err = run(capsys, "report", "--set", "kappa_A=1.5", "-o", str(tmp_path / "r.html"))
     assert rc == 2 and "kappa_A" in err and not (tmp_path / "r.html").exists()
     assert math.isfinite(1.0)
+
+
+def test_report_command(capsys, tmp_path):
+    out = tmp_path / "r.html"
+    rc, _, err = run(capsys, "report", "--material", "limestone", "--fn", "20nN", "--fn", "125nN",
+                     "-o", str(out), "-q")
+    assert rc == 0, err
+    text = out.read_text(encoding="utf-8")
+    assert "F_N = 20 nN" in text and "F_N = 125 nN" in text and text.count("<img ") == 7
+    assert [p.name for p in tmp_path.iterdir()] == ["r.html"]
