@@ -127,9 +127,14 @@ class TomasMaterial:
             if k not in d:
                 raise ParameterError(k, None, "required")
         d.setdefault("r2", d["r1"])
+        # shorthands are checked under their own names, so an error names the key the user wrote
         if "E" in d:
+            _check_positive("E", d["E"])
             d["E1"] = d["E2"] = d.pop("E")
         if "nu" in d:
+            _check_finite("nu", d["nu"])
+            if not (-1.0 < d["nu"] <= 0.5):
+                raise ParameterError("nu", d["nu"], "(-1, 0.5]")
             d["nu1"] = d["nu2"] = d.pop("nu")
         for k in ("E1", "nu1"):
             if k not in d:
@@ -158,6 +163,7 @@ class TomasMaterial:
         """A validated copy with some fields changed (``d``, ``E``, ``nu``, ``F_H0`` and
         ``kappa_p`` are accepted as shorthands)."""
         d = self.to_dict()
+        d.update(description=self.description, source=self.source)
         d.update(changes)
         if "d" in changes:
             d.pop("r1"), d.pop("r2")

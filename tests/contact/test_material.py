@@ -87,3 +87,12 @@ def test_unknown_key_refused(lime):
 def test_frozen(lime):
     with pytest.raises(Exception):
         lime.E1 = 1.0
+
+
+def test_with_keeps_metadata_and_errors_name_the_shorthand(lime):
+    m = lime.with_(d=2e-6)
+    assert m.source == lime.source and m.description == lime.description
+    with pytest.raises(ParameterError, match=r"parameter nu = 0\.7"):
+        lime.with_(nu=0.7)
+    with pytest.raises(ParameterError, match=r"parameter E = -1"):
+        lime.with_(E=-1.0)

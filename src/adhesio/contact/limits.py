@@ -49,7 +49,11 @@ def unloading_point(material, F_N):
 
 
 def limits_at(material, F_N) -> dict:
-    """All quantities of a contact pre-consolidated to F_N [N] on the yield limit (SI dict)."""
+    """All quantities of a contact pre-consolidated to F_N [N] on the yield limit (SI dict).
+
+    ``F_H_linear`` is Eq. 17 and ``F_H_nonlinear`` Eq. 16, both under reading R7: below the
+    yield force the contact has no plastic flattening and both are F_H0.  ``F_H_used`` is the
+    one the friction limits use (the material's ``adhesion_in_limits``)."""
     m = material
     F_N = float(F_N)
     if not math.isfinite(F_N):
