@@ -152,7 +152,7 @@ def run_adhesio(model, n, threads, work, tlim):
     steps, warm = steps_for("adhesio", n), WARM["adhesio"]
     code = ADHESIO_CHILD.format(bench=str(HERE), n=n, model=model, threads=threads, steps=steps, warm=warm)
     env = base_env(threads, work)
-    env["ADHESIO_PEERS_DIR"] = str(work)  # where bench_dem may find bed_N*.xyz
+    env["ADHESIO_BEDS"] = str(work)  # bench_dem reads bed_N*.xyz from the same copy
     rc, out, _, rss = run(pin([sys.executable, "-c", code], threads), work, env, tlim)
     m = re.search(r"^ADHESIO_RESULT (.*)$", out, re.M)
     if rc != 0 or not m:
