@@ -112,7 +112,7 @@ def test_xyz_file_particles(tmp_path):
     ('radius = "0.6 um"', 'radius = 0.6', "particles.radius"),               # missing unit
     ('radius = "0.6 um"', 'radius = "nan um"', "particles.radius"),          # NaN
     ('E = "150 GPa"', 'E = nan', "materials.lime.E"),                        # NaN literal
-    ('E = "150 GPa"', 'E = "-1 GPa"', "materials.lime.E1"),                  # material's own check
+    ('E = "150 GPa"', 'E = "-1 GPa"', "materials.lime.E"),                   # material's own check
     ('model = "tomas2007"', 'model = "jkr"', "contacts.model"),
     ('wall = "lid"', 'wall = "roof"', "stages[1].wall"),
     ('kind = "settle"', 'kind = "relax"', "stages[0].kind"),
