@@ -296,6 +296,7 @@ def main(argv=None) -> int:
             p.chmod(p.stat().st_mode | 0o200)
         (work / "tmp" / "mpl").mkdir(parents=True, exist_ok=True)
         results = []
+        load0 = os.getloadavg()
         t0 = time.time()
         for rep in range(a.reps):
             for n in a.n:
@@ -326,7 +327,10 @@ def main(argv=None) -> int:
                   "# 1 thread: taskset -c 0, OMP_NUM_THREADS=1, 1 MPI rank, yade -j1, numba 1 thread; "
                   f"{threads[-1]} threads: mpirun -np {threads[-1]} / yade -j{threads[-1]} / numba {threads[-1]} threads",
                   "# " + "; ".join(f"{k} {val}" for k, val in v.items()),
-                  f"# repeats: {a.reps} (median), driver wall {time.time() - t0:.0f} s"]
+                  f"# repeats: {a.reps} (median), driver wall {time.time() - t0:.0f} s",
+                  # other work on the machine skews the figures (most of all the multi-thread ones)
+                  "# load average (1, 5, 15 min) at start %.2f %.2f %.2f, at end %.2f %.2f %.2f"
+                  % (*load0, *os.getloadavg())]
         print_report(table, a.n, threads, header)
         if a.json:
             a.json.write_text(json.dumps({"header": header, "results": results}, indent=1, default=float))

@@ -35,6 +35,9 @@ CHECKPOINT_FORMAT = "adhesio-checkpoint-1"
 TRAJECTORY_FORMAT = "adhesio-trajectory-1"
 
 _SCALARS = (bool, int, float, str, np.bool_, np.integer, np.floating)
+# per-thread scratch of the engine, sized by the process's thread count: neither state nor safe
+# to restore into a process with another thread count
+_SCRATCH = ("_sc_p", "_sc_v")
 
 
 # ----------------------------------------------------------------------------- engine views
@@ -224,7 +227,7 @@ def _walk(obj, prefix, seen, out):
             out[f"{prefix}{k}"] = v
         return
     for name, v in sorted(vars(obj).items()):
-        if name.startswith("__") or name in getattr(obj, "_checkpoint_skip", ()):
+        if name.startswith("__") or name in getattr(obj, "_checkpoint_skip", ()) or name in _SCRATCH:
             continue
         key = f"{prefix}{name}"
         if isinstance(v, np.ndarray):
