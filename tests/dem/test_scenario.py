@@ -152,3 +152,41 @@ def test_quantity_converts_and_refuses():
         with pytest.raises(ParameterError):
             sc.quantity("k", bad, "m")
     assert math.isfinite(sc.quantity("k", 0.3, None))
+
+
+STEEL = """
+[materials.steel]
+d = "1 um"
+E = "200 GPa"
+nu = 0.3
+C_H = "4e-19 J"
+a0 = "0.4 nm"
+p_f = "1 GPa"
+mu_i = 0.3
+kappa_A = 0.8
+density = "7800 kg/m^3"
+"""
+
+
+def test_builder_maps_materials_walls_and_pair_models():
+    text = BASE.replace("[particles]", STEEL + "\n[particles]").replace(
+        'model = "tomas2007"', 'model = "tomas2007"\n[[contacts.pair]]\nmaterials = ["lime", "steel"]\n'
+        'model = "hertz-mindlin"')
+    text = text.replace('normal = [0, 0, 1]\nmaterial = "lime"', 'normal = [0, 0, 1]\nmaterial = "steel"')
+    s = sc.loads(text)
+    sim = sc.build_simulation(s, threads=1)
+    names = sim.model.names()
+    assert names[(0, 0)] == "tomas2007" and names[(0, 1)] == "hertz-mindlin"
+    assert [w.material for w in sim.walls] == [1, 0]
+    assert sim.periodic == (True, True, False)
+    np.testing.assert_allclose(sim.gravity, [0, 0, -9.81])
+    assert sim.dt == pytest.approx(0.5 * sim.timestep.limit)
+    np.testing.assert_allclose(sim.state.mass, 2700 * 4 / 3 * np.pi * s.radius ** 3)
+
+
+def test_unlike_tomas_pair_is_refused_before_the_run():
+    text = BASE.replace("[particles]", STEEL + "\n[particles]").replace(
+        'normal = [0, 0, 1]\nmaterial = "lime"', 'normal = [0, 0, 1]\nmaterial = "steel"')
+    with pytest.raises(ParameterError) as exc:
+        sc.loads(text)
+    assert exc.value.name == "walls[0].material" and "mixing rule" in str(exc.value)
