@@ -57,6 +57,41 @@ print("ADHESIO_RESULT " + json.dumps(r, default=float))
 """
 
 
+MEMORY_CHILD = r"""
+import json, resource, sys, time
+import numpy as np
+from adhesio.dem import ContactModel, HertzMindlin, ParticleState, Simulation, Tomas2007, box_walls
+sys.path.insert(0, {bench!r})
+from bench_dem import cohesive_mm
+n_side, model = {side}, {model!r}
+R = 0.5e-3
+g = (np.arange(n_side) + 0.5) * 2 * R * 0.999          # touching lattice: ~3 contacts per sphere
+x = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+st = ParticleState.spheres(x, R, 2700.0)
+law = HertzMindlin(E=1e7, nu=0.28, mu=0.5, restitution=0.5) if model == "hertz-mindlin" else Tomas2007(cohesive_mm())
+L = n_side * 2 * R
+sim = Simulation(st, ContactModel([law]), walls=box_walls((0, 0, 0), (L, L, 2 * L), faces=("z-",)),
+                 dt=5e-6, energy_every=0, threads=1)
+t = time.perf_counter()
+sim.run(5)
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+print("MEMORY_RESULT " + json.dumps({{"n": len(x), "model": model, "engine_bytes": sim.nbytes(),
+      "rows": int(sim.contacts.n_active), "peak_rss": peak, "rss_before_state": base,
+      "run_s": time.perf_counter() - t}}))
+"""
+
+
+def memory_probe(n_side, model, work, tlim):
+    """Engine arrays and peak RSS of a simple-cubic lattice of n_side^3 spheres (5 steps)."""
+    code = MEMORY_CHILD.format(bench=str(HERE), side=n_side, model=model)
+    rc, out, _, rss = run([sys.executable, "-c", code], work, base_env(1, work), tlim)
+    m = re.search(r"^MEMORY_RESULT (.*)$", out, re.M)
+    if rc != 0 or not m:
+        return {"ok": False, "why": f"rc={rc}: " + (out.strip().splitlines() or [""])[-1][:200]}
+    return {"ok": True, **json.loads(m.group(1))}
+
+
 def ncores() -> int:
     return len(os.sched_getaffinity(0))
 
@@ -283,6 +318,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-install", action="store_true")
     ap.add_argument("--tlim", type=float, default=300.0, help="per-process time limit [s]")
     ap.add_argument("--json", type=Path, help="write all raw results here")
+    ap.add_argument("--memory", type=int, default=0, metavar="SIDE",
+                    help="also probe memory on a SIDE^3 lattice (100: 10^6 particles), both models")
     ap.add_argument("--peers", type=Path, default=PEERS_SRC, help="the shared peers folder")
     a = ap.parse_args(argv)
     threads = sorted({ncores() if t == "all" else int(t) for t in a.threads})
@@ -332,6 +369,17 @@ def main(argv=None) -> int:
                   "# load average (1, 5, 15 min) at start %.2f %.2f %.2f, at end %.2f %.2f %.2f"
                   % (*load0, *os.getloadavg())]
         print_report(table, a.n, threads, header)
+        if a.memory:
+            for model in ("hertz-mindlin", "tomas2007"):
+                m = memory_probe(a.memory, model, work, a.tlim)
+                results.append({"engine": "adhesio", "memory": m})
+                if m["ok"]:
+                    print(f"# memory {model}, {m['n']} particles (lattice): engine arrays "
+                          f"{m['engine_bytes'] / m['n']:.0f} B/particle ({m['rows'] / m['n']:.1f} contact rows "
+                          f"per particle), peak RSS {m['peak_rss'] / 2**30:.2f} GiB = "
+                          f"{m['peak_rss'] / m['n']:.0f} B/particle incl. interpreter and numba")
+                else:
+                    print(f"# memory {model}: FAILED {m['why']}")
         if a.json:
             a.json.write_text(json.dumps({"header": header, "results": results}, indent=1, default=float))
     return 0
