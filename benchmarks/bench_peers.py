@@ -27,6 +27,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
@@ -108,16 +109,21 @@ def run(cmd, cwd, env, timeout):
         p = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=out, stderr=subprocess.STDOUT, text=True,
                              start_new_session=True)
         deadline = t0 + timeout
-        while True:
-            pid, status, ru = os.wait4(p.pid, os.WNOHANG)
-            if pid:
-                break
-            if time.perf_counter() > deadline:
-                os.killpg(p.pid, 9)
-                pid, status, ru = os.wait4(p.pid, 0)
-                status = 124 << 8
-                break
-            time.sleep(0.05)
+        try:
+            while True:
+                pid, status, ru = os.wait4(p.pid, os.WNOHANG)
+                if pid:
+                    break
+                if time.perf_counter() > deadline:
+                    os.killpg(p.pid, 9)
+                    pid, status, ru = os.wait4(p.pid, 0)
+                    status = 124 << 8
+                    break
+                time.sleep(0.05)
+        except BaseException:  # interrupted: take the engine (its own session) down with us
+            os.killpg(p.pid, 9)
+            os.wait4(p.pid, 0)
+            raise
         p.returncode = os.waitstatus_to_exitcode(status)
         out.seek(0)
         text = out.read()
@@ -322,6 +328,7 @@ def main(argv=None) -> int:
                     help="also probe memory on a SIDE^3 lattice (100: 10^6 particles), both models")
     ap.add_argument("--peers", type=Path, default=PEERS_SRC, help="the shared peers folder")
     a = ap.parse_args(argv)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # clean up the temp copy and children
     threads = sorted({ncores() if t == "all" else int(t) for t in a.threads})
     engines, missing = ensure_peers(a.engines, install=not a.no_install)
     for e in missing:
