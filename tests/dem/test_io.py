@@ -350,3 +350,13 @@ def test_guard_stops_runaway_and_passes_quiet_state():
     sim.state.v[3] = [0.0, 0.0, 10.0]  # 10 m/s * 1 us = 10 um per step >> radius
     with pytest.raises(SimulationError, match="runaway.*: 3;"):
         Guard(every=1)(sim)
+
+
+def test_contact_across_periodic_boundary_is_drawn_to_the_nearest_image(tmp_path):
+    st = FakeState(2, np.random.default_rng(0))
+    st.x[:] = [[0.5e-6, 5e-6, 5e-6], [9.7e-6, 5e-6, 5e-6]]  # neighbours through x = 0 = 10 um
+    f = io.write_contacts_vtk(tmp_path / "c", st, np.array([0]), np.array([1]), np.array([1e-9]),
+                              np.array([1], np.int32), None, box_length=np.array([1e-5, 0.0, 0.0]))
+    pts = read_vtu(f)[0]["points"]
+    np.testing.assert_allclose(pts[1], [-0.3e-6, 5e-6, 5e-6], atol=1e-18)
+    np.testing.assert_array_equal(pts[0], st.x[0])
