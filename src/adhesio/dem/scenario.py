@@ -272,6 +272,10 @@ def random_packing(count, rmin, rmax, lo, hi, seed, periodic=(), max_tries=2000)
     box = hi - lo
     per = np.zeros(3, bool)
     per[list(periodic)] = True
+    phi = float(np.sum(4 / 3 * np.pi * radius ** 3) / np.prod(box))
+    if phi > 0.38:  # beyond the jamming limit of random sequential addition: do not even try
+        raise ParameterError("particles.count", count, "fewer particles, or a larger region",
+                             f"solid fraction {phi:.3f} of the region; random addition jams near 0.38")
     cell = 2.0 * rmax
     ncell = np.maximum(1, (box // cell).astype(int))
     csize = box / ncell
