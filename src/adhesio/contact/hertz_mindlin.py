@@ -126,8 +126,9 @@ def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz
     w_fric = 0.0
     if kt * kt * s2 > Fcap * Fcap:
         # gross sliding: shorten the spring to the Coulomb limit; the cut is dissipated
-        f = Fcap / (kt * math.sqrt(s2))
-        w_fric = 0.5 * kt * s2 * (1.0 - f * f)
+        sm = math.sqrt(s2)
+        f = Fcap / (kt * sm)
+        w_fric = Fcap * sm * (1.0 - f)  # force at the limit times the slip length
         sx *= f
         sy *= f
         sz *= f

@@ -28,7 +28,7 @@ from ..errors import ParameterError
 from . import history as H
 from . import kernels as K
 from . import masing
-from .normal import normal_update
+from .normal import frozen_displacement, normal_update
 from .params import contact_parameters
 
 DOFS = ("normal", "tangential", "rolling", "twisting")
@@ -170,7 +170,7 @@ class ContactLab:
                     raise ParameterError("F_N", F_target, "a force the contact can reach")
         else:
             yielded = base[H.N_HU] > self.material.h_yield
-            lo = base[H.N_HA] if yielded else 0.0
+            lo = frozen_displacement(p, base.copy(), H.NORMAL) if yielded else 0.0
             hi = h0
             if lo > hi:
                 lo = hi

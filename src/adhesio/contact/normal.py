@@ -148,11 +148,25 @@ def reload_from_reversal(h, h_R, F_R, h_U, F_U):
 
 # ----------------------------------------------------------------------------- state machine
 @njit(cache=True)
+def frozen_displacement(p, hist, base):
+    """The contact's current h_K,A [m] (Eq. 13 at its h_K,U; 0 before yield, R7).
+
+    While the contact is on the yield limit h_K,A is not kept up to date (it only matters once
+    the contact unloads, and Eq. 13 is the most expensive step of the normal law); this brings
+    the stored value up to date, warm-started from the last one (O12), and returns it."""
+    if int(hist[base + H.N_BR]) == H.PLASTIC:
+        h_A, _ = frozen_plastic_displacement(hist[base + H.N_HU], p[P.H_F], p[P.KAPPA],
+                                             hist[base + H.N_HA])
+        hist[base + H.N_HA] = h_A
+    return hist[base + H.N_HA]
+
+
+@njit(cache=True)
 def pull_off_force(p, hist, base):
     """Current pull-off force F_H = -F_N(A) of a contact [N] (spec Sect. 5.1).
 
     F_H = pi r12 kappa_p p_f h_K,A + F_H0 once yielded; F_H0 before (R7)."""
-    return _PI * p[P.R12] * p[P.KAPPA_P] * p[P.P_F] * hist[base + H.N_HA] + p[P.F_H0]
+    return _PI * p[P.R12] * p[P.KAPPA_P] * p[P.P_F] * frozen_displacement(p, hist, base) + p[P.F_H0]
 
 
 @njit(cache=True)
@@ -197,17 +211,16 @@ def normal_update(p, hist, base, h):
             h_U = -1.0  # forces the plastic branch below
     if yielded:
         if h >= h_U:
-            # Eq. 7: on the yield limit; the history moves with U
+            # Eq. 7: on the yield limit; the history moves with U (h_A follows lazily, Eq. 13
+            # is solved when the contact leaves the limit: frozen_displacement)
             F = yield_limit_force(h, r12, p[P.P_F], p[P.KAPPA_A], p[P.KAPPA_P], F_H0)
-            h_A, _ = frozen_plastic_displacement(h, h_f, p[P.KAPPA], hist[base + H.N_HA])
             hist[base + H.N_HU] = h
             hist[base + H.N_FU] = F
-            hist[base + H.N_HA] = h_A
             hist[base + H.N_HR] = h
             hist[base + H.N_FR] = F
             branch = H.PLASTIC
         else:
-            h_A = hist[base + H.N_HA]
+            h_A = frozen_displacement(p, hist, base)
             F_U = hist[base + H.N_FU]
             F_A = adhesion_limit_force(h_A, r12, p[P.KAPPA_P] * p[P.P_F], F_H0)
             if h < h_A:
@@ -258,7 +271,7 @@ def unloading_stiffness(p, hist, base):
     The stiffest branch of a yielded contact (it bounds the DEM time step); before yield the
     Hertz tangent E* sqrt(r12 h) of Eq. 3."""
     h_U = hist[base + H.N_HU]
-    span = h_U - hist[base + H.N_HA]
+    span = h_U - frozen_displacement(p, hist, base)
     if h_U <= p[P.H_F]:
         span = max(h_U, 0.0)
     return p[P.E_STAR] * math.sqrt(p[P.R12] * span)
@@ -285,7 +298,7 @@ def normal_stored_energy(p, hist, base):
         if h < 0.0:
             return -F_H0 * a0 * a0 / (a0 - h)
         return -F_H0 * a0 + 4.0 / 15.0 * p[P.E_STAR] * math.sqrt(p[P.R12]) * h ** 2.5 - F_H0 * h
-    h_A = hist[base + H.N_HA]
+    h_A = frozen_displacement(p, hist, base)
     c = _PI * p[P.R12] * p[P.KAPPA_P] * p[P.P_F] * h_A
     if b == H.DETACHED or h < h_A:
         a = a0 + h_A - h
@@ -299,6 +312,7 @@ def normal_stored_energy(p, hist, base):
 __all__ = [
     "approach_force", "hertz_force", "yield_limit_force", "adhesion_limit_force", "unload_force",
     "reload_force", "detachment_force", "secant_unloading_stiffness", "frozen_plastic_displacement",
-    "unload_from_reversal", "reload_from_reversal", "normal_update", "pull_off_force", "in_contact",
+    "unload_from_reversal", "reload_from_reversal", "normal_update", "frozen_displacement",
+    "pull_off_force", "in_contact",
     "unloading_stiffness", "normal_stored_energy",
 ]
