@@ -1,0 +1,177 @@
+"""Stresses of an assembly and the powder-mechanics evaluation of shear tests.
+
+Sign convention: compressive stress positive (soil and powder mechanics).
+
+* :func:`love_weber` -- sigma_ij = (1/V) [sum_c l_i f_j  - sum_walls dist n_i f_j] + kinetic part,
+  f the force on the second body of the contact, l the branch vector from the first to the
+  second (periodic image included).  Rows of the engine's contact list are used directly:
+  ``fo[c, 0:3]`` is the force on j (see adhesio.dem.forces).
+* :func:`fit_yield_locus` -- linear yield locus tau = tan(phi_i) sigma + tau_c, least squares
+  through the shear-to-failure points (the Jenike/Schulze evaluation).
+* :func:`evaluate_locus` -- Mohr circles of the consolidation stress sigma_1 (through the
+  pre-shear point, tangent to the locus) and of the unconfined yield strength sigma_c
+  (through the origin, tangent to the locus), the effective angle of internal friction phi_e
+  (tangent from the origin to the sigma_1 circle), the steady-state angle phi_st =
+  atan(tau_pre/sigma_pre), and ff_c = sigma_1/sigma_c.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+
+
+def love_weber(sim, volume: float, exclude=None, kinetic: bool = True,
+               velocity_field=None) -> np.ndarray:
+    """Average stress tensor (3, 3) [Pa] of the contacts of ``sim`` in ``volume`` [m^3].
+
+    exclude : optional boolean mask over the current particle rows; a pair with *both* ends
+        excluded is skipped (e.g. contacts inside a rigid boundary layer).
+    kinetic : add -(1/V) sum m v'v' over non-excluded particles (v' = v - velocity_field(z)).
+    velocity_field : callable z -> (N, 3) mean velocity, subtracted from v (shear profile).
+    """
+    if not (math.isfinite(volume) and volume > 0):
+        raise ParameterError("volume", volume, "(0, inf) m^3")
+    cl, st = sim.contacts, sim.state
+    n = int(cl.n_active)
+    live = cl.live[:n].astype(bool)
+    i, j = cl.i[:n], cl.j[:n]
+    f = cl.fo[:n, 0:3]
+    pp = live & (j >= 0)
+    if exclude is not None:
+        pp &= ~(exclude[i] & exclude[np.maximum(j, 0)])
+    ii, jj = i[pp], j[pp]
+    l = st.x[jj] + cl.img[:n][pp] * sim.box_length - st.x[ii]
+    s = l.T @ f[pp]
+    pw = live & (j < 0)
+    if np.any(pw):
+        k = -1 - j[pw]
+        wp, wn = sim._wp[k], sim._wn[k]  # engine wall arrays (views of PlaneWall.point/normal)
+        dist = np.einsum("ij,ij->i", st.x[i[pw]] - wp, wn)
+        s -= (dist[:, None] * wn).T @ f[pw]
+    if kinetic:
+        keep = np.ones(st.n, bool) if exclude is None else ~exclude
+        v = st.v[keep]
+        if velocity_field is not None:
+            v = v - velocity_field(st.x[keep, 2])
+        s -= (st.mass[keep, None] * v).T @ v
+    s = 0.5 * (s + s.T) / volume
+    return s
+
+
+def coordination_number(sim, exclude=None, rattler_min: int = 0) -> float:
+    """Mean number of touching (compressive or adhesive, live) particle contacts per particle,
+    over particles not in ``exclude``; with ``rattler_min`` particles with fewer contacts are
+    left out (mechanical coordination number)."""
+    cl, st = sim.contacts, sim.state
+    n = int(cl.n_active)
+    live = cl.live[:n].astype(bool)
+    i, j = cl.i[:n], cl.j[:n]
+    pp = live & (j >= 0)
+    ii, jj = i[pp], j[pp]
+    d = st.x[jj] + cl.img[:n][pp] * sim.box_length - st.x[ii]
+    touch = st.radius[ii] + st.radius[jj] - np.linalg.norm(d, axis=1) >= 0.0
+    z = np.bincount(ii[touch], minlength=st.n) + np.bincount(jj[touch], minlength=st.n)
+    keep = np.ones(st.n, bool) if exclude is None else ~exclude
+    zz = z[keep]
+    if rattler_min:
+        zz = zz[zz >= rattler_min]
+    return float(zz.mean()) if len(zz) else 0.0
+
+
+# --------------------------------------------------------------------------- yield locus
+@dataclass(frozen=True)
+class YieldLocus:
+    """Linear yield locus tau = tan(phi_i) sigma + tau_c and what follows from it [Pa, deg]."""
+
+    sigma_pre: float        # normal stress of pre-shear
+    tau_pre: float          # steady-state shear stress of pre-shear
+    phi_i: float            # angle of internal friction (slope of the locus) [deg]
+    tau_c: float            # cohesion (intercept) [Pa]
+    sigma_1: float          # major principal stress of the consolidation circle [Pa]
+    sigma_2: float          # minor principal stress of the consolidation circle [Pa]
+    sigma_c: float          # unconfined yield strength [Pa]
+    phi_e: float            # effective angle of internal friction [deg]
+    phi_st: float           # steady-state angle atan(tau_pre/sigma_pre) [deg]
+    ff_c: float             # flow function sigma_1/sigma_c (inf for sigma_c <= 0)
+    points: tuple           # ((sigma_sh, tau_sh), ...) the fitted points
+    residual: float         # rms misfit of the fit [Pa]
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["points"] = [list(p) for p in self.points]
+        return d
+
+
+def fit_yield_locus(sigma, tau) -> tuple[float, float, float]:
+    """(tan phi_i, tau_c, rms residual) of a least-squares line through (sigma, tau) [Pa]."""
+    s = np.asarray(sigma, float)
+    t = np.asarray(tau, float)
+    if s.shape != t.shape or s.size < 2 or not (np.all(np.isfinite(s)) and np.all(np.isfinite(t))):
+        raise ParameterError("yield-locus points", list(zip(s.tolist(), t.tolist())),
+                             "at least two finite (sigma, tau) points")
+    if np.ptp(s) <= 0:
+        raise ParameterError("yield-locus sigma", s.tolist(), "at least two different normal stresses")
+    A = np.vstack([s, np.ones_like(s)]).T
+    (m, c), *_ = np.linalg.lstsq(A, t, rcond=None)
+    res = float(np.sqrt(np.mean((A @ [m, c] - t) ** 2)))
+    return float(m), float(c), res
+
+
+def mohr_consolidation(sigma_pre: float, tau_pre: float, m: float, c: float) -> tuple[float, float]:
+    """(centre, radius) of the Mohr circle through (sigma_pre, tau_pre) tangent to tau = m sigma + c.
+
+    Tangency: R = (s + c/m) sin(phi), phi = atan(m); through the point: (sigma_pre - s)^2 +
+    tau_pre^2 = R^2.  The larger root is the consolidation circle (Schulze's convention); if the
+    point lies above the locus (no tangent circle) the circle centred on sigma_pre with radius
+    tau_pre is returned (the steady-state point itself as the top of the circle)."""
+    if m <= 0:
+        return sigma_pre, abs(tau_pre)
+    sphi = math.sin(math.atan(m))
+    a0 = c / m
+    # (sigma_pre - s)^2 + tau^2 = sphi^2 (s + a0)^2  ->  quadratic in s
+    A = 1 - sphi ** 2
+    B = -2 * sigma_pre - 2 * sphi ** 2 * a0
+    C = sigma_pre ** 2 + tau_pre ** 2 - sphi ** 2 * a0 ** 2
+    disc = B * B - 4 * A * C
+    if disc < 0:
+        return sigma_pre, abs(tau_pre)
+    s = (-B + math.sqrt(disc)) / (2 * A)
+    return s, sphi * (s + a0)
+
+
+def unconfined_yield_strength(m: float, c: float) -> float:
+    """sigma_c of the circle through the origin tangent to tau = m sigma + c: 2c cos(phi)/(1 - sin(phi))."""
+    phi = math.atan(m)
+    return 2 * c * math.cos(phi) / (1 - math.sin(phi))
+
+
+def evaluate_locus(sigma_pre: float, tau_pre: float, sigma_sh, tau_sh) -> YieldLocus:
+    """The evaluation of one yield locus (pre-shear point and shear-to-failure points)."""
+    m, c, res = fit_yield_locus(sigma_sh, tau_sh)
+    s, R = mohr_consolidation(sigma_pre, tau_pre, m, c)
+    sc = unconfined_yield_strength(m, c) if c > 0 else 0.0
+    phi_e = math.degrees(math.asin(min(1.0, R / s))) if s > 0 else float("nan")
+    return YieldLocus(sigma_pre=float(sigma_pre), tau_pre=float(tau_pre),
+                      phi_i=math.degrees(math.atan(m)), tau_c=c, sigma_1=s + R, sigma_2=s - R,
+                      sigma_c=sc, phi_e=phi_e, phi_st=math.degrees(math.atan2(tau_pre, sigma_pre)),
+                      ff_c=(s + R) / sc if sc > 0 else math.inf,
+                      points=tuple((float(a), float(b)) for a, b in zip(sigma_sh, tau_sh)),
+                      residual=res)
+
+
+def flow_function_fit(sigma_1, sigma_c) -> tuple[float, float]:
+    """(slope, intercept) of sigma_c = a sigma_1 + b (the linear flow function; ff_c -> 1/a)."""
+    s1 = np.asarray(sigma_1, float)
+    sc = np.asarray(sigma_c, float)
+    if s1.size < 2:
+        return float("nan"), float("nan")
+    a, b = np.polyfit(s1, sc, 1)
+    return float(a), float(b)
+
+
+__all__ = ["love_weber", "coordination_number", "YieldLocus", "fit_yield_locus",
+           "mohr_consolidation", "unconfined_yield_strength", "evaluate_locus", "flow_function_fit"]

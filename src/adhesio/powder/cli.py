@@ -1,0 +1,212 @@
+"""``adhesio test shear | compression``: the powder tests from the command line.
+
+    adhesio test shear --material limestone --sigma-pre 2kPa,5kPa,10kPa [--n 500] [--out DIR] [--resume]
+    adhesio test compression --material limestone --path 1kPa,2kPa,5kPa,10kPa,5kPa,20kPa [--out DIR]
+
+Units only here (pint through :mod:`adhesio.units`); errors are one line, exit code 2.
+``--model hertz-mindlin`` runs the cohesionless Hertz-Mindlin twin (E, nu of the material,
+``--mu``, ``--mu-roll``) instead of the Tomas law.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ..errors import AdhesioError, ParameterError
+
+EXIT_USAGE = 2
+
+
+class _Usage(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise _Usage(f"{self.prog}: error: {message}")
+
+
+def _stresses(text: str, name: str) -> list[float]:
+    from ..units import parse_quantity
+
+    out = []
+    for part in str(text).split(","):
+        part = part.strip()
+        if not part:
+            continue
+        out.append(parse_quantity(name, part, "pressure", require_unit=True))
+    if not out or any(v <= 0 for v in out):
+        raise ParameterError(name, text, "a comma-separated list of positive stresses such as 2kPa,5kPa")
+    return out
+
+
+def _floats(text: str, name: str, lo: float, hi: float) -> list[float]:
+    try:
+        v = [float(s) for s in str(text).split(",") if s.strip()]
+    except ValueError:
+        raise ParameterError(name, text, f"comma-separated numbers in ({lo}, {hi})") from None
+    if not v or any(not (lo < x < hi) for x in v):
+        raise ParameterError(name, text, f"comma-separated numbers in ({lo}, {hi})")
+    return v
+
+
+def _parser():
+    p = _Parser(prog="adhesio test", description="powder tests in DEM (docs/powder.md)")
+    sub = p.add_subparsers(dest="test")
+    for name in ("shear", "compression"):
+        s = sub.add_parser(name, prog=f"adhesio test {name}")
+        s.add_argument("--material", default="limestone", help="preset or TOML file")
+        s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="material override, e.g. kappa_p=0.076")
+        s.add_argument("--model", choices=("tomas2007", "hertz-mindlin"), default="tomas2007")
+        s.add_argument("--mu", type=float, default=0.5, help="friction (hertz-mindlin only)")
+        s.add_argument("--mu-roll", type=float, default=0.0, help="rolling friction (hertz-mindlin)")
+        s.add_argument("--n", type=int, default=500, help="bulk particles")
+        s.add_argument("--seed", type=int, default=1)
+        s.add_argument("--sigma-ln", type=float, default=0.1, help="std of ln d (log-normal)")
+        s.add_argument("--density", default="2700kg/m^3")
+        s.add_argument("--inertial-number", type=float, default=1e-3)
+        s.add_argument("--threads", type=int, default=None)
+        s.add_argument("--out", default=None, help="results folder")
+        s.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+        s.add_argument("--no-vtk", action="store_true")
+        s.add_argument("--quiet", action="store_true")
+        if name == "shear":
+            s.add_argument("--sigma-pre", default="2kPa,5kPa,10kPa")
+            s.add_argument("--fractions", default="0.3,0.6",
+                           help="sigma_sh / sigma_pre of the shear-to-failure points")
+            s.add_argument("--max-strain", type=float, default=0.5, help="pre-shear strain limit")
+        else:
+            s.add_argument("--path", default="1kPa,2kPa,5kPa,10kPa,5kPa,2kPa,20kPa")
+    return p
+
+
+def _material(args):
+    from .. import dem
+    from ..units import resolve_material
+
+    m = resolve_material(args.material, args.set)
+    rho = None
+    if args.model == "hertz-mindlin":
+        if not (args.mu >= 0):
+            raise ParameterError("--mu", args.mu, "[0, inf)")
+        hm = dem.HertzMindlin(E=m.E1, nu=m.nu1, mu=args.mu, restitution=0.5,
+                              rolling_friction=args.mu_roll)
+        return hm, m.r1 + m.r2, rho
+    return m, None, rho
+
+
+def _density(text) -> float:
+    from ..units import ureg
+
+    try:
+        q = ureg().Quantity(str(text))
+        v = float(q.to("kg/m^3").magnitude) if not q.dimensionless else float(q.magnitude)
+    except Exception:
+        raise ParameterError("--density", text, "a density such as 2700kg/m^3") from None
+    if not v > 0:
+        raise ParameterError("--density", text, "(0, inf) kg/m^3")
+    return v
+
+
+def _spec(args, d50):
+    from .sample import CellSpec
+
+    return CellSpec(n=args.n, seed=args.seed, sigma_ln=args.sigma_ln, rho=_density(args.density),
+                    d50=d50)
+
+
+def _run_shear(args) -> int:
+    from . import plots
+    from .shear import ShearProtocol, ShearTest
+
+    mat, d50, _ = _material(args)
+    spec = _spec(args, d50)
+    sp = _stresses(args.sigma_pre, "--sigma-pre")
+    fr = _floats(args.fractions, "--fractions", 0.0, 1.0)
+    proto = ShearProtocol(sigma_pre=tuple(sp), fractions=tuple(fr),
+                          inertial_number=args.inertial_number, max_strain=args.max_strain)
+    out = Path(args.out or f"shear_{time.strftime('%Y%m%d_%H%M%S')}")
+    if out.exists() and any(out.iterdir()) and not args.resume:
+        raise ParameterError("--out", str(out), "a new or empty folder (or pass --resume)")
+    t0 = time.perf_counter()
+    last = [0.0]
+
+    def progress(mode, s, g, tau, sig):
+        if args.quiet or time.perf_counter() - last[0] < 2:
+            return
+        last[0] = time.perf_counter()
+        print(f"  {mode:>3} sigma={s / 1e3:7.3g} kPa  gamma={g:6.3f}  tau={tau / 1e3:7.3g} kPa  "
+              f"sigma_meas={sig / 1e3:7.3g} kPa  [{time.perf_counter() - t0:6.0f} s]", file=sys.stderr)
+
+    test = ShearTest(mat, spec, proto, out, threads=args.threads, label=args.material,
+                     progress=progress, vtk=not args.no_vtk)
+    res = test.run(resume=args.resume)
+    loci = res["loci"]
+    if loci:
+        plots.plot_yield_loci(loci, out / "yield_loci.png", title=f"{args.material}: yield loci")
+        plots.plot_flow_function({args.material: ([d["sigma_1"] for d in loci], [d["sigma_c"] for d in loci])},
+                                 out / "flow_function.png")
+    plots.plot_shear_curves(out, out / "shear_curves.png")
+    print(f"results in {out}/ (results.json, table.csv, yield_loci.png, flow_function.png)")
+    print(f"{'sigma_pre':>10} {'sigma_1':>9} {'sigma_c':>9} {'ff_c':>7} {'phi_e':>6} {'phi_st':>6} {'I_max':>8}")
+    for d in loci:
+        print(f"{d['sigma_pre'] / 1e3:8.3g}kPa {d['sigma_1'] / 1e3:7.3g}kPa {d['sigma_c'] / 1e3:7.3g}kPa "
+              f"{d['ff_c']:7.3g} {d['phi_e']:6.1f} {d['phi_st']:6.1f} {d['I_max']:8.2g} {d['I_flag']}"
+              + ("" if d["steady"] else " (pre-shear not steady)"))
+    return 0
+
+
+def _run_compression(args) -> int:
+    from . import plots
+    from .compression import run_compression
+
+    mat, d50, _ = _material(args)
+    spec = _spec(args, d50)
+    path = _stresses(args.path, "--path")
+    out = Path(args.out or f"compression_{time.strftime('%Y%m%d_%H%M%S')}")
+    if out.exists() and any(out.iterdir()) and not args.resume:
+        raise ParameterError("--out", str(out), "a new or empty folder (or pass --resume)")
+    out.mkdir(parents=True, exist_ok=True)
+
+    def progress(k, row):
+        if not args.quiet:
+            print(f"  step {k}: sigma_zz={row['szz'] / 1e3:.3g} kPa porosity={row['porosity']:.3f} "
+                  f"K0={row['K0']:.2f} Z={row['Z']:.2f}", file=sys.stderr)
+
+    res = run_compression(mat, spec, path, out=out, threads=args.threads, resume=args.resume,
+                          vtk=not args.no_vtk, progress=progress,
+                          i_target=max(args.inertial_number, 1e-4))
+    plots.plot_compression(res, out / "compression.png", title=f"{args.material}: confined compression")
+    print(f"results in {out}/ (results.json, table.csv, compression.png)")
+    return 0
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        args = _parser().parse_args(argv)
+        if args.test is None:
+            _parser().print_help()
+            return EXIT_USAGE
+        if args.n < 20:
+            raise ParameterError("--n", args.n, "[20, inf) particles")
+        if not (0 < args.inertial_number <= 0.1):
+            raise ParameterError("--inertial-number", args.inertial_number, "(0, 0.1]")
+        return _run_shear(args) if args.test == "shear" else _run_compression(args)
+    except _Usage as exc:
+        print(str(exc), file=sys.stderr)
+        return EXIT_USAGE
+    except AdhesioError as exc:
+        print(f"adhesio: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("adhesio: interrupted (run again with --resume to continue)", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
+

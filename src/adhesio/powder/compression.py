@@ -1,0 +1,90 @@
+"""Confined uniaxial compression (periodic oedometer) with unloading steps.
+
+The cell of :mod:`adhesio.powder.sample` without shear: periodic in x and y, so the lateral
+strain is zero (the oedometer condition); the top layer is servo-controlled to each stress of
+a load path, e.g. 1, 2, 5, 10 kPa, unload to 5 and 2 kPa, reload to 20 kPa.  At every step the
+sample is held until the stress is within tolerance and calm; reported: axial strain (from the
+first step's height), porosity, the contact stress tensor, K0 = (sigma_xx + sigma_yy) / (2
+sigma_zz) from the contacts (the periodic sides have no wall to measure on), the coordination
+number and the inertial number of the compression.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+from ..dem import io
+from ..errors import ParameterError
+from .sample import CellSpec, StageRecord, consolidate, prepare, record_row
+
+DEFAULT_PATH = (1e3, 2e3, 5e3, 10e3, 5e3, 2e3, 20e3)
+
+
+def run_compression(material, spec: CellSpec, path=DEFAULT_PATH, out=None, threads=None,
+                    resume: bool = False, vtk: bool = True, progress=None,
+                    i_target: float = 5e-3) -> dict:
+    """Run the load path; returns {'steps': [...], 'prep': {...}} (also written to out)."""
+    path = [float(s) for s in path]
+    if len(path) < 2 or any(not (s > 0) for s in path):
+        raise ParameterError("path", path, "two or more positive stresses [Pa]")
+    out = Path(out) if out is not None else None
+    res = {"spec": spec.as_dict(), "path": path, "steps": [], "wall_time": 0.0}
+    done = 0
+    t0 = time.perf_counter()
+    ck = (lambda k: out / "checkpoints" / f"step{k}.h5") if out else None
+    if resume and out and (out / "results.json").exists():
+        old = json.loads((out / "results.json").read_text())
+        if old["spec"] != json.loads(json.dumps(spec.as_dict())) or old["path"][:len(old["steps"])] != path[:len(old["steps"])]:
+            raise ParameterError("--resume", str(out), "a results folder of the same test")
+        res = old
+        done = len(old["steps"])
+    from .sample import Cell
+    if done:
+        cell = Cell(material, spec, sigma_max=max(path), threads=threads)
+        meta = io.restore_checkpoint(cell.sim, ck(done - 1))
+        h0 = float(meta["h0"])
+    else:
+        rec = StageRecord("step0")
+        cell, prep = prepare(material, spec, path[0], sigma_max=max(path), threads=threads, record=rec)
+        res["prep"] = prep
+        h0 = cell.height()
+    for k in range(done, len(path)):
+        s = path[k]
+        rec = StageRecord(f"step{k}")
+        if k > 0:
+            avg = consolidate(cell, s, record=rec, i_target=i_target, max_steps=300000)
+        else:
+            avg = {"converged": res["prep"]["converged"]}
+        row = record_row(cell, cell.run(200, s, 0.0), 0.0)
+        row.update(sigma_target=s, strain_axial=1 - cell.height() / h0,
+                   K0=0.5 * (row["sxx"] + row["syy"]) / row["szz"], converged=bool(avg["converged"]),
+                   unloading=bool(k > 0 and s < path[k - 1]), steps_total=cell.steps_total,
+                   wall_time=time.perf_counter() - t0 + res.get("wall_time", 0.0))
+        res["steps"].append(row)
+        if progress:
+            progress(k, row)
+        if out:
+            io.save_checkpoint(ck(k), cell.sim, {"h0": h0, "step": k})
+            if vtk:
+                (out / "vtk").mkdir(parents=True, exist_ok=True)
+                io.write_particles_vtk(str(out / "vtk" / f"step{k}"), cell.sim.state)
+            tmp = out / "results.json.tmp"
+            tmp.write_text(json.dumps(res, indent=1, default=float))
+            os.replace(tmp, out / "results.json")
+    res["wall_time"] = res.get("wall_time", 0.0) + time.perf_counter() - t0
+    if out:
+        keys = ["sigma_target", "szz", "sxx", "syy", "K0", "strain_axial", "porosity", "Z", "I",
+                "converged", "unloading", "steps_total"]
+        with open(out / "table.csv", "w") as f:
+            f.write(",".join(keys) + "\n")
+            for r in res["steps"]:
+                f.write(",".join(str(r[k]) if isinstance(r[k], bool) else f"{r[k]:.6g}" for k in keys) + "\n")
+        tmp = out / "results.json.tmp"
+        tmp.write_text(json.dumps(res, indent=1, default=float))
+        os.replace(tmp, out / "results.json")
+    return res
+
+
+__all__ = ["run_compression", "DEFAULT_PATH"]

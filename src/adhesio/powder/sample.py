@@ -1,0 +1,544 @@
+"""The powder cell: a seeded polydisperse assembly between two rough boundary layers.
+
+Geometry (docs/powder.md): periodic in x and y (width W), bounded in z by two *rough boundary
+layers* of glued particles on a square lattice (spacing ``layer_spacing`` d50, small random
+height jitter).  The layers are particles of material 1 (the same contact law as the bulk,
+material 0) made quasi-rigid by a mass factor (1e8) and driven by :class:`BoundaryDriver`, an
+operation that every ``every`` steps prescribes their velocities: bottom at rest, top moving
+in x at gamma_dot H (shear) and in z by a servo on the normal force it receives (stress
+control).  This gives a stress-controlled simple-shear cell (a DEM Schulze/Jenike cell) and,
+without shear, a periodic oedometer -- on the public API of adhesio.dem only.
+
+The forces on a layer are the sums of ``state.force`` over its particles (pairs within a layer
+cancel; the layers do not touch each other's particles: spacing > d_max).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .. import dem
+from ..errors import ParameterError
+from ..material import TomasMaterial
+from . import quasistatic as qs
+
+MASS_FACTOR = 1e8   # boundary particles: heavy enough that contact forces do not move them
+
+
+@dataclass(frozen=True)
+class CellSpec:
+    """Size and preparation of a sample (SI).
+
+    n : bulk particles; d50 [m]: median diameter (default: the material's d);
+    sigma_ln : standard deviation of ln d (log-normal, truncated at +-2 sigma);
+    rho [kg/m^3]; seed; aspect : expected final height / width;
+    phi0 : solid fraction of the initial jittered FCC arrangement (no overlaps); layer_spacing : lattice spacing of the
+    boundary layers / d50 (> d_max/d50, so layer particles never touch each other);
+    dt_fraction : time step as a fraction of the stiffest contact period;
+    damping : viscous damping of the contacts, fraction of critical (quasi-static relaxation).
+    """
+
+    n: int = 500
+    d50: float | None = None
+    sigma_ln: float = 0.1
+    rho: float = 2700.0
+    seed: int = 1
+    aspect: float = 1.2
+    phi0: float = 0.5
+    layer_spacing: float = 1.15
+    dt_fraction: float = 0.1
+    damping: float = 0.1
+
+    def __post_init__(self):
+        if not (isinstance(self.n, (int, np.integer)) and 20 <= self.n <= 10 ** 6):
+            raise ParameterError("n", self.n, "an integer in [20, 1e6]")
+        if self.d50 is not None and not (math.isfinite(self.d50) and self.d50 > 0):
+            raise ParameterError("d50", self.d50, "(0, inf) m")
+        if not (0 <= self.sigma_ln <= 0.5):
+            raise ParameterError("sigma_ln", self.sigma_ln, "[0, 0.5]")
+        if not (self.rho > 0 and math.isfinite(self.rho)):
+            raise ParameterError("rho", self.rho, "(0, inf) kg/m^3")
+        if not (0.1 <= self.phi0 <= 0.55):
+            raise ParameterError("phi0", self.phi0, "[0.1, 0.55]")
+        if not (0.5 <= self.aspect <= 5):
+            raise ParameterError("aspect", self.aspect, "[0.5, 5]")
+        # boundary particles (all d50) must not touch each other (> 1) and no bulk particle
+        # may slip through a hole of the square lattice (< sqrt(2) (1 + d_min/d50)/2)
+        hole = math.sqrt(2) * (0.5 + 0.5 * math.exp(-2.0 * self.sigma_ln))
+        if not (1.01 <= self.layer_spacing <= 0.98 * hole):
+            raise ParameterError("layer_spacing", self.layer_spacing,
+                                 f"[1.01, {0.98 * hole:.3g}] d50")
+        if not (0 < self.dt_fraction <= 0.2):
+            raise ParameterError("dt_fraction", self.dt_fraction, "(0, 0.2]")
+        if not (0 <= self.damping <= 1):
+            raise ParameterError("damping", self.damping, "[0, 1]")
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def make_law(material, damping: float):
+    """Engine law of a material: TomasMaterial -> Tomas2007 (with damping), HertzMindlin as is."""
+    if isinstance(material, TomasMaterial):
+        return dem.Tomas2007(material, damping_normal=damping, damping_tangential=damping)
+    if isinstance(material, dem.HertzMindlin):
+        return material
+    raise ParameterError("material", type(material).__name__, "a TomasMaterial or HertzMindlin")
+
+
+def _diameters(rng, n, d50, s):
+    if s == 0:
+        return np.full(n, d50)
+    z = rng.standard_normal(n)
+    z = np.clip(z, -2.0, 2.0)
+    return d50 * np.exp(s * z)
+
+
+def _insert(rng, diam, lo, hi, periodic_xy, max_tries=200000):
+    """Random sequential addition of non-overlapping spheres (largest first) in [lo, hi]."""
+    n = len(diam)
+    order = np.argsort(-diam)
+    x = np.empty((n, 3))
+    r = diam / 2
+    L = hi - lo
+    placed = 0
+    tries = 0
+    for k in order:
+        while True:
+            tries += 1
+            if tries > max_tries:
+                raise ParameterError("phi0", "too dense", "a looser initial solid fraction",
+                                     "random insertion failed")
+            p = lo + rng.random(3) * L
+            p[2] = lo[2] + r[k] + rng.random() * (L[2] - 2 * r[k])
+            if placed:
+                d = x[order[:placed]] - p
+                if periodic_xy:
+                    d[:, :2] -= L[:2] * np.round(d[:, :2] / L[:2])
+                if np.any(np.einsum("ij,ij->i", d, d) < (r[order[:placed]] + r[k]) ** 2 * 1.0001):
+                    continue
+            x[k] = p
+            placed += 1
+            break
+    return x
+
+
+class Cell:
+    """A bulk sample between two rough boundary layers in a periodic (x, y) cell."""
+
+    def __init__(self, material, spec: CellSpec = CellSpec(), sigma_max: float = 1e4,
+                 threads: int | None = None):
+        if not (math.isfinite(sigma_max) and sigma_max > 0):
+            raise ParameterError("sigma_max", sigma_max, "(0, inf) Pa")
+        self.spec = spec
+        self.material = material
+        rng = np.random.default_rng(spec.seed)
+        if spec.d50 is not None:
+            d50 = spec.d50
+        elif isinstance(material, TomasMaterial):
+            d50 = material.r1 + material.r2  # equal spheres of the pair
+        else:
+            raise ParameterError("d50", None, "a diameter (required with hertz-mindlin)")
+        self.d50 = d50
+        diam = _diameters(rng, spec.n, d50, spec.sigma_ln)
+        vs = float(np.sum(np.pi / 6 * diam ** 3))
+        # jittered FCC: nearest-neighbour distance a for solid fraction phi0 (of d50 spheres);
+        # a dense start avoids a granular gas, whose impacts would pre-load Tomas contacts
+        dmax = float(diam.max())
+        a = d50 * (0.7405 / spec.phi0) ** (1 / 3)
+        a = max(a, 1.02 * dmax)
+        c = a * math.sqrt(2)  # conventional cube
+        W0 = (vs / (0.6 * spec.aspect)) ** (1 / 3)
+        nx = max(3, int(round(W0 / c)))  # the engine needs >= 3 interaction ranges per period
+        W = nx * c
+        nz = int(math.ceil(spec.n / (4 * nx * nx)))
+        basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+        cells = np.stack(np.meshgrid(np.arange(nx), np.arange(nx), np.arange(nz), indexing="ij"),
+                         -1).reshape(-1, 3)
+        sites = ((cells[:, None, :] + basis[None]).reshape(-1, 3) + 0.25) * c
+        sites = sites[np.argsort(sites[:, 2], kind="stable")][:spec.n]
+        jitter = 0.45 * (a - dmax)
+        sites += rng.uniform(-jitter, jitter, sites.shape) / math.sqrt(3)
+        H0 = float(sites[:, 2].max()) + 0.25 * c
+        nl = max(3, int(round(W / (spec.layer_spacing * d50))))
+        hole = math.sqrt(2) * (0.5 + 0.5 * float(diam.min()) / d50)
+        while W / nl > 0.98 * hole * d50:
+            nl += 1
+        while W / nl < 1.01 * d50:
+            nl -= 1
+        self.width = W
+        self.area = W * W
+        # boundary layers: square lattice, small height jitter for roughness
+        g = (np.stack(np.meshgrid(np.arange(nl), np.arange(nl), indexing="ij"), -1).reshape(-1, 2) + 0.5) \
+            * (W / nl)
+        nb = len(g)
+        jit = 0.1 * d50
+        zb = 0.5 * d50 + rng.uniform(-jit, jit, nb)
+        zbulk = sites[:, 2] - sites[:, 2].min() + 1.15 * d50 + 0.5 * dmax
+        zt = zbulk.max() + 0.5 * dmax + 0.65 * d50 + rng.uniform(-jit, jit, nb)
+        xb = np.column_stack([g, zb])
+        xt = np.column_stack([g, zt])
+        xbulk = np.column_stack([sites[:, :2], zbulk])
+        rng.shuffle(diam)
+        x = np.vstack([xbulk, xb, xt])
+        rad = np.concatenate([diam / 2, np.full(2 * nb, d50 / 2)])
+        dens = np.concatenate([np.full(spec.n, spec.rho), np.full(2 * nb, spec.rho * MASS_FACTOR)])
+        mat = np.concatenate([np.zeros(spec.n, np.int32), np.ones(2 * nb, np.int32)])
+        state = dem.ParticleState.spheres(x, radius=rad, density=dens, material=mat)
+        law = make_law(material, spec.damping)
+        pairs = {(0, 1): law} if isinstance(law, dem.Tomas2007) else None
+        model = dem.ContactModel([law, law], pairs=pairs)
+        self.bulk_ids = np.arange(spec.n)
+        self.bottom_ids = np.arange(spec.n, spec.n + nb)
+        self.top_ids = np.arange(spec.n + nb, spec.n + 2 * nb)
+        self.solid_volume = vs + 0.5 * float(np.sum(np.pi / 6 * (2 * rad[spec.n:]) ** 3))
+        # time step: a fraction of the period of the stiffest contact at the largest force
+        # expected (30 x the mean contact force sigma_max d50^2; see quasistatic.py)
+        fmax = 30.0 * sigma_max * d50 ** 2
+        rmin = float(diam.min()) / 2
+        if isinstance(law, dem.HertzMindlin):
+            Es = 1.0 / (2 * (1 - law.nu ** 2) / law.E)
+            reff = rmin / 2
+            ov = (3 * fmax / (4 * Es * math.sqrt(reff))) ** (2 / 3) / reff
+            est = dem.estimate_timestep(state, model, (), max_overlap=max(ov, 1e-6))
+        else:
+            est = dem.estimate_timestep(state, model, (), max_normal_force=fmax + material.F_H0)
+        self.estimate = est
+        dt = qs.contact_time_step(est, spec.dt_fraction)
+        # top of the box: room for the top layer to rise when the sample dilates
+        box = ((0.0, 0.0, -10 * d50), (W, W, zt.max() + 20 * d50))
+        self._box, self._threads, self.model = box, threads, model
+        self.v_scale = None  # servo speed scale (adapted by BoundaryDriver)
+        self.servo_sigma = None
+        self.servo_ierr = 0.0
+        self.state = state
+        self.sim = self._simulation(model, dt)
+        self.k_contact = 4 * math.pi ** 2 * (np.pi / 6 * rho_of(spec) * (2 * rmin) ** 3 / 2) \
+            / est.contact ** 2
+        self.strain = 0.0          # accumulated engineering shear strain of the cell
+        self.steps_total = 0
+
+    def _simulation(self, model, dt):
+        return dem.Simulation(self.state, model, box=self._box, periodic=(True, True, False),
+                              dt=dt, gravity=(0.0, 0.0, 0.0), force=True, threads=self._threads,
+                              energy_every=0)
+
+    def preparation_model(self) -> "dem.ContactModel":
+        """Cohesionless Hertz-Mindlin twin of the material (same E, nu; mu = 0.3; e = 0.3) for
+        the fast compaction of the gas: a Tomas contact remembers the largest load it ever
+        carried (F_N,U -> F_H), and impacts during a fast compaction would leave contacts with
+        pull-off forces of 100 times the static load."""
+        m = self.material
+        if isinstance(m, TomasMaterial):
+            hm = dem.HertzMindlin(E=m.E1, nu=m.nu1, mu=0.3, restitution=0.3)
+        else:
+            hm = dem.HertzMindlin(E=m.E, nu=m.nu, mu=min(m.mu, 0.3), restitution=0.3,
+                                  rolling_friction=m.rolling_friction)
+        return dem.ContactModel([hm, hm])
+
+    def switch_model(self, model) -> None:
+        """Continue with another contact model (fresh contact list: history starts at zero)."""
+        dt = self.sim.dt
+        self.sim = self._simulation(model, dt)
+
+    # ------------------------------------------------------------------ queries
+    def _inv(self):
+        st = self.sim.state
+        inv = np.empty(st.n, np.int64)
+        inv[st.id] = np.arange(st.n)
+        return inv
+
+    def rows(self):
+        """(bulk, bottom, top) current rows."""
+        inv = self._inv()
+        return inv[self.bulk_ids], inv[self.bottom_ids], inv[self.top_ids]
+
+    def boundary_mask(self) -> np.ndarray:
+        st = self.sim.state
+        return st.id >= self.spec.n
+
+    def height(self) -> float:
+        """Distance between the mean planes of the two boundary layers [m]."""
+        _, b, t = self.rows()
+        x = self.sim.state.x
+        return float(x[t, 2].mean() - x[b, 2].mean())
+
+    def volume(self) -> float:
+        return self.area * self.height()
+
+    def porosity(self) -> float:
+        return 1.0 - self.solid_volume / self.volume()
+
+    def boundary_forces(self):
+        """(force on the top layer, force on the bottom layer) [N] (3-vectors)."""
+        _, b, t = self.rows()
+        f = self.sim.state.force
+        return f[t].sum(axis=0), f[b].sum(axis=0)
+
+    def boundary_stress(self) -> tuple[float, float]:
+        """(sigma_zz, tau_xz) [Pa] from the boundary layers, compression positive."""
+        ft, fb = self.boundary_forces()
+        return 0.5 * (ft[2] - fb[2]) / self.area, 0.5 * (fb[0] - ft[0]) / self.area
+
+    def contact_stress(self) -> np.ndarray:
+        """Love-Weber stress tensor of the cell [Pa] (layer-internal pairs excluded; mean shear
+        flow removed from the kinetic part)."""
+        from .analysis import love_weber
+        H = self.height()
+        _, b, _ = self.rows()
+        z0 = float(self.sim.state.x[b, 2].mean())
+        vtop = self._vtop
+
+        def field(z):
+            out = np.zeros((len(z), 3))
+            out[:, 0] = vtop * (z - z0) / H
+            return out
+
+        return love_weber(self.sim, self.volume(), exclude=self.boundary_mask(), velocity_field=field)
+
+    _vtop = 0.0
+
+    def coordination(self) -> float:
+        from .analysis import coordination_number
+        return coordination_number(self.sim, exclude=self.boundary_mask())
+
+    def inertial_number(self, gamma_dot: float, p: float) -> float:
+        return qs.inertial_number(gamma_dot, self.d50, self.spec.rho, p)
+
+    # ------------------------------------------------------------------ driving
+    def servo_gain(self, sigma: float) -> tuple[float, float]:
+        """(gain [m/(N s)], wave time H/c [s]) of the top-layer servo.
+
+        Sample stiffness K ~ k_c W^2/(d H); the servo's time constant 1/(K g) is set to 30
+        compression-wave transit times H/c (c = sqrt(k_c/(rho d))), slow enough not to ring."""
+        H = self.height()
+        d = self.d50
+        K = self.k_contact * self.area / (d * H)
+        c = math.sqrt(self.k_contact / (self.spec.rho * d))
+        tw = H / c
+        return 1.0 / (K * 10 * tw), tw
+
+    def run(self, nsteps: int, sigma: float, gamma_dot: float = 0.0, every: int = 10,
+            max_strain_rate: float | None = None, bulk_damping: float = 0.0,
+            v_z: float | None = None, affine: bool = False) -> dict:
+        """Advance ``nsteps`` with the top layer servo-controlled to ``sigma`` [Pa] and moved in x
+        at gamma_dot H.  Returns averages over the interval (boundary sigma, tau; height; strain)."""
+        drv = BoundaryDriver(self, sigma, gamma_dot, every, max_strain_rate, bulk_damping, v_z, affine)
+        self.sim.run(int(nsteps), operations=[drv])
+        self.steps_total += int(nsteps)
+        return drv.averages()
+
+
+def rho_of(spec: CellSpec) -> float:
+    return spec.rho
+
+
+class BoundaryDriver:
+    """Operation (trigger ``every``): prescribe the boundary layers' motion, servo on the top.
+
+    Bottom layer at rest.  Top layer: v_x = gamma_dot H, v_z = -clip(g (sigma A - F_z), vmax),
+    F_z the force of the bulk on the top layer averaged since the last call would need every
+    step; the instantaneous value every ``every`` steps is used (the servo is slow compared with
+    the sampling, see :meth:`Cell.servo_gain`).  Accumulates the boundary stresses for averages.
+    """
+
+    def __init__(self, cell: Cell, sigma: float, gamma_dot: float, every: int,
+                 max_strain_rate: float | None, bulk_damping: float = 0.0,
+                 v_z: float | None = None, affine: bool = False):
+        if not (math.isfinite(sigma) and sigma > 0):
+            raise ParameterError("sigma", sigma, "(0, inf) Pa")
+        self.cell = cell
+        self.sigma = float(sigma)
+        self.gamma_dot = float(gamma_dot)
+        self.trigger = int(every)
+        self.gain, _ = cell.servo_gain(sigma)
+        H = cell.height()
+        if max_strain_rate is None:
+            max_strain_rate = qs.shear_rate(1e-2, cell.d50, cell.spec.rho, sigma)
+        self.vmax = max_strain_rate * H
+        # adaptive proportional gain v = v_scale err/(sigma A): the response of the top layer
+        # is stiff at first (elastic contacts, ~ the contact stiffness) and soft later
+        # (plastic compaction of a cohesive packing is 100-1000 times softer), so no fixed gain
+        # is both stable and fast.  v_scale (kept on the cell across stages) shrinks when the
+        # error alternates in sign (oscillation) and grows while it keeps its sign.
+        if getattr(cell, "v_scale", None) is None:
+            cell.v_scale = 0.02 * self.vmax
+        self._signs = []
+        # the integral term lives on the cell across the chunks of a stage (a fresh driver
+        # every chunk would reset it and leave a periodic transient); reset on a new target
+        if getattr(cell, "servo_sigma", None) != self.sigma:
+            cell.servo_sigma = self.sigma
+            cell.servo_ierr = 0.0
+        if not (0 <= bulk_damping < 1):
+            raise ParameterError("bulk_damping", bulk_damping, "[0, 1)")
+        self.bulk_damping = float(bulk_damping)
+        self.v_z = v_z  # prescribed top velocity instead of the servo (compaction phase)
+        self.affine = bool(affine)
+        self.n = 0
+        self.acc = np.zeros(4)
+        self._apply(initial=True)
+
+    def _apply(self, initial=False):
+        c = self.cell
+        st = c.sim.state
+        _, b, t = c.rows()
+        ft = st.force[t].sum(axis=0)
+        fb = st.force[b].sum(axis=0)
+        A = c.area
+        H = float(st.x[t, 2].mean() - st.x[b, 2].mean())
+        # servo on the mean of the two layers' forces (equal when quasi-static; the mean is
+        # less sensitive to the transit of a compression front)
+        fz = 0.5 * (ft[2] - fb[2])
+        err = self.sigma * A - fz
+        if self.v_z is not None:
+            vz = self.v_z
+        else:
+            # PI: the integral removes the steady offset of a drifting (dilating) sample;
+            # bounded against wind-up
+            if not initial:
+                c.servo_ierr = min(max(c.servo_ierr + 0.05 * err, -0.5 * self.sigma * A),
+                                   0.5 * self.sigma * A)
+            vz = -min(max(c.v_scale * (err + c.servo_ierr) / (self.sigma * A), -self.vmax), self.vmax)
+            if not initial:
+                # an instability alternates in sign *and grows*; noise only alternates
+                sg = self._signs
+                sg.append(err)
+                e = sg[-3:]
+                if len(e) == 3 and e[0] * e[1] < 0 and e[1] * e[2] < 0 \
+                        and abs(e[2]) > abs(e[1]) > abs(e[0]):
+                    c.v_scale *= 0.7
+                    sg.clear()
+                elif len(sg) >= 5 and all(x * sg[-1] > 0 for x in sg[-5:]):
+                    c.v_scale = min(1.3 * c.v_scale, 2 * self.vmax)
+                    sg.clear()
+        vx = self.gamma_dot * H
+        st.v[b] = 0.0
+        st.omega[b] = 0.0
+        st.omega[t] = 0.0
+        st.v[t, 0] = vx
+        st.v[t, 1] = 0.0
+        st.v[t, 2] = vz
+        c._vtop = vx
+        if self.affine:
+            # compaction: the bulk's z velocity is reset to the affine field of the top's
+            # motion, so particles approach each other at ~ strain rate x d instead of being
+            # hit by the (quasi-rigid) top layer; a Tomas contact would remember such impacts
+            blk, _, _ = c.rows()
+            zb = float(st.x[b, 2].mean())
+            st.v[blk, 2] = vz * (st.x[blk, 2] - zb) / H
+        if self.bulk_damping:
+            # background damping (preparation only): removes the kinetic energy of the gas
+            blk, _, _ = c.rows()
+            st.v[blk] *= 1.0 - self.bulk_damping
+            st.omega[blk] *= 1.0 - self.bulk_damping
+        if not initial:
+            c.strain += self.gamma_dot * self.trigger * c.sim.dt
+            self.acc += (0.5 * (ft[2] - fb[2]) / A, 0.5 * (fb[0] - ft[0]) / A, H, c.strain)
+            self.n += 1
+
+    def __call__(self, sim):
+        self._apply()
+
+    def averages(self) -> dict:
+        if self.n == 0:
+            s, t = self.cell.boundary_stress()
+            return {"sigma": s, "tau": t, "height": self.cell.height(), "strain": self.cell.strain}
+        a = self.acc / self.n
+        return {"sigma": float(a[0]), "tau": float(a[1]), "height": float(a[2]),
+                "strain": float(self.cell.strain)}
+
+
+# --------------------------------------------------------------------------- preparation
+@dataclass
+class StageRecord:
+    """Time series of one stage (one row per chunk)."""
+
+    name: str
+    rows: list = field(default_factory=list)
+
+    def add(self, **kw):
+        self.rows.append({k: float(v) for k, v in kw.items()})
+
+    def column(self, k):
+        return np.array([r[k] for r in self.rows])
+
+
+def record_row(cell: Cell, avg: dict, gamma_dot: float, contact: bool = True) -> dict:
+    """One row of a stage record: boundary averages, contact stress, porosity, Z, I."""
+    s_now, t_now = cell.boundary_stress()
+    row = {"step": cell.sim.state.step, "time": cell.sim.state.time, "strain": avg["strain"],
+           "sigma": avg["sigma"], "tau": avg["tau"], "height": avg["height"],
+           "porosity": cell.porosity(), "sigma_now": s_now, "tau_now": t_now}
+    if contact:
+        s = cell.contact_stress()
+        row.update(sxx=s[0, 0], syy=s[1, 1], szz=s[2, 2], sxz=s[0, 2],
+                   p=float(np.trace(s) / 3), Z=cell.coordination())
+    p = max(avg["sigma"], 1e-30)
+    rate = gamma_dot if gamma_dot else _compression_rate(cell)
+    row["I"] = cell.inertial_number(rate, p)
+    return row
+
+
+def _compression_rate(cell: Cell) -> float:
+    _, b, t = cell.rows()
+    st = cell.sim.state
+    return float(abs(st.v[t, 2].mean()) / max(cell.height(), 1e-30))
+
+
+def consolidate(cell: Cell, sigma: float, tol: float = 0.02, chunk: int = 500,
+                max_steps: int = 200000, min_steps: int = 0, record: StageRecord | None = None,
+                i_target: float = 1e-2, bulk_damping: float = 0.0) -> dict:
+    """Servo the top layer to ``sigma`` (no shear) until the chunk-averaged boundary stress is
+    within ``tol`` of the target for three chunks in a row and the bulk is calm (kinetic
+    energy below 1e-4 of the elastic work scale sigma V d50/H); returns the last averages and
+    whether it converged.  Compression speed limited by I = ``i_target``."""
+    rate = qs.shear_rate(i_target, cell.d50, cell.spec.rho, sigma)
+    ok = 0
+    steps = 0
+    avg = {}
+    # compaction at constant speed until the contact (Love-Weber) stress reaches 0.3 of the
+    # target, then the servo; back to compaction if the boundary stress drops below 0.2 (the
+    # servo's stable gain is too slow to close a gap)
+    compact = cell.contact_stress()[2, 2] < 0.3 * sigma
+    while steps < max_steps:
+        vz = -rate * cell.height() if compact else None
+        avg = cell.run(chunk, sigma, 0.0, max_strain_rate=rate, bulk_damping=bulk_damping, v_z=vz,
+                       affine=compact)
+        steps += chunk
+        if record is not None:
+            record.add(**record_row(cell, avg, 0.0))
+        if compact:
+            compact = cell.contact_stress()[2, 2] < 0.3 * sigma
+            continue
+        if avg["sigma"] < 0.05 * sigma:
+            compact = True
+            ok = 0
+            continue
+        err = abs(avg["sigma"] / sigma - 1)
+        s_now = cell.boundary_stress()[0]
+        ok = ok + 1 if (err < tol and abs(s_now / sigma - 1) < 2 * tol) else 0
+        if ok >= 3 and steps >= min_steps:
+            break
+    avg["converged"] = ok >= 3
+    avg["steps"] = steps
+    return avg
+
+
+def prepare(material, spec: CellSpec, sigma: float, sigma_max: float | None = None,
+            threads: int | None = None, record: StageRecord | None = None) -> tuple[Cell, dict]:
+    """Build a cell and bring it to the uniaxial stress ``sigma`` [Pa] (servo on the top layer).
+
+    Returns the cell and a summary (porosity, coordination number, height, steps, converged)."""
+    cell = Cell(material, spec, sigma_max=sigma_max or sigma, threads=threads)
+    avg = consolidate(cell, sigma, record=record, i_target=1e-2, max_steps=250000)
+    out = {"sigma": avg["sigma"], "porosity": cell.porosity(), "Z": cell.coordination(),
+           "height": cell.height(), "width": cell.width, "steps": avg["steps"],
+           "converged": avg["converged"], "n_bulk": spec.n, "n_boundary": 2 * len(cell.top_ids),
+           "dt": cell.sim.dt}
+    return cell, out
+
+
+__all__ = ["CellSpec", "Cell", "BoundaryDriver", "StageRecord", "make_law", "prepare",
+           "consolidate", "record_row", "MASS_FACTOR"]

@@ -1,0 +1,56 @@
+"""The cell: servo to a target stress, contact vs boundary stresses, sample statistics."""
+import numpy as np
+import pytest
+
+from adhesio.errors import ParameterError
+from adhesio.powder import sample as S
+
+
+@pytest.fixture(scope="module")
+def prepared(hm_glass, small_spec):
+    cell, out = S.prepare(hm_glass, small_spec, 5e3, sigma_max=1e4, threads=1)
+    return cell, out
+
+
+def test_servo_reaches_and_holds_target(prepared):
+    cell, out = prepared
+    assert out["converged"]
+    # hold: the mean boundary stress over the next intervals stays within 2 %
+    vals = [cell.run(400, 5e3)["sigma"] for _ in range(5)]
+    assert np.mean(vals) == pytest.approx(5e3, rel=0.02)
+    assert max(abs(v / 5e3 - 1) for v in vals) < 0.05
+
+
+def test_contact_stress_equals_boundary_stress(prepared):
+    cell, _ = prepared
+    cell.run(400, 5e3)
+    s_b, _ = cell.boundary_stress()
+    s = cell.contact_stress()
+    assert s[2, 2] == pytest.approx(s_b, rel=0.03)
+    assert np.allclose(s, s.T)
+
+
+def test_sample_statistics_are_physical(prepared):
+    cell, out = prepared
+    assert 0.3 < out["porosity"] < 0.5        # frictional spheres: random loose to dense
+    assert 3.0 < out["Z"] < 7.0               # coordination of a jammed frictional packing
+    # layers stay layers: no bulk particle above the top or below the bottom layer
+    blk, b, t = cell.rows()
+    z = cell.sim.state.x[:, 2]
+    assert z[blk].min() > z[b].mean() and z[blk].max() < z[t].mean()
+
+
+def test_same_seed_same_sample(hm_glass, small_spec):
+    a = S.Cell(hm_glass, small_spec)
+    b = S.Cell(hm_glass, small_spec)
+    c = S.Cell(hm_glass, S.CellSpec(n=150, d50=1e-3, seed=4))
+    assert np.array_equal(a.sim.state.x, b.sim.state.x)
+    assert not np.array_equal(a.sim.state.x, c.sim.state.x)
+
+
+@pytest.mark.parametrize("kw, name", [({"n": 5}, "n"), ({"sigma_ln": 0.9}, "sigma_ln"),
+                                      ({"layer_spacing": 2.0}, "layer_spacing"),
+                                      ({"phi0": 0.7}, "phi0")])
+def test_bad_spec_names_the_parameter(kw, name):
+    with pytest.raises(ParameterError, match=name):
+        S.CellSpec(**kw)

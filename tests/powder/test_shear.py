@@ -1,0 +1,124 @@
+"""Shear cell: cohesionless friction angle and zero cohesion; contact vs boundary stresses;
+resume; a cohesive (Tomas) sample gaining strength with consolidation (slow)."""
+import json
+
+import numpy as np
+import pytest
+
+from adhesio import dem
+from adhesio.material import preset
+from adhesio.powder import sample as S
+from adhesio.powder import shear as H
+
+
+@pytest.fixture(scope="module")
+def cohesionless(hm_glass, small_spec, tmp_path_factory):
+    out = tmp_path_factory.mktemp("hm")
+    proto = H.ShearProtocol(sigma_pre=(5e3, 10e3), fractions=(0.3, 0.6), inertial_number=1e-2)
+    res = H.ShearTest(hm_glass, small_spec, proto, out, threads=1, vtk=False).run()
+    return res, out
+
+
+def test_steady_state_friction_angle_of_frictional_spheres(cohesionless):
+    res, _ = cohesionless
+    for d in res["loci"]:
+        assert d["steady"]
+        # mu = 0.5 spheres without rolling resistance: mu_macro ~ 0.35-0.45 in the literature
+        # (e.g. GDR MiDi 2004; Chialvo et al. 2012); 150 particles scatter by a few degrees
+        assert 16.0 < d["phi_st"] < 30.0
+        assert 16.0 < d["phi_e"] < 32.0
+
+
+def test_cohesionless_yield_locus_passes_near_the_origin(cohesionless):
+    res, _ = cohesionless
+    for d in res["loci"]:
+        # Jenike: ff_c > 10 is free flowing; a cohesionless sample has sigma_c ~ 0
+        assert d["sigma_c"] < 0.1 * d["sigma_1"]
+        assert abs(d["tau_c"]) < 0.1 * d["tau_pre"]
+
+
+def test_normal_stress_is_controlled_during_shear(cohesionless):
+    res, _ = cohesionless
+    for name, st in res["stages"].items():
+        if name == "prep":
+            continue
+        # steady pre-shear: within 3 %; at the peak of shear to failure the dilatancy is
+        # fastest and the servo lags (the locus uses the measured sigma, not the target)
+        tol = 0.05 if name.startswith("pre") else 0.1
+        assert st["sigma"] == pytest.approx(st["sigma_target"], rel=tol), name
+
+
+def _series(path):
+    import csv
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def test_contact_stresses_agree_with_boundary_stresses(cohesionless):
+    """Love-Weber over the contacts vs the forces on the boundary layers at the same instants,
+    averaged over the steady half of each pre-shear (instantaneous values differ by the
+    particles' inertia, which averages out)."""
+    res, out = cohesionless
+    for name in ("pre0", "pre1"):
+        d = _series(out / "series" / f"{name}.csv")
+        sh = d["strain"] > d["strain"][-1] * 0.5
+        assert d["szz"][sh].mean() == pytest.approx(d["sigma_now"][sh].mean(), rel=0.04)
+        assert -d["sxz"][sh].mean() == pytest.approx(d["tau_now"][sh].mean(), rel=0.06)
+
+
+def test_results_folder_and_resume(cohesionless, hm_glass, small_spec):
+    res, out = cohesionless
+    assert (out / "table.csv").read_text().count("\n") == 1 + len(res["loci"])
+    saved = json.loads((out / "results.json").read_text())
+    steps = {k: v["steps_total"] for k, v in saved["stages"].items()}
+    # everything is finished: a resume repeats no stage
+    proto = H.ShearProtocol(sigma_pre=(5e3, 10e3), fractions=(0.3, 0.6), inertial_number=1e-2)
+    again = H.ShearTest(hm_glass, small_spec, proto, out, threads=1, vtk=False).run(resume=True)
+    assert {k: v["steps_total"] for k, v in again["stages"].items()} == steps
+    for a, b in zip(again["loci"], res["loci"]):
+        assert a["sigma_c"] == b["sigma_c"] and a["sigma_1"] == b["sigma_1"]
+
+
+def test_resume_after_an_interrupted_stage(hm_glass, tmp_path):
+    spec = S.CellSpec(n=100, d50=1e-3, seed=5)
+    proto = H.ShearProtocol(sigma_pre=(5e3,), fractions=(0.3, 0.6), inertial_number=2e-2)
+    full = H.ShearTest(hm_glass, spec, proto, tmp_path / "a", threads=1, vtk=False).run()
+    # simulate a crash after pre-shear: drop the later stages from the results file
+    part = tmp_path / "b"
+    t = H.ShearTest(hm_glass, spec, proto, part, threads=1, vtk=False)
+    t.run()
+    r = json.loads((part / "results.json").read_text())
+    for k in ("sh0_0", "sh0_1"):
+        del r["stages"][k]
+    (part / "results.json").write_text(json.dumps(r))
+    again = H.ShearTest(hm_glass, spec, proto, part, threads=1, vtk=False).run(resume=True)
+    assert again["stages"]["pre0"]["steps_total"] == full["stages"]["pre0"]["steps_total"]
+    # the redone shear points start from the same pre-sheared checkpoint (the restored run is
+    # not bitwise the uninterrupted one: same physics, another trajectory)
+    for k in ("sh0_0", "sh0_1"):
+        assert again["stages"][k]["status"] in ("peak", "plateau")
+        assert again["stages"][k]["tau"] == pytest.approx(full["stages"][k]["tau"], rel=0.2)
+    assert len(again["loci"]) == 1
+
+
+def test_rolling_resistance_raises_the_friction_angle(hm_glass, small_spec, cohesionless, tmp_path):
+    res, _ = cohesionless
+    rough = dem.HertzMindlin(E=1e9, nu=0.25, mu=0.5, restitution=0.5, rolling_friction=0.2)
+    proto = H.ShearProtocol(sigma_pre=(5e3,), fractions=(0.3, 0.6), inertial_number=1e-2)
+    r = H.ShearTest(rough, small_spec, proto, tmp_path, threads=1, vtk=False).run()
+    assert r["loci"][0]["phi_st"] > res["loci"][0]["phi_st"] + 2.0
+
+
+@pytest.mark.slow
+def test_cohesive_sample_gains_strength_with_consolidation(tmp_path):
+    """Tomas (2007) limestone, real size (1.2 um): sigma_c > 0 and growing with sigma_1."""
+    m = preset("limestone")
+    spec = S.CellSpec(n=150, seed=2)
+    proto = H.ShearProtocol(sigma_pre=(2e3, 8e3), fractions=(0.3, 0.6), inertial_number=5e-3)
+    r = H.ShearTest(m, spec, proto, tmp_path, threads=1, vtk=False).run()
+    lo, hi = r["loci"]
+    assert lo["sigma_c"] > 0
+    assert hi["sigma_c"] > lo["sigma_c"]
+    assert hi["sigma_1"] > lo["sigma_1"]
+    _ = np
