@@ -80,7 +80,46 @@ def _parser():
             s.add_argument("--max-strain", type=float, default=0.5, help="pre-shear strain limit")
         else:
             s.add_argument("--path", default="1kPa,2kPa,5kPa,10kPa,5kPa,2kPa,20kPa")
+    c = sub.add_parser("compare", prog="adhesio test compare",
+                       help="flow functions of several shear results folders in one figure")
+    c.add_argument("folders", nargs="+")
+    c.add_argument("--labels", default=None, help="comma-separated, one per folder")
+    c.add_argument("--out", required=True, help="PNG file")
+    c.add_argument("--table", default=None, help="also write a Markdown table here")
     return p
+
+
+def _run_compare(args) -> int:
+    import json
+
+    from . import plots
+
+    labels = args.labels.split(",") if args.labels else [Path(f).name for f in args.folders]
+    if len(labels) != len(args.folders):
+        raise ParameterError("--labels", args.labels, f"{len(args.folders)} comma-separated labels")
+    series, lines = {}, []
+    for lab, f in zip(labels, args.folders):
+        p = Path(f) / "results.json"
+        if not p.exists():
+            raise ParameterError("folders", str(f), "shear results folders (with results.json)")
+        r = json.loads(p.read_text())
+        loci = r.get("loci", [])
+        series[lab] = ([d["sigma_1"] for d in loci], [d["sigma_c"] for d in loci])
+        st = r["stages"]
+        steps = max((v.get("steps_total", 0) for v in st.values()), default=0)
+        for d in loci:
+            lines.append(f"| {lab} | {d['sigma_pre'] / 1e3:.3g} | {d['sigma_1'] / 1e3:.3g} | "
+                         f"{d['sigma_c'] / 1e3:.3g} | {d['ff_c']:.3g} | {d['phi_e']:.1f} | "
+                         f"{d['phi_st']:.1f} | {d['I_max']:.2g} | {'yes' if d['steady'] else 'no'} |")
+        lines.append(f"| {lab}: n = {r['spec']['n']}, {steps} steps, "
+                     f"{r.get('wall_time', 0):.0f} s wall | | | | | | | | |")
+    plots.plot_flow_function(series, args.out)
+    if args.table:
+        head = ("| run | σ_pre [kPa] | σ1 [kPa] | σc [kPa] | ff_c | φe [°] | φst [°] | I max | steady |\n"
+                "|---|---|---|---|---|---|---|---|---|\n")
+        Path(args.table).write_text(head + "\n".join(lines) + "\n")
+    print(f"wrote {args.out}")
+    return 0
 
 
 def _material(args):
@@ -191,6 +230,8 @@ def main(argv=None) -> int:
         if args.test is None:
             _parser().print_help()
             return EXIT_USAGE
+        if args.test == "compare":
+            return _run_compare(args)
         if args.n < 20:
             raise ParameterError("--n", args.n, "[20, inf) particles")
         if not (0 < args.inertial_number <= 0.1):

@@ -366,6 +366,9 @@ class BoundaryDriver:
         if getattr(cell, "v_scale", None) is None:
             cell.v_scale = 0.02 * self.vmax
         self._signs = []
+        self._sat = []
+        self._ema = 0.0
+        self._ema_hist = []
         # the integral term lives on the cell across the chunks of a stage (a fresh driver
         # every chunk would reset it and leave a periodic transient); reset on a new target
         if getattr(cell, "servo_sigma", None) != self.sigma:
@@ -403,16 +406,25 @@ class BoundaryDriver:
             vz = -min(max(c.v_scale * (err + c.servo_ierr) / (self.sigma * A), -self.vmax), self.vmax)
             if not initial:
                 # an instability alternates in sign *and grows*; noise only alternates
+                # (or is a saturated limit cycle: alternating at full speed)
                 sg = self._signs
                 sg.append(err)
+                self._sat.append(abs(vz) >= 0.99 * self.vmax)
                 e = sg[-3:]
                 if len(e) == 3 and e[0] * e[1] < 0 and e[1] * e[2] < 0 \
-                        and abs(e[2]) > abs(e[1]) > abs(e[0]):
+                        and (abs(e[2]) > abs(e[1]) > abs(e[0]) or all(self._sat[-3:])):
                     c.v_scale *= 0.7
                     sg.clear()
-                elif len(sg) >= 5 and all(x * sg[-1] > 0 for x in sg[-5:]):
-                    c.v_scale = min(1.3 * c.v_scale, 2 * self.vmax)
-                    sg.clear()
+                else:
+                    # a persistent offset of the smoothed error (noise averages out) means
+                    # the servo is too slow
+                    self._ema = 0.8 * self._ema + 0.2 * err
+                    self._ema_hist.append(self._ema)
+                    h = self._ema_hist[-5:]
+                    if len(h) == 5 and all(x * h[-1] > 0 for x in h) \
+                            and abs(h[-1]) > 0.02 * self.sigma * A:
+                        c.v_scale = min(1.3 * c.v_scale, 2 * self.vmax)
+                        self._ema_hist.clear()
         vx = self.gamma_dot * H
         st.v[b] = 0.0
         st.omega[b] = 0.0

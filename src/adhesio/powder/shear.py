@@ -42,7 +42,7 @@ class ShearProtocol:
     sigma_pre: tuple = (2e3, 5e3, 10e3)
     fractions: tuple = (0.3, 0.6)
     inertial_number: float = qs.I_TARGET
-    min_strain: float = 0.1
+    min_strain: float = 0.15
     max_strain: float = 0.5
     window: float = 0.05
     steady_tol: float = 0.05

@@ -1,0 +1,55 @@
+"""adhesio test shear | compression: bad input is one line and exit 2; a small run writes its folder."""
+import json
+
+import pytest
+
+from adhesio.powder.cli import main
+
+
+@pytest.mark.parametrize("argv, word", [
+    (["shear", "--sigma-pre", "2,5"], "--sigma-pre"),            # no unit
+    (["shear", "--sigma-pre", "2kN"], "--sigma-pre"),            # not a stress
+    (["shear", "--sigma-pre", "-2kPa"], "--sigma-pre"),
+    (["shear", "--fractions", "0.5"], "fractions"),              # one point is no locus
+    (["shear", "--fractions", "0.3,1.2"], "--fractions"),
+    (["shear", "--n", "5"], "--n"),
+    (["shear", "--inertial-number", "0.5"], "--inertial-number"),
+    (["shear", "--material", "chalk"], "material"),
+    (["shear", "--set", "kappa_p=2"], "kappa_p"),
+    (["compression", "--path", "1kPa"], "path"),
+    (["compression", "--density", "heavy"], "--density"),
+    (["bogus"], "invalid choice"),
+])
+def test_bad_input_is_one_line_exit_2(argv, word, capsys, tmp_path):
+    rc = main(argv + ["--out", str(tmp_path / "o")] if argv[0] != "bogus" else argv)
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert len(err.splitlines()) == 1 and word in err
+
+
+def test_refuses_to_overwrite_without_resume(tmp_path, capsys):
+    (tmp_path / "x").write_text("old")
+    assert main(["shear", "--out", str(tmp_path), "--n", "100"]) == 2
+    assert "--resume" in capsys.readouterr().err
+
+
+def test_compression_run_writes_table_plot_and_resumes(tmp_path, capsys):
+    out = tmp_path / "c"
+    argv = ["compression", "--model", "hertz-mindlin", "--set", "d=1mm", "--set", "E=1GPa",
+            "--n", "120", "--path", "2kPa,5kPa,2kPa", "--inertial-number", "1e-2",
+            "--threads", "1", "--no-vtk", "--quiet", "--out", str(out)]
+    assert main(argv) == 0
+    res = json.loads((out / "results.json").read_text())
+    assert [r["sigma_target"] for r in res["steps"]] == [2e3, 5e3, 2e3]
+    for r in res["steps"]:
+        assert r["szz"] == pytest.approx(r["sigma_target"], rel=0.05)
+    s = res["steps"]
+    assert s[1]["strain_axial"] > s[0]["strain_axial"]      # loading compresses
+    assert s[2]["unloading"] and s[2]["porosity"] < s[0]["porosity"] + 1e-3  # irreversible
+    assert 0.2 < s[1]["K0"] < 1.0
+    assert (out / "compression.png").stat().st_size > 1000
+    steps = [r["steps_total"] for r in s]
+    # a finished run resumed repeats nothing
+    assert main(argv + ["--resume"]) == 0
+    again = json.loads((out / "results.json").read_text())
+    assert [r["steps_total"] for r in again["steps"]] == steps
