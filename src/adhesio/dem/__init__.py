@@ -11,13 +11,17 @@ A simulation in a few lines::
 
 See docs/dem.md for the design, the sign conventions and the validation.
 """
-from .contacts import ContactList
-from .models import ContactModel, HertzMindlin, Tomas2007
-from .simulation import ENERGY_KEYS, Simulation
-from .state import ParticleState
-from .timestep import estimate as estimate_timestep
-from .timestep import rayleigh_time
-from .walls import PlaneWall, Servo, box_walls
+from ._cache import drop_stale_engine_caches
+
+drop_stale_engine_caches()
+
+from .contacts import ContactList  # noqa: E402
+from .models import ContactModel, HertzMindlin, Tomas2007  # noqa: E402
+from .simulation import ENERGY_KEYS, Simulation  # noqa: E402
+from .state import ParticleState  # noqa: E402
+from .timestep import estimate as estimate_timestep  # noqa: E402
+from .timestep import rayleigh_time  # noqa: E402
+from .walls import PlaneWall, Servo, box_walls  # noqa: E402
 
 __all__ = ["ParticleState", "ContactList", "ContactModel", "HertzMindlin", "Tomas2007",
            "Simulation", "ENERGY_KEYS", "PlaneWall", "Servo", "box_walls", "estimate_timestep",

@@ -314,14 +314,26 @@ class Simulation:
             e[k].append(vals[k])
 
     # ------------------------------------------------------------------ internals
-    def _evaluate(self) -> None:
+    def compute_forces(self, dt: float = 0.0) -> None:
+        """Evaluate the contact forces at the current positions without moving anything.
+
+        Contact increments are taken as velocity x ``dt`` (0: no tangential/rolling/twisting
+        increment).  With positions and velocities set by hand this drives contacts along a
+        prescribed path (the two-particle lab comparison does so).  Builds the list if needed."""
+        if not self._ready:
+            self.rebuild()
+            self._ready = True
+        self._evaluate(dt)
+
+    def _evaluate(self, dt: float = 0.0) -> None:
         """Forces of the current state without moving (initial evaluation)."""
         st, cl = self.state, self.contacts
         tl = np.zeros(NTALLY)
         contact_forces(cl.istart, cl.i, cl.j, cl.img, cl.hist, cl.live, cl.fo, st.force, st.torque,
                        st.x, st.v, st.omega, st.radius, st.mass, st.material, self.box_length,
                        self._wp, self._wn, self._wv, self._wmat, self.model.model_id, self._ptab,
-                       self._cut, 0.0, self._sc_p, self._sc_v, tl)
+                       self._cut, float(dt), self._sc_p, self._sc_v, tl)
+        self.tally[:NTALLY] += tl
         self.tally[3] = tl[3]
         self.tally[8] = tl[8]
         gather_kick(cl.jstart, cl.jlist, cl.live, cl.fo, st.force, st.torque, st.v,
