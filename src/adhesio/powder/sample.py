@@ -210,7 +210,7 @@ class Cell:
         # top of the box: room for the top layer to rise when the sample dilates
         box = ((0.0, 0.0, -10 * d50), (W, W, zt.max() + 20 * d50))
         self._box, self._threads, self.model = box, threads, model
-        self.v_scale = None  # servo speed scale (adapted by BoundaryDriver)
+        self.servo_gain = None  # servo gain [m/(N s)] (adapted by BoundaryDriver)
         self.servo_sigma = None
         self.servo_ierr = 0.0
         self.state = state
@@ -308,18 +308,6 @@ class Cell:
         return qs.inertial_number(gamma_dot, self.d50, self.spec.rho, p)
 
     # ------------------------------------------------------------------ driving
-    def servo_gain(self, sigma: float) -> tuple[float, float]:
-        """(gain [m/(N s)], wave time H/c [s]) of the top-layer servo.
-
-        Sample stiffness K ~ k_c W^2/(d H); the servo's time constant 1/(K g) is set to 30
-        compression-wave transit times H/c (c = sqrt(k_c/(rho d))), slow enough not to ring."""
-        H = self.height()
-        d = self.d50
-        K = self.k_contact * self.area / (d * H)
-        c = math.sqrt(self.k_contact / (self.spec.rho * d))
-        tw = H / c
-        return 1.0 / (K * 10 * tw), tw
-
     def run(self, nsteps: int, sigma: float, gamma_dot: float = 0.0, every: int = 10,
             max_strain_rate: float | None = None, bulk_damping: float = 0.0,
             v_z: float | None = None, affine: bool = False) -> dict:
@@ -341,7 +329,7 @@ class BoundaryDriver:
     Bottom layer at rest.  Top layer: v_x = gamma_dot H, v_z = -clip(g (sigma A - F_z), vmax),
     F_z the force of the bulk on the top layer averaged since the last call would need every
     step; the instantaneous value every ``every`` steps is used (the servo is slow compared with
-    the sampling, see :meth:`Cell.servo_gain`).  Accumulates the boundary stresses for averages.
+    the sampling; adaptive PI gain, see __init__).  Accumulates the boundary stresses for averages.
     """
 
     def __init__(self, cell: Cell, sigma: float, gamma_dot: float, every: int,
@@ -353,27 +341,10 @@ class BoundaryDriver:
         self.sigma = float(sigma)
         self.gamma_dot = float(gamma_dot)
         self.trigger = int(every)
-        self.gain, _ = cell.servo_gain(sigma)
         H = cell.height()
         if max_strain_rate is None:
             max_strain_rate = qs.shear_rate(1e-2, cell.d50, cell.spec.rho, sigma)
         self.vmax = max_strain_rate * H
-        # adaptive proportional gain v = v_scale err/(sigma A): the response of the top layer
-        # is stiff at first (elastic contacts, ~ the contact stiffness) and soft later
-        # (plastic compaction of a cohesive packing is 100-1000 times softer), so no fixed gain
-        # is both stable and fast.  v_scale (kept on the cell across stages) shrinks when the
-        # error alternates in sign (oscillation) and grows while it keeps its sign.
-        if getattr(cell, "v_scale", None) is None:
-            cell.v_scale = 0.02 * self.vmax
-        self._signs = []
-        self._sat = []
-        self._ema = 0.0
-        self._ema_hist = []
-        # the integral term lives on the cell across the chunks of a stage (a fresh driver
-        # every chunk would reset it and leave a periodic transient); reset on a new target
-        if getattr(cell, "servo_sigma", None) != self.sigma:
-            cell.servo_sigma = self.sigma
-            cell.servo_ierr = 0.0
         if not (0 <= bulk_damping < 1):
             raise ParameterError("bulk_damping", bulk_damping, "[0, 1)")
         self.bulk_damping = float(bulk_damping)
@@ -381,6 +352,23 @@ class BoundaryDriver:
         self.affine = bool(affine)
         self.n = 0
         self.acc = np.zeros(4)
+        # adaptive PI gain g [m/(N s)], v = -g (e + integral), e = sigma A - F: the response
+        # of the top layer is stiff at first (elastic contacts, ~ the contact stiffness) and
+        # soft later (plastic compaction of a cohesive packing is 100-1000 times softer), so
+        # no fixed gain is both stable and fast.  g is absolute (not relative to sigma A: the
+        # stable gain ~ 1/(K dt_call) does not depend on the target) and kept on the cell
+        # across stages.  It shrinks on an oscillation (error alternating in sign with large
+        # amplitude) and grows while the smoothed error keeps a sizeable offset.
+        if getattr(cell, "servo_gain", None) is None:
+            cell.servo_gain = 0.02 * self.vmax / (self.sigma * cell.area)
+        self._errs = []
+        self._ema = 0.0
+        self._ema_hist = []
+        # the integral term lives on the cell across the chunks of a stage (a fresh driver
+        # every chunk would reset it and leave a periodic transient); reset on a new target
+        if getattr(cell, "servo_sigma", None) != self.sigma:
+            cell.servo_sigma = self.sigma
+            cell.servo_ierr = 0.0
         self._apply(initial=True)
 
     def _apply(self, initial=False):
@@ -398,32 +386,25 @@ class BoundaryDriver:
         if self.v_z is not None:
             vz = self.v_z
         else:
-            # PI: the integral removes the steady offset of a drifting (dilating) sample;
-            # bounded against wind-up
+            sA = self.sigma * A
+            if not initial:  # PI: the integral removes the offset of a dilating sample
+                c.servo_ierr = min(max(c.servo_ierr + 0.05 * err, -5 * sA), 5 * sA)
+            vz = -min(max(c.servo_gain * (err + c.servo_ierr), -self.vmax), self.vmax)
             if not initial:
-                c.servo_ierr = min(max(c.servo_ierr + 0.05 * err, -0.5 * self.sigma * A),
-                                   0.5 * self.sigma * A)
-            vz = -min(max(c.v_scale * (err + c.servo_ierr) / (self.sigma * A), -self.vmax), self.vmax)
-            if not initial:
-                # an instability alternates in sign *and grows*; noise only alternates
-                # (or is a saturated limit cycle: alternating at full speed)
-                sg = self._signs
-                sg.append(err)
-                self._sat.append(abs(vz) >= 0.99 * self.vmax)
-                e = sg[-3:]
-                if len(e) == 3 and e[0] * e[1] < 0 and e[1] * e[2] < 0 \
-                        and (abs(e[2]) > abs(e[1]) > abs(e[0]) or all(self._sat[-3:])):
-                    c.v_scale *= 0.7
-                    sg.clear()
+                e = self._errs
+                e.append(err)
+                self._ema = 0.8 * self._ema + 0.2 * err
+                self._ema_hist.append(self._ema)
+                l4 = e[-4:]
+                if len(l4) == 4 and all(l4[k] * l4[k + 1] < 0 for k in range(3)) \
+                        and all(abs(x) > 0.1 * sA for x in l4):
+                    c.servo_gain *= 0.7
+                    e.clear()
+                    self._ema_hist.clear()
                 else:
-                    # a persistent offset of the smoothed error (noise averages out) means
-                    # the servo is too slow
-                    self._ema = 0.8 * self._ema + 0.2 * err
-                    self._ema_hist.append(self._ema)
                     h = self._ema_hist[-5:]
-                    if len(h) == 5 and all(x * h[-1] > 0 for x in h) \
-                            and abs(h[-1]) > 0.02 * self.sigma * A:
-                        c.v_scale = min(1.3 * c.v_scale, 2 * self.vmax)
+                    if len(h) == 5 and all(x * h[-1] > 0 for x in h) and abs(h[-1]) > 0.02 * sA:
+                        c.servo_gain = min(1.3 * c.servo_gain, 2 * self.vmax / (0.01 * sA))
                         self._ema_hist.clear()
         vx = self.gamma_dot * H
         st.v[b] = 0.0

@@ -177,7 +177,7 @@ class ShearTest:
         """Checkpoint + series + result of a finished stage (checkpoint first: a stage counts as
         done only when its end state is on disk)."""
         io.save_checkpoint(self._ckpt(name), self.cell.sim,
-                           {"stage": name, "strain": self.cell.strain, "v_scale": self.cell.v_scale,
+                           {"stage": name, "strain": self.cell.strain, "servo_gain": self.cell.servo_gain,
                             "servo_sigma": self.cell.servo_sigma, "servo_ierr": self.cell.servo_ierr,
                             "steps_total": self.cell.steps_total})
         if rec is not None and rec.rows:
@@ -201,7 +201,7 @@ class ShearTest:
     def _load(self, name):
         meta = io.restore_checkpoint(self.cell.sim, self._ckpt(name))
         self.cell.strain = float(meta.get("strain", 0.0))
-        self.cell.v_scale = meta.get("v_scale")   # the servo's adapted speed scale
+        self.cell.servo_gain = meta.get("servo_gain")   # the servo's adapted gain
         self.cell.servo_sigma = meta.get("servo_sigma")
         self.cell.servo_ierr = float(meta.get("servo_ierr", 0.0))
         self.cell.steps_total = int(meta.get("steps_total", 0))
