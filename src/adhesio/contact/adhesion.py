@@ -14,13 +14,13 @@ from numba import njit
 _PI = math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def adhesion_force_linear(F_N, F_H0, kappa):
     """Eq. 17: linearised adhesion F_H = (1 + kappa) F_H0 + kappa F_N [N]."""
     return (1.0 + kappa) * F_H0 + kappa * F_N
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _adhesion_force_nonlinear(F_NU, F_H0, F_Y, kappa, r12, kappa_p, p_f, E_star, rtol, max_iter):
     if F_NU <= F_Y:
         return F_H0, 0                      # R7: no plastic flattening before yield
@@ -74,7 +74,7 @@ def adhesion_force_nonlinear(F_NU, material, rtol=1e-13, max_iter=200, return_it
     return (out, its) if return_iterations else out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contact_radius(F_N, F_H, kappa_A, p_f):
     """Contact radius r_K = sqrt((F_N + F_H) / (pi kappa_A p_f)) [m] (Eqs. 23/24, open point O3).
 
@@ -84,7 +84,7 @@ def contact_radius(F_N, F_H, kappa_A, p_f):
     return np.sqrt(np.maximum(F_N + F_H, 0.0) / (_PI * kappa_A * p_f))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contact_radius_yield_limit(F_N, F_H0, kappa_A, kappa_p, p_f):
     """Eq. 23: contact radius on the yield limit, r_K^2 = (F_N + F_H0)/(pi p_f (kappa_A - kappa_p)) [m]."""
     return np.sqrt((F_N + F_H0) / (_PI * p_f * (kappa_A - kappa_p)))

@@ -43,7 +43,7 @@ L_PHIC = 7      # phi_C,H [rad] (Eq. 50)
 NLIMITS = 8
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def limit_adhesion(p, hist):
     """F_H that enters the friction limits of a contact with this history [N] (O1, O2).
 
@@ -57,7 +57,7 @@ def limit_adhesion(p, hist):
     return pull_off_force(p, hist, H.NORMAL)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def friction_limits(p, F_N, F_H):
     """r_K and the limits of the three DOF at normal force F_N and adhesion F_H.
 
@@ -75,7 +75,7 @@ def friction_limits(p, F_N, F_H):
             critical_twist_angle(F_N, F_H, p[P.MU], p[P.G_ROT], r_K))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tomas_contact(p, hist, h, normal, dtan, droll, dtwist, out):
     """Advance one contact and write its generalised forces into ``out`` (NOUT).
 
@@ -115,7 +115,7 @@ def tomas_contact(p, hist, h, normal, dtan, droll, dtwist, out):
     out[OUT_MTO] = M_toC * chi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contact_stored_energy(p, hist, energies):
     """Elastic energy stored per DOF [J] into ``energies`` (4): normal, tangential, rolling, twisting.
 
@@ -134,7 +134,7 @@ def contact_stored_energy(p, hist, energies):
     energies[3] = stored_energy(TWISTING_LAW, hist[H.TWISTING + H.MS_CHI], M_toC, phi_C)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def tomas_contacts(p, hist, h, normal, dtan, droll, dtwist, out):
     """:func:`tomas_contact` over C contacts in parallel (prange): arrays with a leading C axis."""
     for c in prange(h.shape[0]):

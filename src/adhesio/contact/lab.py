@@ -76,7 +76,7 @@ class LabResult:
         return self.limits[:, idx]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _drive(p, hist, h, tan, roll, twist, tan0, roll0, twist0, out, lim, branch, slip, stored):
     normal = np.array([0.0, 0.0, 1.0])
     dtan = np.zeros(3)

@@ -47,7 +47,7 @@ TWISTING_LAW = 2
 _DEPTH = H.MASING_DEPTH
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def shape(law, s):
     """Virgin curve f(s) of the law (0 tangential Eq. 28, 1 rolling Eq. 38, 2 twisting Eq. 49)."""
     if law == TANGENTIAL_LAW:
@@ -57,7 +57,7 @@ def shape(law, s):
     return twisting.virgin_curve(s)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def shape_inverse(law, y):
     """Inverse of :func:`shape`."""
     if law == TANGENTIAL_LAW:
@@ -67,7 +67,7 @@ def shape_inverse(law, y):
     return twisting.virgin_curve_inverse(y)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def shape_integral(law, s):
     """Integral of f from 0 to s."""
     if law == TANGENTIAL_LAW:
@@ -77,7 +77,7 @@ def shape_integral(law, s):
     return twisting.virgin_curve_integral(s)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def symmetric_loop_energy(law, X_C, x_C, x_U):
     """Closed form of the energy dissipated by one symmetric cycle +-x_U at fixed limits [J].
 
@@ -91,14 +91,14 @@ def symmetric_loop_energy(law, X_C, x_C, x_U):
     return w
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _direction(hist, stack, k):
     # directions alternate; the first reversal heads back towards the origin
     d0 = -1.0 if hist[stack] > 0.0 else 1.0
     return d0 if k % 2 == 0 else -d0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _backbone(law, s):
     if s >= 1.0:
         return 1.0
@@ -109,7 +109,7 @@ def _backbone(law, s):
     return -shape(law, -s)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def masing_step(law, hist, base, stack, ds):
     """Advance a scalar hysteretic state by the normalised increment ``ds``; return chi.
 
@@ -168,14 +168,14 @@ def masing_step(law, hist, base, stack, ds):
     return chi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def reset(hist, base, size):
     """Forget a DOF's state (contact lost or limit vanished)."""
     for c in range(size):
         hist[base + c] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def slip_state(hist, base):
     """STICK_VIRGIN, SLIDING or HYSTERESIS for the lab's branch labels."""
     if int(hist[base + H.MS_N]) > 0:
@@ -185,7 +185,7 @@ def slip_state(hist, base):
     return H.STICK_VIRGIN
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def scalar_step(law, hist, base, dx, x_C):
     """Scalar DOF (twisting): advance by the physical increment ``dx`` at limit displacement ``x_C``."""
     if not x_C > 0.0:
@@ -194,7 +194,7 @@ def scalar_step(law, hist, base, dx, x_C):
     return masing_step(law, hist, base, base + H.SCALAR_STACK, dx / x_C)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def vector_step(law, hist, base, normal, dx, x_C):
     """Vector DOF (tangential, rolling): advance by the in-plane increment ``dx`` (3,).
 
@@ -242,7 +242,7 @@ def vector_step(law, hist, base, normal, dx, x_C):
     return chi, e0, e1, e2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def stored_energy(law, chi, X_C, x_C):
     """Elastic energy released by unloading from mobilisation chi to zero force along a fresh
     Masing branch, X_C x_C [|chi| D - 4 F(D/2)] with 2 f(D/2) = |chi| [J]."""

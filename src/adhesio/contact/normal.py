@@ -34,38 +34,38 @@ _PI = math.pi
 
 
 # ----------------------------------------------------------------------------- Eqs. 1-15
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def approach_force(h, F_H0, a0):
     """Eq. 1: van der Waals attraction of undeformed spheres, -F_H0 a0^2/(a0-h)^2 [N], h <= 0."""
     return -F_H0 * a0 * a0 / ((a0 - h) * (a0 - h))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hertz_force(h, E_star, r12, F_H0):
     """Eq. 3 with reading R1: elastic loading from the jump-in point, 2/3 E* sqrt(r12 h^3) - F_H0 [N]."""
     return 2.0 / 3.0 * E_star * np.sqrt(r12 * h * h * h) - F_H0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def yield_limit_force(h, r12, p_f, kappa_A, kappa_p, F_H0):
     """Eq. 7: elastic-plastic yield limit, pi r12 p_f (kappa_A - kappa_p) h - F_H0 [N], h >= h_K,f."""
     return _PI * r12 * p_f * (kappa_A - kappa_p) * h - F_H0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def adhesion_limit_force(h_A, r12, p_vdw, F_H0):
     """Eq. 11: force at the detachment point A, -pi r12 p_VdW h_K,A - F_H0 [N] (R2: p_VdW = kappa_p p_f)."""
     return -_PI * r12 * p_vdw * h_A - F_H0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def unload_force(h, h_A, E_star, r12, kappa_p, p_f, F_H0):
     """Eq. 12: elastic unloading U -> A, 2/3 E* sqrt(r12 (h-h_A)^3) - pi r12 kappa_p p_f h_A - F_H0 [N]."""
     dh = h - h_A
     return 2.0 / 3.0 * E_star * np.sqrt(r12 * dh * dh * dh) - _PI * r12 * kappa_p * p_f * h_A - F_H0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def reload_force(h, h_U, E_star, r12, p_f, kappa_A, kappa_p, F_H0):
     """Eq. 14: elastic reloading A -> U, -2/3 E* sqrt(r12 (h_U-h)^3) + pi r12 p_f (kA-kp) h_U - F_H0 [N]."""
     dh = h_U - h
@@ -73,7 +73,7 @@ def reload_force(h, h_U, E_star, r12, p_f, kappa_A, kappa_p, F_H0):
             + _PI * r12 * p_f * (kappa_A - kappa_p) * h_U - F_H0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def detachment_force(h, h_A, F_H0, a0, r12, kappa_p, p_f):
     """Eq. 15 with readings R3 (shifted separation a = a0 + h_A - h) and R2 (p_VdW = kappa_p p_f) [N].
 
@@ -82,13 +82,13 @@ def detachment_force(h, h_A, F_H0, a0, r12, kappa_p, p_f):
     return -F_H0 * a0 * a0 / (a * a) - _PI * r12 * kappa_p * p_f * h_A * a0 * a0 * a0 / (a * a * a)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def secant_unloading_stiffness(F_U, F_A, h_U, h_A):
     """Secant stiffness of unloading U -> A, (F_N,U - F_N(A)) / (h_K,U - h_K,A) [N/m] (text after Eq. 15)."""
     return (F_U - F_A) / (h_U - h_A)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def frozen_plastic_displacement(h_U, h_f, kappa, h_A0, rtol=1e-13, max_iter=100):
     """Eq. 13: frozen plastic displacement h_K,A for the unloading point h_K,U [m].
 
@@ -117,7 +117,7 @@ def frozen_plastic_displacement(h_U, h_f, kappa, h_A0, rtol=1e-13, max_iter=100)
 
 
 # ----------------------------------------------------------------------------- partial cycles (O9)
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def unload_from_reversal(h, h_R, F_R, h_A, F_A):
     """Eq. 12 generalised to a reversal point R (O9): F_A + (F_R - F_A) ((h-h_A)/(h_R-h_A))^(3/2) [N].
 
@@ -132,7 +132,7 @@ def unload_from_reversal(h, h_R, F_R, h_A, F_A):
     return F_A + (F_R - F_A) * q * np.sqrt(q)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def reload_from_reversal(h, h_R, F_R, h_U, F_U):
     """Eq. 14 generalised to a reversal point R (O9): F_U - (F_U - F_R) ((h_U-h)/(h_U-h_R))^(3/2) [N].
 
@@ -147,7 +147,7 @@ def reload_from_reversal(h, h_R, F_R, h_U, F_U):
 
 
 # ----------------------------------------------------------------------------- state machine
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def frozen_displacement(p, hist, base):
     """The contact's current h_K,A [m] (Eq. 13 at its h_K,U; 0 before yield, R7).
 
@@ -161,7 +161,7 @@ def frozen_displacement(p, hist, base):
     return hist[base + H.N_HA]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def pull_off_force(p, hist, base):
     """Current pull-off force F_H = -F_N(A) of a contact [N] (spec Sect. 5.1).
 
@@ -169,7 +169,7 @@ def pull_off_force(p, hist, base):
     return _PI * p[P.R12] * p[P.KAPPA_P] * p[P.P_F] * frozen_displacement(p, hist, base) + p[P.F_H0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _virgin_elastic(p, h):
     # Eq. 1 for h < 0, Eq. 3 (R1) for 0 <= h: reversible, F continuous at h = 0 (both -F_H0)
     if h < 0.0:
@@ -177,7 +177,7 @@ def _virgin_elastic(p, h):
     return hertz_force(h, p[P.E_STAR], p[P.R12], p[P.F_H0])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def normal_update(p, hist, base, h):
     """Advance the normal history of one contact to the approach ``h`` and return F_N [N].
 
@@ -257,14 +257,14 @@ def normal_update(p, hist, base, h):
     return F
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def in_contact(p, hist, base):
     """True while the surfaces touch (ELASTIC, PLASTIC, UNLOAD, RELOAD): friction acts only then."""
     b = int(hist[base + H.N_BR])
     return b == H.ELASTIC or b == H.PLASTIC or b == H.UNLOAD or b == H.RELOAD
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def unloading_stiffness(p, hist, base):
     """Tangent stiffness dF_N/dh that Eq. 12 has at U, E* sqrt(r12 (h_U - h_A)) [N/m].
 
@@ -277,7 +277,7 @@ def unloading_stiffness(p, hist, base):
     return p[P.E_STAR] * math.sqrt(p[P.R12] * span)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def normal_stored_energy(p, hist, base):
     """Recoverable energy of the normal DOF, relative to infinite separation [J].
 
