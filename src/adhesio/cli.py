@@ -32,6 +32,7 @@ EXIT_USAGE = 2
 #: subcommands handed over verbatim to another module's main(argv): name -> (module, help)
 LAZY_COMMANDS = {
     "run": ("adhesio.dem.runner", "run a DEM scenario (adhesio.dem.runner)"),
+    "test": ("adhesio.powder.cli", "powder tests in DEM: shear cell, confined compression (adhesio.powder.cli)"),
 }
 
 

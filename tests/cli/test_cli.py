@@ -193,3 +193,11 @@ def test_report_command(capsys, tmp_path):
     text = out.read_text(encoding="utf-8")
     assert "F_N = 20 nN" in text and "F_N = 125 nN" in text and text.count("<img ") == 7
     assert [p.name for p in tmp_path.iterdir()] == ["r.html"]
+
+
+def test_test_subcommand_is_wired_to_powder_cli(capsys):
+    from adhesio.cli import main
+    with pytest.raises(SystemExit) as exc:
+        main(["test", "--help"])
+    assert exc.value.code == 0
+    assert "shear" in capsys.readouterr().out
