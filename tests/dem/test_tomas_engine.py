@@ -62,3 +62,23 @@ def test_tangential_path_under_load_matches_lab():
     # F_T points along the displacement (+y); the contact pushes j back: force on j = -F_T
     np.testing.assert_allclose(-ft, lab.F_T, rtol=1e-8, atol=1e-10 * np.max(np.abs(lab.F_T)))
     np.testing.assert_allclose(fj[:, 0], lab.F_N, rtol=1e-10)
+
+
+@pytest.mark.parametrize("v, sticks", [(0.05, True), (5.0, False)])
+def test_adhesive_pair_sticks_when_slow_and_bounces_when_fast(v, sticks):
+    st = ParticleState.spheres([[0, 0, 0], [2 * R + 0.5e-9, 0, 0]], R, RHO,
+                               v=[[v / 2, 0, 0], [-v / 2, 0, 0]])
+    model = Tomas2007(MAT)
+    sim = Simulation(st, ContactModel([model]), gravity=(0, 0, 0), energy_every=0)
+    sim.run(3000)  # 0.2 us: many contact times
+    h = 2 * R - np.linalg.norm(st.x[1] - st.x[0])
+    cl = sim.contacts
+    live = bool(cl.n_active) and bool(cl.live[:cl.n_active].any())
+    if sticks:
+        assert live and h > 0  # still flattened, held by adhesion
+        assert abs(st.v[1, 0] - st.v[0, 0]) < 0.05 * v
+    else:
+        assert not live and h < -model.range  # flew apart beyond the interaction range
+        assert st.v[1, 0] - st.v[0, 0] > 0.05 * v
+    # momentum is conserved either way
+    assert abs(st.mass @ st.v[:, 0]) < 1e-12 * st.mass[0] * v

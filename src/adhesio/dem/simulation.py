@@ -29,6 +29,9 @@ from .neighbors import cell_sort, count_candidates, fill_candidates, index_j, ma
 from .state import ParticleState
 from .walls import PlaneWall
 
+#: systems smaller than this run on one thread unless ``threads`` is given
+SERIAL_BELOW = 2000
+
 #: keys of ``sim.energy`` (each a list of samples) [J, except time, step]
 ENERGY_KEYS = ("step", "time", "kinetic_translational", "kinetic_rotational", "kinetic",
                "work_gravity", "work_walls", "elastic",
@@ -59,7 +62,8 @@ class Simulation:
         first build always sorts unless 0)
     energy_every : sample ``sim.energy`` every n steps (0: only at the start and end of runs)
     capacity : initial contact-list capacity (rows); it grows as needed
-    threads : numba thread count for this simulation's runs (default: numba's current)
+    threads : numba thread count for this simulation's runs (default: numba's current, but 1
+        below :data:`SERIAL_BELOW` particles, where waking threads costs more than it saves)
     max_overlap, max_normal_force : inputs of the time-step estimate (see timestep.py)
     """
 
@@ -167,8 +171,11 @@ class Simulation:
             if int(getattr(op, "trigger", 0)) < 1:
                 raise ParameterError("operation.trigger", getattr(op, "trigger", None), "an int >= 1")
         old_threads = numba.get_num_threads()
-        if self.threads is not None:
-            numba.set_num_threads(int(self.threads))
+        threads = self.threads
+        if threads is None and self.state.n < SERIAL_BELOW:
+            threads = 1
+        if threads is not None:
+            numba.set_num_threads(int(threads))
         t0 = _time.perf_counter()
         try:
             self.setup()
@@ -187,7 +194,7 @@ class Simulation:
             self.sample_energy()
         finally:
             self.wall_time += _time.perf_counter() - t0
-            if self.threads is not None:
+            if threads is not None:
                 numba.set_num_threads(old_threads)
         return self
 
@@ -372,4 +379,4 @@ def _tomas_stored(sim) -> np.ndarray:
     return out
 
 
-__all__ = ["Simulation", "ENERGY_KEYS"]
+__all__ = ["Simulation", "ENERGY_KEYS", "SERIAL_BELOW"]
