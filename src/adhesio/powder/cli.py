@@ -86,7 +86,24 @@ def _parser():
     c.add_argument("--labels", default=None, help="comma-separated, one per folder")
     c.add_argument("--out", required=True, help="PNG file")
     c.add_argument("--table", default=None, help="also write a Markdown table here")
+    c.add_argument("--sigma1", choices=("mohr", "tensor"), default="mohr",
+                   help="sigma_1 of the flow function: Mohr construction or the measured tensor")
     return p
+
+
+def _computed_steps(st: dict) -> int:
+    """Steps computed by a shear run: each stage's steps_total minus that of the checkpoint it
+    started from (prep -> pre0 -> pre1 ...; sh{k}_m from pre{k})."""
+    tot = st.get("prep", {}).get("steps_total", 0)
+    prev = tot
+    k = 0
+    while f"pre{k}" in st:
+        p = st[f"pre{k}"]["steps_total"]
+        tot += p - prev
+        tot += sum(v["steps_total"] - p for n, v in st.items() if n.startswith(f"sh{k}_"))
+        prev = p
+        k += 1
+    return int(tot)
 
 
 def _run_compare(args) -> int:
@@ -103,20 +120,25 @@ def _run_compare(args) -> int:
         if not p.exists():
             raise ParameterError("folders", str(f), "shear results folders (with results.json)")
         r = json.loads(p.read_text())
-        loci = r.get("loci", [])
-        series[lab] = ([d["sigma_1"] for d in loci], [d["sigma_c"] for d in loci])
+        from .shear import evaluate_results
+        loci = evaluate_results(r, f)  # re-evaluated from the stored series
+        key = "sigma_1_tensor" if args.sigma1 == "tensor" else "sigma_1"
+        series[lab] = ([d[key] for d in loci], [d["sigma_c"] for d in loci])
         st = r["stages"]
-        steps = max((v.get("steps_total", 0) for v in st.values()), default=0)
+        steps = _computed_steps(st)
         for d in loci:
             lines.append(f"| {lab} | {d['sigma_pre'] / 1e3:.3g} | {d['sigma_1'] / 1e3:.3g} | "
-                         f"{d['sigma_c'] / 1e3:.3g} | {d['ff_c']:.3g} | {d['phi_e']:.1f} | "
+                         f"{d['sigma_1_tensor'] / 1e3:.3g} | "
+                         f"{d['sigma_c'] / 1e3:.3g} | {d['tau_c'] / 1e3:.3g} | {d['ff_c']:.3g} | "
+                         f"{d['phi_i']:.1f} | {d['phi_e']:.1f} | "
                          f"{d['phi_st']:.1f} | {d['I_max']:.2g} | {'yes' if d['steady'] else 'no'} |")
         lines.append(f"| {lab}: n = {r['spec']['n']}, {steps} steps, "
-                     f"{r.get('wall_time', 0):.0f} s wall | | | | | | | | |")
+                     f"{r.get('wall_time', 0):.0f} s wall | | | | | | | | | | | |")
     plots.plot_flow_function(series, args.out)
     if args.table:
-        head = ("| run | σ_pre [kPa] | σ1 [kPa] | σc [kPa] | ff_c | φe [°] | φst [°] | I max | steady |\n"
-                "|---|---|---|---|---|---|---|---|---|\n")
+        head = ("| run | σ_pre [kPa] | σ1 [kPa] | σ1 tensor [kPa] | σc [kPa] | τc [kPa] | ff_c | "
+                "φi [°] | φe [°] | φst [°] | I max | steady |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|---|\n")
         Path(args.table).write_text(head + "\n".join(lines) + "\n")
     print(f"wrote {args.out}")
     return 0

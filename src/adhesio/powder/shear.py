@@ -123,8 +123,9 @@ def _shear_stage(cell: Cell, sigma: float, proto: ShearProtocol, mode: str, rec:
         w = slice(-nwin, None)
         tau, sig = float(taus[w].mean()), float(sigs[w].mean())
     else:
-        t = np.convolve(taus, np.ones(3) / 3, mode="valid") if len(taus) >= 3 else taus
-        s = np.convolve(sigs, np.ones(3) / 3, mode="valid") if len(sigs) >= 3 else sigs
+        w = np.ones(SMOOTH) / SMOOTH
+        t = np.convolve(taus, w, mode="valid") if len(taus) >= SMOOTH else taus
+        s = np.convolve(sigs, w, mode="valid") if len(sigs) >= SMOOTH else sigs
         k = int(np.argmax(t))
         tau, sig = float(t[k]), float(s[k])
     # contact (Love-Weber) stresses: mean of the samples over the last window of the stage
@@ -264,17 +265,65 @@ class ShearTest:
         return evaluate_results(self.results, self.out)
 
 
+SMOOTH = 5  # chunks (0.025 strain) of the running mean whose maximum is the yield point
+
+
+def _read_series(path):
+    import csv
+
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]} if rows else {}
+
+
+def _yield_point(path, smooth=SMOOTH):
+    """(sigma, tau) at the maximum of the running mean of tau over the shear part of a stage
+    (the maximum of a noisy signal is biased high; averaging over ``smooth`` chunks limits it)."""
+    d = _read_series(path)
+    g = d["strain"]
+    sh = g > g[0] + 1e-12
+    t, sg = d["tau"][sh], d["sigma"][sh]
+    if len(t) < smooth:
+        return float(sg.mean()), float(t.max())
+    w = np.ones(smooth) / smooth
+    tm, sm = np.convolve(t, w, "valid"), np.convolve(sg, w, "valid")
+    k = int(np.argmax(tm))
+    return float(sm[k]), float(tm[k])
+
+
+def _principal(path, window):
+    """Major and minor principal stress of the mean contact stress tensor (x-z plane) over the
+    last ``window`` chunks of a pre-shear: the consolidation stress measured directly."""
+    d = _read_series(path)
+    n = min(window, len(d["szz"]))
+    sxx, szz, sxz = (float(d[k][-n:].mean()) for k in ("sxx", "szz", "sxz"))
+    c, r = 0.5 * (sxx + szz), math.hypot(0.5 * (sxx - szz), sxz)
+    return c + r, c - r
+
+
 def evaluate_results(results: dict, out=None) -> list:
     st = results["stages"]
     sp = sorted(float(s) for s in results["protocol"]["sigma_pre"])
+    pr = results["protocol"]
+    nwin = max(2, int(round(pr["window"] / pr["chunk_strain"])))
+    ser = Path(out) / "series" if out is not None else None
     loci = []
     for k, s in enumerate(sp):
         pre = st.get(f"pre{k}")
-        shs = [st[n] for n in sorted(st) if n.startswith(f"sh{k}_")]
+        names = [n for n in sorted(st) if n.startswith(f"sh{k}_")]
+        shs = [st[n] for n in names]
         if pre is None or len(shs) < 2:
             continue
-        yl = evaluate_locus(pre["sigma"], pre["tau"], [x["sigma"] for x in shs], [x["tau"] for x in shs])
+        pts = [(x["sigma"], x["tau"]) for x in shs]
+        s1t = s2t = float("nan")
+        if ser is not None and all((ser / f"{n}.csv").exists() for n in names):
+            pts = [_yield_point(ser / f"{n}.csv") for n in names]
+        if ser is not None and (ser / f"pre{k}.csv").exists():
+            s1t, s2t = _principal(ser / f"pre{k}.csv", nwin)
+        yl = evaluate_locus(pre["sigma"], pre["tau"], [p[0] for p in pts], [p[1] for p in pts])
         d = yl.as_dict()
+        d["sigma_1_tensor"], d["sigma_2_tensor"] = s1t, s2t
+        d["ff_c_tensor"] = s1t / yl.sigma_c if yl.sigma_c > 0 else math.inf
         d["sigma_pre_target"] = s
         d["steady"] = pre["status"] == "steady"
         d["I_max"] = max([pre["I_mean"]] + [x["I_mean"] for x in shs])
@@ -293,7 +342,7 @@ def evaluate_results(results: dict, out=None) -> list:
 def write_table(results: dict, path) -> None:
     """One row per yield locus: the quantities a shear tester reports."""
     keys = ["sigma_pre", "tau_pre", "sigma_1", "sigma_2", "sigma_c", "ff_c", "phi_e", "phi_i",
-            "phi_st", "tau_c", "steady", "I_max", "I_flag"]
+            "phi_st", "tau_c", "sigma_1_tensor", "ff_c_tensor", "steady", "I_max", "I_flag"]
     with open(path, "w") as f:
         f.write(",".join(keys) + "\n")
         for d in results["loci"]:
