@@ -264,7 +264,8 @@ def summarise(results, ns, thread_counts):
         n, steps = key[2], ok[0]["steps"]
         table[key] = {"ok": True, "steps": steps, "wall_s": med, "pps": n * steps / med,
                       "spread": (walls[-1] - walls[0]) / med, "reps": len(ok),
-                      "rss": max(r["rss"] for r in ok), "contacts": ok[-1].get("contacts")}
+                      "rss": max(r["rss"] for r in ok), "contacts": ok[-1].get("contacts"),
+                      "engine_bytes": (ok[-1].get("extra") or {}).get("bytes_per_particle")}
     return table
 
 
@@ -302,9 +303,14 @@ def print_report(table, ns, thread_counts, header):
             if a and b and a["ok"] and b["ok"]:
                 print(f"# adhesio hertz-mindlin speed-up {thread_counts[-1]} threads / 1, N={n}: "
                       f"{b['pps'] / a['pps']:.2f}")
+    for key in sorted(k for k in table if k[0] == "adhesio" and table[k]["ok"] and table[k]["engine_bytes"]):
+        if key[3] == thread_counts[0]:
+            print(f"# memory adhesio {key[1]} N={key[2]}: engine arrays {table[key]['engine_bytes']:.0f} "
+                  "bytes per particle (state, contact list with history and spare buffer)")
     if len(ns) > 1:
         n0, n1 = min(ns), max(ns)
-        for key in sorted({(k[0], k[1], k[3]) for k in table}):
+        for key in sorted({(k[0], k[1], k[3]) for k in table if k[0] != "adhesio"}):
+            # adhesio's peak RSS is set by numba's compiler, not by the bed: see its engine bytes
             a, b = table.get((key[0], key[1], n0, key[2])), table.get((key[0], key[1], n1, key[2]))
             if a and b and a["ok"] and b["ok"]:
                 print(f"# memory {key[0]} {key[1]} {key[2]} thread(s): "
