@@ -6,9 +6,10 @@ One step (state holds v, omega at integer times and the forces F(t)):
    that moved more than skin/2 since the last neighbour build; tally the work of gravity;
 2. walls move (x_w += v_w dt);
 3. if the Verlet list may be stale, return to Python for a rebuild (the step resumes at 4);
-4. contact pass (:func:`adhesio.dem.forces.contact_forces`);
-5. gather + kick (:func:`gather_kick`): F = sum of rows + m g, v += F/m dt/2, w += T/I dt/2;
-6. wall forces, wall work, servo update.
+4. contact pass (:func:`adhesio.dem.forces.contact_forces`); wall forces, wall work, servo update;
+5. gather + kick (:func:`gather_kick`): F = sum of rows + m g, v += F/m dt/2, w += T/I dt/2.
+
+Inside a chunk, 5 and the next step's 1 run as one pass (:func:`gather_kick_drift`).
 
 Spheres need no orientation for the dynamics, so none is integrated.
 """
@@ -94,6 +95,78 @@ def gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g,
         om[a, 2] += tz * ii
 
 
+@njit(cache=True, parallel=True, error_model="numpy")
+def gather_kick_drift(jstart, jlist, live, fo, force, torque, x, v, om, mass, inertia, x0, g, hdt,
+                      dt, lim2):
+    """:func:`gather_kick` of this step fused with :func:`kick_drift` of the next one (one pass
+    over the particles instead of two); returns what kick_drift returns."""
+    n = force.shape[0]
+    nfar = 0
+    wg = 0.0
+    for a in prange(n):
+        fx, fy, fz = force[a, 0], force[a, 1], force[a, 2]
+        tx, ty, tz = torque[a, 0], torque[a, 1], torque[a, 2]
+        for q in range(jstart[a], jstart[a + 1]):
+            c = jlist[q]
+            if live[c]:
+                fx += fo[c, 0]
+                fy += fo[c, 1]
+                fz += fo[c, 2]
+                tx += fo[c, 3]
+                ty += fo[c, 4]
+                tz += fo[c, 5]
+        m = mass[a]
+        fx += m * g[0]
+        fy += m * g[1]
+        fz += m * g[2]
+        force[a, 0] = fx
+        force[a, 1] = fy
+        force[a, 2] = fz
+        torque[a, 0] = tx
+        torque[a, 1] = ty
+        torque[a, 2] = tz
+        im = hdt / m
+        ii = hdt / inertia[a]
+        # second half kick of this step, then first half kick of the next (same sums as the
+        # two separate passes, so the trajectory does not depend on where a chunk ends)
+        vx = v[a, 0] + fx * im
+        vy = v[a, 1] + fy * im
+        vz = v[a, 2] + fz * im
+        vx += fx * im
+        vy += fy * im
+        vz += fz * im
+        v[a, 0] = vx
+        v[a, 1] = vy
+        v[a, 2] = vz
+        om[a, 0] = om[a, 0] + tx * ii + tx * ii
+        om[a, 1] = om[a, 1] + ty * ii + ty * ii
+        om[a, 2] = om[a, 2] + tz * ii + tz * ii
+        x[a, 0] += vx * dt
+        x[a, 1] += vy * dt
+        x[a, 2] += vz * dt
+        wg += m * (g[0] * vx + g[1] * vy + g[2] * vz) * dt
+        d0 = x[a, 0] - x0[a, 0]
+        d1 = x[a, 1] - x0[a, 1]
+        d2 = x[a, 2] - x0[a, 2]
+        if d0 * d0 + d1 * d1 + d2 * d2 > lim2:
+            nfar += 1
+    return nfar, wg
+
+
+@njit(cache=True, error_model="numpy")
+def _move_walls(wp, wv, wdisp, dt, half_skin):
+    far = False
+    for k in range(wp.shape[0]):
+        sp = math.sqrt(wv[k, 0] ** 2 + wv[k, 1] ** 2 + wv[k, 2] ** 2)
+        wp[k, 0] += wv[k, 0] * dt
+        wp[k, 1] += wv[k, 1] * dt
+        wp[k, 2] += wv[k, 2] * dt
+        wdisp[k] += sp * dt
+        if wdisp[k] > half_skin:
+            far = True
+    return far
+
+
 @njit(cache=True, error_model="numpy")
 def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
     """Forces of the particles on the walls, work of the walls, servo velocities.
@@ -132,29 +205,31 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
     again with ``resume=True`` after the rebuild."""
     hdt = 0.5 * dt
     lim2 = half_skin * half_skin
-    nw = wp.shape[0]
+    drifted = False
     for s in range(nsteps):
-        if not (resume and s == 0):
+        if not drifted and not (resume and s == 0):
             nfar, wg = kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2)
             tally[TL_GRAVITY] += wg
-            far = nfar > 0
-            for k in range(nw):
-                sp = math.sqrt(wv[k, 0] ** 2 + wv[k, 1] ** 2 + wv[k, 2] ** 2)
-                wp[k, 0] += wv[k, 0] * dt
-                wp[k, 1] += wv[k, 1] * dt
-                wp[k, 2] += wv[k, 2] * dt
-                wdisp[k] += sp * dt
-                if wdisp[k] > half_skin:
-                    far = True
-            if far:
+            far = _move_walls(wp, wv, wdisp, dt, half_skin)
+            if far or nfar > 0:
                 return s, True
+        drifted = False
         contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat,
                        L, wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, sc_v, tally)
-        gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt)
         wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally)
+        if s == nsteps - 1:
+            gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt)
+        else:
+            nfar, wg = gather_kick_drift(jstart, jlist, live, fo, force, torque, x, v, om, mass,
+                                         inertia, x0, g, hdt, dt, lim2)
+            tally[TL_GRAVITY] += wg
+            far = _move_walls(wp, wv, wdisp, dt, half_skin)
+            drifted = True
+            if far or nfar > 0:
+                return s + 1, True
     return nsteps, False
 
 
-__all__ = ["kick_drift", "gather_kick", "wall_update", "advance", "TL_GRAVITY", "TL_WALLS",
+__all__ = ["kick_drift", "gather_kick", "wall_update", "advance", "gather_kick_drift", "TL_GRAVITY", "TL_WALLS",
            "NTALLY_ALL"]
 _ = np
