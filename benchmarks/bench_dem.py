@@ -65,14 +65,26 @@ def run_bed(n: int = 8000, model: str = "hertz-mindlin", threads: int = 1, steps
     sim.run(warmup)
     r0 = sim.rebuilds
     numba.set_num_threads(threads)
+    # timed in blocks of `block` steps: the total gives the peers' figure, the fastest block a
+    # figure robust to other jobs on a shared machine (they only ever slow a block down)
+    block = max(1, min(100, steps))
+    blocks = []
     t0, c0 = time.perf_counter(), time.process_time()
-    sim.run(steps)
+    done = 0
+    while done < steps:
+        k = min(block, steps - done)
+        tb = time.perf_counter()
+        sim.run(k)
+        blocks.append((time.perf_counter() - tb) / k)
+        done += k
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     d = sim.contact_arrays()
     pp = int(np.sum(d["overlap"] > 0))
     pw = int(np.sum(d["wall_overlap"] > 0))
     return {"n": n, "model": model, "threads": threads, "steps": steps, "wall_s": wall, "cpu_s": cpu,
-            "particle_steps_per_s": n * steps / wall, "contacts": pp + pw, "contacts_pp": pp,
+            "particle_steps_per_s": n * steps / wall,
+            "best_block_particle_steps_per_s": n / min(blocks),
+            "median_block_particle_steps_per_s": n / float(np.median(blocks)), "contacts": pp + pw, "contacts_pp": pp,
             "contacts_pw": pw, "z_pp": 2.0 * pp / n, "rows": sim.contacts.n_active,
             "rebuilds": sim.rebuilds - r0, "bytes_per_particle": sim.nbytes() / n}
 
@@ -88,23 +100,27 @@ def main(argv=None):
     models = ["hertz-mindlin", "tomas2007"] if a.model == "both" else [a.model]
     threads = sorted({int(t) for t in a.threads.split(",")})
     run_bed(a.n, models[0], 1, steps=20, warmup=5)  # compile outside the timings
-    print("model n threads steps wall_s cpu_s particle_steps_per_s contacts(pp+pw) Z_pp rows rebuilds bytes/particle")
+    print("model n threads steps wall_s cpu_s particle_steps_per_s median_block best_block "
+          "contacts(pp+pw) Z_pp rows rebuilds bytes/particle")
     res = {}
     for m in models:
         for t in threads:
             r = run_bed(a.n, m, t, a.steps, a.warmup)
             res[(m, t)] = r
             print(f"{m} {r['n']} {t} {r['steps']} {r['wall_s']:.3f} {r['cpu_s']:.3f} {r['particle_steps_per_s']:.3e} "
+                  f"{r['median_block_particle_steps_per_s']:.3e} {r['best_block_particle_steps_per_s']:.3e} "
                   f"{r['contacts_pp']}+{r['contacts_pw']} {r['z_pp']:.2f} {r['rows']} {r['rebuilds']} "
                   f"{r['bytes_per_particle']:.0f}", flush=True)
     for m in models:
         if (m, 1) in res and len(threads) > 1:
             t = threads[-1]
-            print(f"{m}: speed-up on {t} threads {res[(m, t)]['particle_steps_per_s'] / res[(m, 1)]['particle_steps_per_s']:.2f}x")
+            print(f"{m}: speed-up on {t} threads {res[(m, t)]['particle_steps_per_s'] / res[(m, 1)]['particle_steps_per_s']:.2f}x "
+                  f"(best blocks {res[(m, t)]['best_block_particle_steps_per_s'] / res[(m, 1)]['best_block_particle_steps_per_s']:.2f}x)")
     if len(models) == 2:
         for t in threads:
             print(f"threads={t}: tomas2007 cost / hertz-mindlin = "
-                  f"{res[('hertz-mindlin', t)]['particle_steps_per_s'] / res[('tomas2007', t)]['particle_steps_per_s']:.2f}")
+                  f"{res[('hertz-mindlin', t)]['particle_steps_per_s'] / res[('tomas2007', t)]['particle_steps_per_s']:.2f} "
+                  f"(best blocks {res[('hertz-mindlin', t)]['best_block_particle_steps_per_s'] / res[('tomas2007', t)]['best_block_particle_steps_per_s']:.2f})")
     return res
 
 
