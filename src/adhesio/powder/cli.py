@@ -86,6 +86,8 @@ def _parser():
     c.add_argument("--labels", default=None, help="comma-separated, one per folder")
     c.add_argument("--out", required=True, help="PNG file")
     c.add_argument("--table", default=None, help="also write a Markdown table here")
+    c.add_argument("--loci", default=None, help="also plot the yield loci of the first folder (PNG)")
+    c.add_argument("--curves", default=None, help="also plot tau(gamma) of the first folder (PNG)")
     c.add_argument("--sigma1", choices=("mohr", "tensor"), default="mohr",
                    help="sigma_1 of the flow function: Mohr construction or the measured tensor")
     return p
@@ -135,6 +137,14 @@ def _run_compare(args) -> int:
         lines.append(f"| {lab}: n = {r['spec']['n']}, {steps} steps, "
                      f"{r.get('wall_time', 0):.0f} s wall | | | | | | | | | | | |")
     plots.plot_flow_function(series, args.out)
+    if args.loci or args.curves:
+        r0 = json.loads((Path(args.folders[0]) / "results.json").read_text())
+        from .shear import evaluate_results
+        if args.loci:
+            plots.plot_yield_loci(evaluate_results(r0, args.folders[0]), args.loci,
+                                  title=f"{labels[0]}: yield loci")
+        if args.curves:
+            plots.plot_shear_curves(args.folders[0], args.curves, title=f"{labels[0]}: τ(γ)")
     if args.table:
         head = ("| run | σ_pre [kPa] | σ1 [kPa] | σ1 tensor [kPa] | σc [kPa] | τc [kPa] | ff_c | "
                 "φi [°] | φe [°] | φst [°] | I max | steady |\n"
