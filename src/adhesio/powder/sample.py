@@ -96,35 +96,6 @@ def _diameters(rng, n, d50, s):
     return d50 * np.exp(s * z)
 
 
-def _insert(rng, diam, lo, hi, periodic_xy, max_tries=200000):
-    """Random sequential addition of non-overlapping spheres (largest first) in [lo, hi]."""
-    n = len(diam)
-    order = np.argsort(-diam)
-    x = np.empty((n, 3))
-    r = diam / 2
-    L = hi - lo
-    placed = 0
-    tries = 0
-    for k in order:
-        while True:
-            tries += 1
-            if tries > max_tries:
-                raise ParameterError("phi0", "too dense", "a looser initial solid fraction",
-                                     "random insertion failed")
-            p = lo + rng.random(3) * L
-            p[2] = lo[2] + r[k] + rng.random() * (L[2] - 2 * r[k])
-            if placed:
-                d = x[order[:placed]] - p
-                if periodic_xy:
-                    d[:, :2] -= L[:2] * np.round(d[:, :2] / L[:2])
-                if np.any(np.einsum("ij,ij->i", d, d) < (r[order[:placed]] + r[k]) ** 2 * 1.0001):
-                    continue
-            x[k] = p
-            placed += 1
-            break
-    return x
-
-
 class Cell:
     """A bulk sample between two rough boundary layers in a periodic (x, y) cell."""
 
@@ -215,8 +186,6 @@ class Cell:
         self.servo_ierr = 0.0
         self.state = state
         self.sim = self._simulation(model, dt)
-        self.k_contact = 4 * math.pi ** 2 * (np.pi / 6 * rho_of(spec) * (2 * rmin) ** 3 / 2) \
-            / est.contact ** 2
         self.strain = 0.0          # accumulated engineering shear strain of the cell
         self.steps_total = 0
 
@@ -224,24 +193,6 @@ class Cell:
         return dem.Simulation(self.state, model, box=self._box, periodic=(True, True, False),
                               dt=dt, gravity=(0.0, 0.0, 0.0), force=True, threads=self._threads,
                               energy_every=0)
-
-    def preparation_model(self) -> "dem.ContactModel":
-        """Cohesionless Hertz-Mindlin twin of the material (same E, nu; mu = 0.3; e = 0.3) for
-        the fast compaction of the gas: a Tomas contact remembers the largest load it ever
-        carried (F_N,U -> F_H), and impacts during a fast compaction would leave contacts with
-        pull-off forces of 100 times the static load."""
-        m = self.material
-        if isinstance(m, TomasMaterial):
-            hm = dem.HertzMindlin(E=m.E1, nu=m.nu1, mu=0.3, restitution=0.3)
-        else:
-            hm = dem.HertzMindlin(E=m.E, nu=m.nu, mu=min(m.mu, 0.3), restitution=0.3,
-                                  rolling_friction=m.rolling_friction)
-        return dem.ContactModel([hm, hm])
-
-    def switch_model(self, model) -> None:
-        """Continue with another contact model (fresh contact list: history starts at zero)."""
-        dt = self.sim.dt
-        self.sim = self._simulation(model, dt)
 
     # ------------------------------------------------------------------ queries
     def _inv(self):
@@ -319,17 +270,14 @@ class Cell:
         return drv.averages()
 
 
-def rho_of(spec: CellSpec) -> float:
-    return spec.rho
-
-
 class BoundaryDriver:
     """Operation (trigger ``every``): prescribe the boundary layers' motion, servo on the top.
 
-    Bottom layer at rest.  Top layer: v_x = gamma_dot H, v_z = -clip(g (sigma A - F_z), vmax),
-    F_z the force of the bulk on the top layer averaged since the last call would need every
-    step; the instantaneous value every ``every`` steps is used (the servo is slow compared with
-    the sampling; adaptive PI gain, see __init__).  Accumulates the boundary stresses for averages.
+    Bottom layer at rest.  Top layer: v_x = gamma_dot H and v_z = -clip(g (e + int e), v_max),
+    e = sigma A - F_z, F_z the mean of the forces of the bulk on the two layers, sampled every
+    ``every`` steps (an average over the steps would need a per-step hook in the engine);
+    adaptive gain g, see __init__.  Or, for compaction, a prescribed v_z (``v_z``) with the bulk
+    reset to the affine velocity field (``affine``).  Accumulates the boundary stresses.
     """
 
     def __init__(self, cell: Cell, sigma: float, gamma_dot: float, every: int,
@@ -521,7 +469,9 @@ def consolidate(cell: Cell, sigma: float, tol: float = 0.02, chunk: int = 500,
 
 def prepare(material, spec: CellSpec, sigma: float, sigma_max: float | None = None,
             threads: int | None = None, record: StageRecord | None = None) -> tuple[Cell, dict]:
-    """Build a cell and bring it to the uniaxial stress ``sigma`` [Pa] (servo on the top layer).
+    """Build a cell and bring it to the uniaxial stress ``sigma`` [Pa]: affine compaction, then
+    the servo on the top layer (isotropic preparation is not offered: the periodic box of the
+    engine cannot deform).
 
     Returns the cell and a summary (porosity, coordination number, height, steps, converged)."""
     cell = Cell(material, spec, sigma_max=sigma_max or sigma, threads=threads)
