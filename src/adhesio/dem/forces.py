@@ -90,6 +90,17 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
         tix = tiy = tiz = 0.0
         ri = rad[i]
         mi = mat[i]
+        # per-thread scratch for the Tomas kernel's array arguments, made once per particle
+        # (views cost reference counting; per contact they doubled the pass)
+        tid = get_thread_id()
+        p = sc_p[tid]
+        sv = sc_v[tid]
+        n3 = sv[0:3]
+        dt3 = sv[3:6]
+        dr3 = sv[6:9]
+        out = sv[9:17]
+        last_q = -1
+        last_r12 = -1.0
         for c in range(np.uint64(istart[i]), np.uint64(istart[i + 1])):
             j = cj[c]
             if j >= 0:
@@ -161,15 +172,11 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
                 e_roll += wr_
                 e_el += ee
             elif mid == MODEL_TOMAS:
-                tid = get_thread_id()
-                p = sc_p[tid]
-                sv = sc_v[tid]
                 r12 = reff
-                scale_tomas(ptab, q, r12, p)
-                n3 = sv[0:3]
-                dt3 = sv[3:6]
-                dr3 = sv[6:9]
-                out = sv[9:17]
+                if q != last_q or r12 != last_r12:
+                    scale_tomas(ptab, q, r12, p)
+                    last_q = q
+                    last_r12 = r12
                 n3[0], n3[1], n3[2] = nx, ny, nz
                 dt3[0], dt3[1], dt3[2] = vtx * dt, vty * dt, vtz * dt
                 dr3[0], dr3[1], dr3[2] = wrx * dt, wry * dt, wrz * dt
@@ -243,6 +250,7 @@ def tomas_stored_energy(nrows, ci, cj, live, hist, mat, rad, wmat, model_id, pta
     nmat = model_id.shape[0]
     p = np.zeros(P.NPARAM)
     e = np.zeros(4)
+    row = np.zeros(hist.shape[1])
     for m in range(4):
         out[m] = 0.0
     for c in range(nrows):
@@ -260,7 +268,10 @@ def tomas_stored_energy(nrows, ci, cj, live, hist, mat, rad, wmat, model_id, pta
         if model_id[mi, mj] != MODEL_TOMAS:
             continue
         scale_tomas(ptab, mi * nmat + mj, r12, p)
-        contact_stored_energy(p, hist[c], e)
+        # on a copy: sampling must not touch the history (the kernel may update derived
+        # columns of the row it is given), or a run split at a sample would differ
+        row[:] = hist[c]
+        contact_stored_energy(p, row, e)
         for m in range(4):
             out[m] += e[m]
 
