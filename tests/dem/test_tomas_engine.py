@@ -82,3 +82,9 @@ def test_adhesive_pair_sticks_when_slow_and_bounces_when_fast(v, sticks):
         assert st.v[1, 0] - st.v[0, 0] > 0.05 * v
     # momentum is conserved either way
     assert abs(st.mass @ st.v[:, 0]) < 1e-12 * st.mass[0] * v
+    # energy: the impact's kinetic energy went into plastic work / the adhesive well, and the
+    # balance (work per DOF tallied in the engine, stored energy from the kernel) closes
+    en = sim.energy
+    ke0 = 0.25 * st.mass[0] * v * v
+    assert en["dissipated_plasticity"][-1] > 0.05 * ke0
+    assert abs(en["balance_error"][-1]) < 1e-5 * ke0

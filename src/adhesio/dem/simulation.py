@@ -37,7 +37,7 @@ ENERGY_KEYS = ("step", "time", "kinetic_translational", "kinetic_rotational", "k
                "work_gravity", "work_walls", "elastic",
                "elastic_normal", "elastic_tangential", "elastic_rolling", "elastic_twisting",
                "dissipated_damping", "dissipated_friction", "dissipated_rolling",
-               "contact_work_normal", "contact_work_tangential", "contact_work_rolling",
+               "dissipated_twisting", "dissipated_plasticity", "contact_work_normal", "contact_work_tangential", "contact_work_rolling",
                "contact_work_twisting", "dissipated_contacts", "balance_error")
 
 
@@ -302,14 +302,19 @@ class Simulation:
         el, en, etn, erl, etw = self.stored_energy()
         wc = float(tl[4] + tl[5] + tl[6] + tl[7])
         e = self.energy
+        wn, wt, wr, ww = (float(v) for v in tl[4:8])
         vals = {"step": int(st.step), "time": float(st.time), "kinetic_translational": et,
                 "kinetic_rotational": er, "kinetic": et + er, "work_gravity": float(tl[TL_GRAVITY]),
                 "work_walls": float(tl[TL_WALLS]), "elastic": el, "elastic_normal": en,
                 "elastic_tangential": etn, "elastic_rolling": erl, "elastic_twisting": etw,
-                "dissipated_damping": float(tl[0]), "dissipated_friction": float(tl[1]),
-                "dissipated_rolling": float(tl[2]), "contact_work_normal": float(tl[4]),
-                "contact_work_tangential": float(tl[5]), "contact_work_rolling": float(tl[6]),
-                "contact_work_twisting": float(tl[7]),
+                "dissipated_damping": float(tl[0]),
+                # Hertz-Mindlin slip and rolling plus, for Tomas contacts, work minus stored energy
+                "dissipated_friction": float(tl[1]) + wt - etn,
+                "dissipated_rolling": float(tl[2]) + wr - erl,
+                "dissipated_twisting": ww - etw,
+                "dissipated_plasticity": wn - en,  # Tomas normal: plastic flattening, detachment
+                "contact_work_normal": wn, "contact_work_tangential": wt,
+                "contact_work_rolling": wr, "contact_work_twisting": ww,
                 "dissipated_contacts": wc - (en + etn + erl + etw)}
         # balance: KE + stored + dissipated - W_gravity - W_walls is constant
         total = (et + er + float(tl[3]) + wc + float(tl[0] + tl[1] + tl[2])
