@@ -159,14 +159,13 @@ def _material(args):
     from ..units import resolve_material
 
     m = resolve_material(args.material, args.set)
-    rho = None
     if args.model == "hertz-mindlin":
         if not (args.mu >= 0):
             raise ParameterError("--mu", args.mu, "[0, inf)")
         hm = dem.HertzMindlin(E=m.E1, nu=m.nu1, mu=args.mu, restitution=0.5,
                               rolling_friction=args.mu_roll)
-        return hm, m.r1 + m.r2, rho
-    return m, None, rho
+        return hm, m.r1 + m.r2, None
+    return m, None, None
 
 
 def _density(text) -> float:
@@ -274,6 +273,10 @@ def main(argv=None) -> int:
         return EXIT_USAGE
     except AdhesioError as exc:
         print(f"adhesio: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # unwritable folder, disk full ...
+        print(f"adhesio: error: cannot write {exc.filename}: {exc.strerror}" if exc.filename
+              else f"adhesio: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("adhesio: interrupted (run again with --resume to continue)", file=sys.stderr)
