@@ -88,3 +88,20 @@ def test_adhesive_pair_sticks_when_slow_and_bounces_when_fast(v, sticks):
     ke0 = 0.25 * st.mass[0] * v * v
     assert en["dissipated_plasticity"][-1] > 0.05 * ke0
     assert abs(en["balance_error"][-1]) < 1e-5 * ke0
+
+
+@pytest.mark.parametrize("r1, r2", [(0.3e-6, 0.9e-6), (2e-6, 2e-6), (0.5e-6, np.inf)])
+def test_pair_parameters_rescale_like_the_material(r1, r2):
+    """The engine's per-contact rescaling equals the parameter vector of a TomasMaterial built
+    for that pair (F_H0 given for the reference size scales with r_1,2, Eq. 1)."""
+    from adhesio.contact.params import NPARAM, contact_parameters
+    from adhesio.dem.forces import scale_tomas
+    from adhesio.dem.models import NP_TABLE, _tomas_row
+
+    r12 = r1 if np.isinf(r2) else r1 * r2 / (r1 + r2)  # a wall: r_1,2 = r_particle
+    row = _tomas_row(Tomas2007(MAT)).reshape(1, NP_TABLE)
+    got = np.zeros(NPARAM)
+    scale_tomas(row, 0, r12, got)
+    # the same pair as a material: equal spheres of radius 2 r12 have r_1,2 = r12 (and r = 2 r12)
+    ref = contact_parameters(MAT.with_(d=4 * r12, F_H0=MAT.F_H0 * r12 / MAT.r12))
+    np.testing.assert_allclose(got, ref, rtol=1e-12)
