@@ -72,3 +72,21 @@ def test_constant_adhesion_limit_kappa_p_zero(lime):
     a, b = limits_at(m, 20e-9), limits_at(m, 120e-9)
     assert a["F_H_linear"] == pytest.approx(m.F_H0) and b["F_H_linear"] == pytest.approx(m.F_H0)
     assert a["F_H_nonlinear"] == pytest.approx(m.F_H0) and b["F_H_nonlinear"] == pytest.approx(m.F_H0)
+
+
+@pytest.mark.parametrize("adhesion", ["linear", "nonlinear"])
+def test_energy_and_limit_queries_do_not_change_history(lime, adhesion):
+    from adhesio.contact.normal import unloading_stiffness
+    p = contact_parameters(lime.with_(adhesion_in_limits=adhesion))
+    hist = H.new_history(1)[0]
+    out = np.zeros(K.NOUT)
+    z = np.zeros(3)
+    n = np.array([0.0, 0.0, 1.0])
+    for h in (0.2e-9, 0.3e-9, 0.4e-9):        # on the yield limit: h_A not stored yet
+        K.tomas_contact(p, hist, h, n, np.array([1e-12, 0, 0]), z, 1e-5, out)
+    before = hist.copy()
+    e = np.zeros(4)
+    K.contact_stored_energy(p, hist, e)
+    K.limit_adhesion(p, hist)
+    unloading_stiffness(p, hist, H.NORMAL)
+    assert np.array_equal(hist, before)

@@ -215,5 +215,7 @@ def test_normal_update_matches_params(lime):
     p = contact_parameters(lime)
     hist = H.new_history(1)[0]
     assert N.normal_update(p, hist, H.NORMAL, 1e-9) == pytest.approx(yl(lime, 1e-9))
+    hA = hA_of(lime, 1e-9)
+    assert N.frozen_displacement(p, hist, H.NORMAL) == pytest.approx(hA, rel=1e-12)
     assert N.unloading_stiffness(p, hist, H.NORMAL) == pytest.approx(
-        lime.E_star * math.sqrt(lime.r12 * (1e-9 - hist[H.N_HA])))
+        lime.E_star * math.sqrt(lime.r12 * (1e-9 - hA)))

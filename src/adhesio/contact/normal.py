@@ -149,15 +149,17 @@ def reload_from_reversal(h, h_R, F_R, h_U, F_U):
 # ----------------------------------------------------------------------------- state machine
 @njit(cache=True, error_model="numpy", inline="always")
 def frozen_displacement(p, hist, base):
-    """The contact's current h_K,A [m] (Eq. 13 at its h_K,U; 0 before yield, R7).
+    """The contact's current h_K,A [m] (Eq. 13 at its h_K,U; 0 before yield, R7). Read-only.
 
-    While the contact is on the yield limit h_K,A is not kept up to date (it only matters once
-    the contact unloads, and Eq. 13 is the most expensive step of the normal law); this brings
-    the stored value up to date, warm-started from the last one (O12), and returns it."""
+    While the contact is on the yield limit the stored h_K,A is not kept up to date (it only
+    matters once the contact unloads, and Eq. 13 is the most expensive step of the normal law):
+    then it is solved here, warm-started from the stored value (O12), without writing it back,
+    so that energy and stiffness queries never change a history.  :func:`normal_update` stores
+    it when the contact leaves the yield limit."""
     if int(hist[base + H.N_BR]) == H.PLASTIC:
         h_A, _ = frozen_plastic_displacement(hist[base + H.N_HU], p[P.H_F], p[P.KAPPA],
                                              hist[base + H.N_HA])
-        hist[base + H.N_HA] = h_A
+        return h_A
     return hist[base + H.N_HA]
 
 
@@ -221,6 +223,7 @@ def normal_update(p, hist, base, h):
             branch = H.PLASTIC
         else:
             h_A = frozen_displacement(p, hist, base)
+            hist[base + H.N_HA] = h_A
             F_U = hist[base + H.N_FU]
             F_A = adhesion_limit_force(h_A, r12, p[P.KAPPA_P] * p[P.P_F], F_H0)
             if h < h_A:
