@@ -119,7 +119,12 @@ def test_rolling_resistance_raises_the_friction_angle(hm_glass, small_spec, cohe
 
 @pytest.mark.slow
 def test_cohesive_sample_gains_strength_with_consolidation(tmp_path):
-    """Tomas (2007) limestone, real size (1.2 um): sigma_c > 0 and growing with sigma_1."""
+    """Tomas (2007) limestone, real size (1.2 um): sigma_c > 0 and growing with sigma_1.
+
+    Slow, and not part of the default run: with 150 particles the growth of sigma_c is of the
+    order of the sample-to-sample scatter (seed 3 with sigma_pre = 2 and 20 kPa gives a falling
+    sigma_c), so the outcome flips with any round-off change of the dynamics.  Run it with
+    `pytest -m slow`; docs/micro-macro.md has the larger study."""
     m = preset("limestone")
     spec = S.CellSpec(n=150, seed=2)
     proto = H.ShearProtocol(sigma_pre=(2e3, 8e3), fractions=(0.3, 0.6), inertial_number=5e-3)
