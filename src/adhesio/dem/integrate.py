@@ -58,33 +58,41 @@ def kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2):
     return nfar, wg
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _gather(a, jstart, jlist, live, fo, force, torque, mass, g):
+    # total force and torque on particle a: its i-side sums (left by the contact pass), its
+    # j-side rows in a fixed order, and gravity; stored back and returned with the mass
+    fx, fy, fz = force[a, 0], force[a, 1], force[a, 2]
+    tx, ty, tz = torque[a, 0], torque[a, 1], torque[a, 2]
+    for q in range(jstart[a], jstart[a + 1]):
+        c = jlist[q]
+        if live[c]:
+            fx += fo[c, 0]
+            fy += fo[c, 1]
+            fz += fo[c, 2]
+            tx += fo[c, 3]
+            ty += fo[c, 4]
+            tz += fo[c, 5]
+    m = mass[a]
+    fx += m * g[0]
+    fy += m * g[1]
+    fz += m * g[2]
+    force[a, 0] = fx
+    force[a, 1] = fy
+    force[a, 2] = fz
+    torque[a, 0] = tx
+    torque[a, 1] = ty
+    torque[a, 2] = tz
+    return fx, fy, fz, tx, ty, tz, m
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt):
     """Add the j-side rows of every particle (fixed order) and gravity to the i-side sums that
     the contact pass left in force/torque, then the second half kick."""
     n = force.shape[0]
     for a in prange(n):
-        fx, fy, fz = force[a, 0], force[a, 1], force[a, 2]
-        tx, ty, tz = torque[a, 0], torque[a, 1], torque[a, 2]
-        for q in range(jstart[a], jstart[a + 1]):
-            c = jlist[q]
-            if live[c]:
-                fx += fo[c, 0]
-                fy += fo[c, 1]
-                fz += fo[c, 2]
-                tx += fo[c, 3]
-                ty += fo[c, 4]
-                tz += fo[c, 5]
-        m = mass[a]
-        fx += m * g[0]
-        fy += m * g[1]
-        fz += m * g[2]
-        force[a, 0] = fx
-        force[a, 1] = fy
-        force[a, 2] = fz
-        torque[a, 0] = tx
-        torque[a, 1] = ty
-        torque[a, 2] = tz
+        fx, fy, fz, tx, ty, tz, m = _gather(a, jstart, jlist, live, fo, force, torque, mass, g)
         im = hdt / m
         ii = hdt / inertia[a]
         v[a, 0] += fx * im
@@ -104,27 +112,7 @@ def gather_kick_drift(jstart, jlist, live, fo, force, torque, x, v, om, mass, in
     nfar = 0
     wg = 0.0
     for a in prange(n):
-        fx, fy, fz = force[a, 0], force[a, 1], force[a, 2]
-        tx, ty, tz = torque[a, 0], torque[a, 1], torque[a, 2]
-        for q in range(jstart[a], jstart[a + 1]):
-            c = jlist[q]
-            if live[c]:
-                fx += fo[c, 0]
-                fy += fo[c, 1]
-                fz += fo[c, 2]
-                tx += fo[c, 3]
-                ty += fo[c, 4]
-                tz += fo[c, 5]
-        m = mass[a]
-        fx += m * g[0]
-        fy += m * g[1]
-        fz += m * g[2]
-        force[a, 0] = fx
-        force[a, 1] = fy
-        force[a, 2] = fz
-        torque[a, 0] = tx
-        torque[a, 1] = ty
-        torque[a, 2] = tz
+        fx, fy, fz, tx, ty, tz, m = _gather(a, jstart, jlist, live, fo, force, torque, mass, g)
         im = hdt / m
         ii = hdt / inertia[a]
         # second half kick of this step, then first half kick of the next (same sums as the
