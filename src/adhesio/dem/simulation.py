@@ -41,6 +41,11 @@ ENERGY_KEYS = ("step", "time", "kinetic_translational", "kinetic_rotational", "k
                "contact_work_twisting", "dissipated_contacts", "balance_error")
 
 
+def _padded(n_floats: int) -> int:
+    """Row length (float64) covering n_floats, rounded up to 64-byte lines, plus one line."""
+    return (n_floats + 7) // 8 * 8 + 8
+
+
 class Simulation:
     """A DEM simulation of spheres.
 
@@ -149,8 +154,11 @@ class Simulation:
         self.contacts = ContactList(n, model.nhist, capacity)
         self.tally = np.zeros(NTALLY_ALL)
         nt = numba.config.NUMBA_NUM_THREADS
-        self._sc_p = np.zeros((nt, P.NPARAM))
-        self._sc_v = np.zeros((nt, 17))
+        # per-thread scratch, written at every Tomas contact: each thread's row is padded to
+        # whole cache lines plus one spare line, so two threads never write the same line
+        # (false sharing made two threads slower than one)
+        self._sc_p = np.zeros((nt, _padded(P.NPARAM)))
+        self._sc_v = np.zeros((nt, _padded(17)))
         self.energy: dict[str, list] = {k: [] for k in ENERGY_KEYS}
         self.rebuilds = 0
         self.sorts = 0
