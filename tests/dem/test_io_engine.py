@@ -2,52 +2,16 @@
 (one thread), and the outputs read the engine's arrays correctly."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from adhesio.dem import io
 from adhesio.dem import scenario as sc
 
-SMALL = """
-[simulation]
-gravity = ["0 m/s^2", "0 m/s^2", "-9.81 m/s^2"]
-seed = 7
-threads = 1
-[domain]
-lo = ["0 mm", "0 mm", "0 mm"]
-hi = ["5 mm", "5 mm", "12 mm"]
-[materials.coh]
-d = "1 mm"
-E = "10 MPa"
-nu = 0.28
-C_H = "1e-19 J"
-a0 = "0.4 nm"
-p_f = "300 kPa"
-mu_i = 0.5
-kappa_A = 0.8333
-F_H0 = "63 uN"
-kappa_p = 0.1
-density = "2700 kg/m^3"
-damping = 0.05
-[particles]
-count = 40
-radius = "0.5 mm"
-material = "coh"
-region = { lo = ["0 mm", "0 mm", "0 mm"], hi = ["5 mm", "5 mm", "4 mm"] }
-[[walls]]
-name = "floor"
-point = ["0 mm", "0 mm", "0 mm"]
-normal = [0, 0, 1]
-material = "coh"
-[[walls]]
-name = "lid"
-point = ["0 mm", "0 mm", "4.2 mm"]
-normal = [0, 0, -1]
-material = "coh"
-[[stages]]
-kind = "settle"
-steps = 100
-"""
+# a 40-particle cohesive bed between floor and lid, one settle stage (shared with test_runner)
+SMALL = (Path(__file__).parent / "data" / "small_bed.toml").read_text()
 
 
 def _sim(model="tomas2007"):

@@ -3,6 +3,7 @@ are one line on stderr with exit status 2."""
 from __future__ import annotations
 
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,46 +12,8 @@ from adhesio.dem import io
 from adhesio.dem.runner import main
 from adhesio.dem.operations import read_energy_csv
 
-SCENARIO = """
-[simulation]
-gravity = ["0 m/s^2", "0 m/s^2", "-9.81 m/s^2"]
-seed = 7
-threads = 1
-[domain]
-lo = ["0 mm", "0 mm", "0 mm"]
-hi = ["5 mm", "5 mm", "12 mm"]
-[materials.coh]
-d = "1 mm"
-E = "10 MPa"
-nu = 0.28
-C_H = "1e-19 J"
-a0 = "0.4 nm"
-p_f = "300 kPa"
-mu_i = 0.5
-kappa_A = 0.8333
-F_H0 = "63 uN"
-kappa_p = 0.1
-density = "2700 kg/m^3"
-damping = 0.05
-[particles]
-count = 40
-radius = "0.5 mm"
-material = "coh"
-region = { lo = ["0 mm", "0 mm", "0 mm"], hi = ["5 mm", "5 mm", "4 mm"] }
-[[walls]]
-name = "floor"
-point = ["0 mm", "0 mm", "0 mm"]
-normal = [0, 0, 1]
-material = "coh"
-[[walls]]
-name = "lid"
-point = ["0 mm", "0 mm", "4.2 mm"]
-normal = [0, 0, -1]
-material = "coh"
-[[stages]]
-kind = "settle"
-steps = 100
-[[stages]]
+# the shared small bed (tests/dem/data/small_bed.toml) with lid stages and outputs added
+SCENARIO = (Path(__file__).parent / "data" / "small_bed.toml").read_text() + """[[stages]]
 kind = "move_wall"
 wall = "lid"
 velocity = ["0 m/s", "0 m/s", "-0.3 m/s"]
