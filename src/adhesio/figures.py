@@ -510,14 +510,15 @@ def _umask_mode():
     return 0o666 & ~mask
 
 
-def save_atomic(fig, path, fmt, dpi=150):
-    """Write ``fig`` to ``path`` through a temporary file in the same folder, then rename."""
+def _write_atomic(path, mode, write):
+    """Call ``write(fh)`` on a temporary file in the same folder as ``path``, then rename it
+    over ``path``: readers never see a half-written file, and a failure leaves nothing behind."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".part", dir=path.parent)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format=fmt, dpi=dpi, metadata={"Software": None} if fmt == "png" else None)
-        os.chmod(tmp, _umask_mode())          # mkstemp makes 0600; a figure is an ordinary file
+        with os.fdopen(fd, mode, **({"encoding": "utf-8"} if "b" not in mode else {})) as fh:
+            write(fh)
+        os.chmod(tmp, _umask_mode())          # mkstemp makes 0600; an output is an ordinary file
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -526,24 +527,17 @@ def save_atomic(fig, path, fmt, dpi=150):
             pass
         raise
     return path
+
+
+def save_atomic(fig, path, fmt, dpi=150):
+    """Write ``fig`` to ``path`` through a temporary file in the same folder, then rename."""
+    return _write_atomic(path, "wb", lambda fh: fig.savefig(
+        fh, format=fmt, dpi=dpi, metadata={"Software": None} if fmt == "png" else None))
 
 
 def write_text_atomic(path, text):
     """Write a text file through a temporary file in the same folder, then rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.chmod(tmp, _umask_mode())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return path
+    return _write_atomic(path, "w", lambda fh: fh.write(text))
 
 
 def render_all(material, forces=None, stress_range=DEFAULT_STRESS_RANGE, names=None, progress=None):
