@@ -354,25 +354,13 @@ def preset(name: str, **overrides) -> TomasMaterial:
 
 
 def load_toml(path: str | Path, table: str | None = None) -> TomasMaterial:
-    """A material from a TOML file of SI values: either flat keys, or one table per material
-    (``table`` selects one; a file with a single table needs none)."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ParameterError("material", str(path), "an existing TOML file or a preset name") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError("material", str(path), "a well-formed TOML file", f"TOML error: {exc}") from None
-    tables = {k: v for k, v in data.items() if isinstance(v, dict)}
-    if tables and len(tables) == len(data):
-        if table is None:
-            if len(tables) != 1:
-                raise ParameterError("table", None, "one of " + ", ".join(tables))
-            table = next(iter(tables))
-        if table not in tables:
-            raise ParameterError("table", table, "one of " + ", ".join(tables))
-        return TomasMaterial.from_dict(tables[table], name=table)
-    return TomasMaterial.from_dict(data, name=path.stem)
+    """A material from a TOML file: flat keys, or one table per material (``table`` selects
+    one; a file with a single table needs none).  Values are SI numbers or unit strings such as
+    ``"1.2um"``; the reader is :func:`adhesio.units.load_material_toml` (units stay at the
+    boundary: pint is imported only here)."""
+    from .units import load_material_toml
+
+    return load_material_toml(path, table)
 
 
 def limestone(**overrides) -> TomasMaterial:
