@@ -188,7 +188,7 @@ def cmd_figures(args) -> int:
     rendered = figures.render_all(m, forces, stress, progress=say)
     say("verification of the paper's limestone numbers ...")
     checks = verification.run_checks()
-    paths = figures.write_rendered(rendered, out, args.format, progress=say, dpi=args.dpi)
+    figures.write_rendered(rendered, out, args.format, progress=say, dpi=args.dpi)
     vpaths = verification.write_verification(out, checks)
     say(f"wrote {vpaths[0]} and {vpaths[1]}: {verification.summary(checks)}")
     return 0

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from . import history as H
@@ -256,4 +255,3 @@ def stored_energy(law, chi, X_C, x_C):
 __all__ = ["TANGENTIAL_LAW", "ROLLING_LAW", "TWISTING_LAW", "shape", "shape_inverse",
            "shape_integral", "symmetric_loop_energy", "masing_step", "scalar_step", "vector_step",
            "reset", "slip_state", "stored_energy"]
-_ = np
