@@ -159,3 +159,80 @@ def test_contact_arrays_and_memory():
     assert np.all(d["wall_k"] >= 0) and len(d["wall_i"]) > 0
     assert sim.nbytes() / st.n < 4000
     assert H.N_F == 1
+
+
+def _lid_sim():
+    F = 1e-3
+    st = ParticleState.spheres([[0, 0, R]], R, RHO)
+    walls = [PlaneWall((0, 0, 0), (0, 0, 1), name="floor"),
+             PlaneWall((0, 0, 2 * R + 1e-5), (0, 0, -1), name="lid")]
+    sim = Simulation(st, ContactModel([HM]), walls=walls, dt=5e-6, gravity=(0, 0, 0))
+    return sim, Servo(stress=F / 1e-6, area=1e-6, max_speed=0.01), F
+
+
+def test_wall_control_api():
+    """set_wall_servo / set_wall_velocity switch a wall's motion; the readers return copies."""
+    sim, servo, F = _lid_sim()
+    lid = sim.wall_index("lid")
+    sim.set_wall_servo(lid, servo)
+    assert sim.wall_servo(lid) == servo and sim.walls[lid].servo == servo
+    sim.run(4000)
+    assert -sim.wall_force(lid) @ sim.wall_normal(lid) == pytest.approx(F, rel=1e-3)
+    np.testing.assert_array_equal(sim.wall_force(lid), sim.walls[lid].force)
+    f = sim.wall_force(lid)
+    f[...] = 0.0  # a copy: the engine's array is untouched
+    assert sim.wall_force(lid)[2] != 0.0
+    z = sim.wall_position(lid)[2]
+    # a prescribed velocity switches the servo off; the wall moves exactly as told
+    sim.set_wall_velocity(lid, (0.0, 0.0, 0.01))
+    assert sim.wall_servo(lid) is None and np.all(sim._servo[lid] == 0.0)
+    sim.run(100)
+    assert sim.wall_position(lid)[2] == pytest.approx(z + 0.01 * 100 * sim.dt, rel=1e-12)
+    np.testing.assert_array_equal(sim.wall_velocity(lid), [0.0, 0.0, 0.01])
+    # servo off: the wall stops
+    sim.set_wall_servo(lid, servo)
+    sim.set_wall_servo(lid, None)
+    z = sim.wall_position(lid)[2]
+    sim.run(10)
+    assert sim.wall_position(lid)[2] == z and sim.wall_servo(lid) is None
+    np.testing.assert_array_equal(sim.wall_normal(0), [0, 0, 1])
+
+
+def test_wall_control_api_refuses_bad_input():
+    sim, servo, _ = _lid_sim()
+    for k in (-1, 2, True, 1.0, "lid"):
+        with pytest.raises(ParameterError, match="parameter k "):
+            sim.set_wall_velocity(k, (0, 0, 0))
+        with pytest.raises(ParameterError, match="parameter k "):
+            sim.wall_force(k)
+    for v in ((0, 0, np.nan), (0, np.inf, 0), (1, 2), "fast"):
+        with pytest.raises(ParameterError, match="velocity"):
+            sim.set_wall_velocity(1, v)
+    with pytest.raises(ParameterError, match="servo"):
+        sim.set_wall_servo(1, 0.5)
+    with pytest.raises(ParameterError, match="name"):
+        sim.wall_index("roof")
+    np.testing.assert_array_equal(sim.wall_velocity(1), 0.0)  # nothing changed
+
+
+def test_wall_settings_survive_a_checkpoint_bitwise(tmp_path):
+    """A servo set through the API is in the checkpoint: a fresh simulation restored from it
+    continues bitwise and reports the same servo."""
+    from adhesio.dem import io
+
+    sim, servo, _ = _lid_sim()
+    sim.set_wall_servo(1, servo)
+    sim.set_wall_velocity(0, (1e-3, 0, 0))
+    sim.run(300)
+    io.save_checkpoint(tmp_path / "c.h5", sim)
+    sim.run(300)
+    fresh, _, _ = _lid_sim()
+    io.restore_checkpoint(fresh, tmp_path / "c.h5")
+    assert fresh.wall_servo(1) == servo and fresh.wall_servo(0) is None
+    np.testing.assert_array_equal(fresh.wall_velocity(0), [1e-3, 0, 0])
+    fresh.run(300)
+    for k in ("x", "v", "omega"):
+        np.testing.assert_array_equal(getattr(fresh.state, k), getattr(sim.state, k))
+    for k in (0, 1):
+        np.testing.assert_array_equal(fresh.wall_position(k), sim.wall_position(k))
+        np.testing.assert_array_equal(fresh.wall_force(k), sim.wall_force(k))

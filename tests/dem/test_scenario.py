@@ -127,6 +127,11 @@ def test_xyz_file_particles(tmp_path):
     ('vtk_every = 50', 'vtk_every = "often"', "output.vtk_every"),
     ('restitution = 0.5', 'restitution = 1.5', "materials.lime.restitution"),
     ('preset = "limestone"', 'preset = "chalk"', "materials.lime.preset"),
+    ('restitution = 0.5', 'restitution = 0.5\nadhesion_work = "1 N"', "materials.lime.adhesion_work"),
+    ('restitution = 0.5', 'restitution = 0.5\nadhesion_work = "-1 mJ/m^2"', "materials.lime.adhesion_work"),
+    ('restitution = 0.5', 'restitution = 0.5\nadhesion_range = "0 nm"', "materials.lime.adhesion_range"),
+    ('restitution = 0.5', 'restitution = 0.5\nadhesion_range = 1e-9', "materials.lime.adhesion_range"),
+    ('restitution = 0.5', 'restitution = 0.5\nadhesion_wrok = "1 mJ/m^2"', "materials.lime.adhesion_wrok"),
 ])
 def test_bad_input_is_refused_naming_the_key(old, new, key):
     assert old in BASE
@@ -190,3 +195,26 @@ def test_unlike_tomas_pair_is_refused_before_the_run():
     with pytest.raises(ParameterError) as exc:
         sc.loads(text)
     assert exc.value.name == "walls[0].material" and "mixing rule" in str(exc.value)
+
+
+def test_hertz_mindlin_adhesion_keys():
+    """adhesion_work / adhesion_range reach the Hertz-Mindlin law in SI; mixed with a Tomas
+    material's Hertz-Mindlin side (w = 0 there) the pair is not adhesive (geometric mean)."""
+    from adhesio.contact.hertz_mindlin import HM_ADH, HM_RANGE
+
+    text = BASE.replace('model = "tomas2007"', 'model = "hertz-mindlin"').replace(
+        "restitution = 0.5", 'restitution = 0.5\nadhesion_work = "1.4 mJ/m^2"\nadhesion_range = "2 nm"')
+    s = sc.loads(text)
+    assert s.materials["lime"].adhesion_work == pytest.approx(1.4e-3)
+    assert s.materials["lime"].adhesion_range == pytest.approx(2e-9)
+    sim = sc.build_simulation(s, threads=1)
+    law = sim.model.materials[0]
+    assert law.adhesion_work == pytest.approx(1.4e-3) and law.range == pytest.approx(2e-9)
+    assert sim.model.params[0, 0, HM_ADH] == pytest.approx(2 * math.pi * 1.4e-3)
+    assert sim.model.params[0, 0, HM_RANGE] == pytest.approx(2e-9) == sim.model.max_cutoff
+    mixed = BASE.replace("[particles]", STEEL + "\n[particles]").replace(
+        "restitution = 0.5", 'restitution = 0.5\nadhesion_work = "1.4 mJ/m^2"').replace(
+        'model = "tomas2007"', 'model = "tomas2007"\n[[contacts.pair]]\nmaterials = ["lime", "steel"]\n'
+        'model = "hertz-mindlin"')
+    sim = sc.build_simulation(sc.loads(mixed), threads=1)
+    assert sim.model.params[0, 1, HM_ADH] == 0.0 and sim.model.cutoff[0, 1] == 0.0

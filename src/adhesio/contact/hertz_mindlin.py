@@ -12,15 +12,23 @@ peer codes, and so that it can be used without :mod:`adhesio.dem`.
   eta_t from S_t = k_t; s is rotated into the current contact plane every step (objectivity);
   Coulomb cap |k_t s| <= mu F_n^+: when exceeded s is shortened to the cap, no damping added;
 * rolling (optional, constant directional torque, LIGGGHTS ``cdt``):
-  M_R = mu_r R* F_n^+ w_r/|w_r|.
+  M_R = mu_r R* F_n^+ w_r/|w_r|;
+* adhesion (optional, DMT-type constant pull-off force): F_0 = 2 pi w R*, independent of the
+  load.  Touching (delta > 0): F_N = F_e + F_d - F_0; the friction and rolling limits see the
+  adhesion-augmented load F_N + F_0 (as Tomas' F_T,C = mu (F_N + F_H)), so F_n^+ above is
+  max(F_e + F_d, 0).  Apart (-h_0 < delta <= 0): F_N = -F_0 (1 + delta/h_0), no tangential or
+  rolling force (no contact area; s is reset).  The tail is the Derjaguin approximation of a
+  Dugdale (Maugis) cohesive zone of range h_0 for a rigid sphere: continuous at delta = 0 and
+  at -h_0.  Its potential, counted in the stored energy, is U = -F_0 (delta + h_0/2) touching
+  and -F_0 (delta + h_0)^2 / (2 h_0) apart (zero beyond h_0: energy closes over a collision).
 
 Sign convention (shared with :func:`adhesio.contact.kernels.tomas_contact`): F_N compression
 positive; F_T and M_R point along the relative displacement/rotation of body j with respect to
 body i that loaded them, so the force on j is ``+F_N n - F_T`` and on i ``-F_N n + F_T``.
 
 History: the first :data:`HM_NHIST` columns of a contact's row -- column ``N_H`` the overlap,
-``N_F`` the normal force, ``N_BR`` = ``ELASTIC`` while touching (zeros: a fresh contact), and
-three columns ``HM_S`` of s [m].
+``N_F`` the normal force, ``N_BR`` = ``ELASTIC`` while touching, ``APPROACH`` in the adhesive
+tail (zeros: a fresh contact), and three columns ``HM_S`` of s [m].
 """
 from __future__ import annotations
 
@@ -38,7 +46,9 @@ HM_MU = 2        # Coulomb friction coefficient [-]
 HM_DAMP = 3      # -2 sqrt(5/6) beta >= 0 [-] (0: elastic)
 HM_MUR = 4       # rolling friction coefficient [-]
 HM_GTR = 5       # eta_t / eta_n = sqrt(k_t / k_n) = sqrt(4 G_eff / E_eff) [-]
-HM_NPARAM = 6
+HM_ADH = 6       # 2 pi w: pull-off force per unit R*, F_0 = HM_ADH R* [N/m] (0: no adhesion)
+HM_RANGE = 7     # range h_0 of the adhesive tail beyond contact [m] (0 without adhesion)
+HM_NPARAM = 8
 
 # ---- history columns
 HM_S = 3
@@ -52,8 +62,10 @@ OUT_ELASTIC = 11  # elastic energy stored after the step [J]
 HM_NOUT = 12
 
 
-def hm_parameters(E1, nu1, E2, nu2, mu, restitution, mu_roll=0.0) -> np.ndarray:
-    """Parameter vector of a pair (SI): moduli and Poisson ratios of both bodies, mu, e, mu_r."""
+def hm_parameters(E1, nu1, E2, nu2, mu, restitution, mu_roll=0.0, adhesion_work=0.0,
+                  adhesion_range=0.0) -> np.ndarray:
+    """Parameter vector of a pair (SI): moduli and Poisson ratios of both bodies, mu, e, mu_r,
+    the pair's work of adhesion w [J/m^2] and the tail range h_0 [m] (used only when w > 0)."""
     p = np.zeros(HM_NPARAM)
     G1, G2 = E1 / (2 * (1 + nu1)), E2 / (2 * (1 + nu2))
     p[HM_E] = 1.0 / ((1 - nu1 ** 2) / E1 + (1 - nu2 ** 2) / E2)
@@ -62,6 +74,9 @@ def hm_parameters(E1, nu1, E2, nu2, mu, restitution, mu_roll=0.0) -> np.ndarray:
     p[HM_DAMP] = damping_factor(restitution)
     p[HM_MUR] = mu_roll
     p[HM_GTR] = math.sqrt(4.0 * p[HM_G] / p[HM_E])
+    if adhesion_work > 0.0:
+        p[HM_ADH] = 2.0 * math.pi * adhesion_work
+        p[HM_RANGE] = adhesion_range
     return p
 
 
@@ -82,7 +97,8 @@ def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz
     p, q : parameter table and row: p[q] is the pair's vector (:func:`hm_parameters`); a
         table and a row index rather than a row view, so the engine's hot loop creates no views
     hist, c : the history array and this contact's row (updated in place)
-    delta : overlap > 0 [m];  r_eff : R* [m];  m_eff : m* [kg]
+    delta : overlap > 0 [m] (apart, an adhesive pair calls :func:`hm_tail`);  r_eff : R* [m];
+        m_eff : m* [kg]
     nx, ny, nz : unit normal from i to j
     vn : approach speed, positive when closing [m/s]
     vtx, vty, vtz : tangential velocity of j's contact point relative to i's [m/s]
@@ -93,6 +109,7 @@ def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz
     -------
     (F_N, F_Tx, F_Ty, F_Tz, M_Rx, M_Ry, M_Rz, W_damp, W_fric, W_roll, E_elastic)
     """
+    F0 = p[q, HM_ADH] * r_eff  # DMT pull-off force 2 pi w R* (0 without adhesion)
     sq = math.sqrt(r_eff * delta)
     E = p[q, HM_E]
     Fe = 4.0 / 3.0 * E * sq * delta
@@ -101,7 +118,10 @@ def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz
     if p[q, HM_DAMP] > 0.0:
         gn = p[q, HM_DAMP] * math.sqrt(2.0 * E * sq * m_eff)
     gt = gn * p[q, HM_GTR]  # eta_t from S_t = k_t: a constant multiple of eta_n
-    Fn = Fe + gn * vn
+    Fl = Fe + gn * vn  # the load of the friction limits, F_N + F_0
+    Fn = Fl
+    if F0 > 0.0:  # a branch, not "Fl - 0": keeps the plain law's rounding (fastmath) bitwise
+        Fn = Fl - F0
     w_damp = gn * vn * vn * dt
     # shear displacement: project the stored s into the current plane, keep its length
     s0 = HM_S
@@ -122,7 +142,7 @@ def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz
     sy += vty * dt
     sz += vtz * dt
     s2 = sx * sx + sy * sy + sz * sz
-    Fcap = p[q, HM_MU] * max(Fn, 0.0)
+    Fcap = p[q, HM_MU] * max(Fl, 0.0)
     w_fric = 0.0
     if kt * kt * s2 > Fcap * Fcap:
         # gross sliding: shorten the spring to the Coulomb limit; the cut is dissipated
@@ -148,11 +168,32 @@ def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz
     if p[q, HM_MUR] > 0.0:
         w2 = wx * wx + wy * wy + wz * wz
         if w2 > 0.0:
-            m = p[q, HM_MUR] * r_eff * max(Fn, 0.0) / math.sqrt(w2)
+            m = p[q, HM_MUR] * r_eff * max(Fl, 0.0) / math.sqrt(w2)
             Mx, My, Mz = m * wx, m * wy, m * wz
             w_roll = m * w2 * dt
     e_el = 0.4 * Fe * delta + 0.5 * kt * s2
+    if F0 > 0.0:  # the adhesion potential touching
+        e_el -= F0 * (delta + 0.5 * p[q, HM_RANGE])
     return Fn, Ftx, Fty, Ftz, Mx, My, Mz, w_damp, w_fric, w_roll, e_el
+
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def hm_tail(p, q, hist, c, delta, r_eff):
+    """The adhesive tail of an adhesive pair apart, -h_0 < delta <= 0: (F_N, E_adhesion).
+
+    F_N = -F_0 (1 + delta/h_0), U = -F_0 (delta + h_0)^2 / (2 h_0); no contact area, so no
+    tangential or rolling force and the shear spring is dropped.  A separate function called
+    by the engine for delta <= 0 (not a branch inside :func:`hm_contact`, which changed the
+    rounding of the plain law under fastmath)."""
+    F0 = p[q, HM_ADH] * r_eff
+    h0 = p[q, HM_RANGE]
+    Fn = -F0 * (1.0 + delta / h0)
+    for m in range(3):
+        hist[c, HM_S + m] = 0.0
+    hist[c, H.N_H] = delta
+    hist[c, H.N_F] = Fn
+    hist[c, H.N_BR] = H.APPROACH
+    return Fn, -0.5 * F0 * (delta + h0) * (delta + h0) / h0
 
 
 @njit(cache=True)
@@ -160,6 +201,11 @@ def hm_contact_array(p, hist_row, delta, r_eff, m_eff, n, vn, vt, wroll, dt, out
     """:func:`hm_contact` with array arguments (for the lab and tests): ``out`` gets HM_NOUT
     values, [F_N, F_T (3), M_R (3), M_to = 0, W_damp, W_fric, W_roll, E_elastic]."""
     h2 = hist_row.reshape((1, hist_row.shape[0]))
+    if delta <= 0.0:
+        for k in range(HM_NOUT):
+            out[k] = 0.0
+        out[0], out[OUT_ELASTIC] = hm_tail(p.reshape((1, p.shape[0])), 0, h2, 0, delta, r_eff)
+        return
     r = hm_contact(p.reshape((1, p.shape[0])), 0, h2, 0, delta, r_eff, m_eff, n[0], n[1], n[2], vn, vt[0], vt[1], vt[2],
                    wroll[0], wroll[1], wroll[2], dt)
     for k in range(7):
@@ -169,6 +215,6 @@ def hm_contact_array(p, hist_row, delta, r_eff, m_eff, n, vn, vt, wroll, dt, out
         out[8 + k] = r[7 + k]
 
 
-__all__ = ["hm_contact", "hm_contact_array", "hm_parameters", "damping_factor", "HM_E", "HM_G",
-           "HM_MU", "HM_DAMP", "HM_MUR", "HM_GTR", "HM_NPARAM", "HM_S", "HM_NHIST", "OUT_DAMP", "OUT_FRIC",
+__all__ = ["hm_contact", "hm_tail", "hm_contact_array", "hm_parameters", "damping_factor", "HM_E", "HM_G",
+           "HM_MU", "HM_DAMP", "HM_MUR", "HM_GTR", "HM_ADH", "HM_RANGE", "HM_NPARAM", "HM_S", "HM_NHIST", "OUT_DAMP", "OUT_FRIC",
            "OUT_ROLL", "OUT_ELASTIC", "HM_NOUT"]

@@ -20,7 +20,8 @@ The pass runs over particles i (rows of i are contiguous): the i-side sums go st
 the wall) into ``fo[c]``, which the particle pass gathers through ``jlist`` -- race-free and in
 a fixed order, so results do not depend on the thread count.
 
-Beyond its interaction range (h < -cutoff; Hertz-Mindlin: h <= 0) a row is reset to zeros.
+Beyond its interaction range (h < -cutoff; Hertz-Mindlin: h <= 0, or h <= -h_0 with adhesion)
+a row is reset to zeros.
 """
 from __future__ import annotations
 
@@ -31,7 +32,7 @@ from numba import get_thread_id, njit, prange
 
 from ..contact import history as H
 from ..contact import params as P
-from ..contact.hertz_mindlin import hm_contact
+from ..contact.hertz_mindlin import hm_contact, hm_tail
 from ..contact.kernels import contact_stored_energy, tomas_contact
 from .models import MODEL_HERTZ_MINDLIN, MODEL_TOMAS, T_R12REF, T_ZETA_N, T_ZETA_T
 
@@ -164,12 +165,16 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
             wry -= wrn * ny
             wrz -= wrn * nz
             Mto = 0.0
-            if mid == MODEL_HERTZ_MINDLIN:
+            if mid == MODEL_HERTZ_MINDLIN and h > 0.0:
                 Fn, Ftx, Fty, Ftz, Mrx, Mry, Mrz, wd, wf, wr_, ee = hm_contact(
                     ptab, q, hist, c, h, reff, meff, nx, ny, nz, -vnr, vtx, vty, vtz, wrx, wry, wrz, dt)
                 e_damp += wd
                 e_fric += wf
                 e_roll += wr_
+                e_el += ee
+            elif mid == MODEL_HERTZ_MINDLIN:  # apart: only adhesive pairs reach here (cutoff > 0)
+                Fn, ee = hm_tail(ptab, q, hist, c, h, reff)
+                Ftx = Fty = Ftz = Mrx = Mry = Mrz = 0.0
                 e_el += ee
             elif mid == MODEL_TOMAS:
                 r12 = reff

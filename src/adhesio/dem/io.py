@@ -38,6 +38,9 @@ _SCALARS = (bool, int, float, str, np.bool_, np.integer, np.floating)
 # per-thread scratch of the engine, sized by the process's thread count: neither state nor safe
 # to restore into a process with another thread count
 _SCRATCH = ("_sc_p", "_sc_v")
+# attributes newer than some checkpoints: a checkpoint without them restores the rest (the
+# servo's stress/area split is informative; the engine row ``_servo`` drives the wall)
+_OPTIONAL = ("_servo_spec",)
 
 
 # ----------------------------------------------------------------------------- engine views
@@ -378,7 +381,7 @@ def restore_checkpoint(sim, path) -> dict:
     """
     values, meta = read_checkpoint(path)
     current = collect_state(sim)
-    missing = sorted(set(current) - set(values))
+    missing = sorted(k for k in set(current) - set(values) if k.rsplit("/", 1)[-1] not in _OPTIONAL)
     if missing:
         raise ParameterError("checkpoint", str(path), "a checkpoint of this scenario's engine",
                              f"it lacks {missing[0]!r}")

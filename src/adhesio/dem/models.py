@@ -4,9 +4,13 @@ A :class:`ContactModel` holds a table of materials (index = ``state.material`` v
 ``material`` of a wall) and, for every ordered pair, an integer model id and a parameter row.
 The compiled contact loop switches on the id (LAMMPS-style); kernels are stateless.
 
-* :class:`HertzMindlin` -- the peer-standard law (:mod:`adhesio.contact.hertz_mindlin`).
-  Unlike pairs are mixed by an explicit rule: moduli combined as in Hertz/Mindlin, mu, e and
-  mu_r by arithmetic mean; give ``pairs={(a, b): HertzMindlin(...)}`` to override.
+* :class:`HertzMindlin` -- the peer-standard law (:mod:`adhesio.contact.hertz_mindlin`),
+  optionally with a constant (DMT-type) adhesion.  Unlike pairs are mixed by an explicit rule:
+  moduli combined as in Hertz/Mindlin, mu, e and mu_r by arithmetic mean, the work of adhesion
+  by the geometric mean w_ab = sqrt(w_a w_b) (Berthelot: w ~ the geometric mean of the two
+  surface energies, 2 sqrt(g_a g_b); an arithmetic mean would make a pair with one
+  non-adhesive side adhesive) and the tail range by arithmetic mean (Lorentz); give
+  ``pairs={(a, b): HertzMindlin(...)}`` to override.
 * :class:`Tomas2007` -- the Tomas (2007) 6-DOF kernel :func:`adhesio.contact.kernels.tomas_contact`,
   from a :class:`adhesio.material.TomasMaterial`.  A TomasMaterial describes a *pair*, so an
   unlike pair (a, b) of Tomas materials must be given in ``pairs``.  Sizes: the pair's r_1,2 is
@@ -39,6 +43,15 @@ T_ZETA_T = P.NPARAM + 3    # tangential viscous damping, fraction of critical [-
 T_NPARAM = P.NPARAM + 4
 NP_TABLE = max(T_NPARAM, HM_NPARAM)
 
+#: default range h_0 of the Hertz-Mindlin adhesive tail [m]: the Dugdale range h_0 = 0.97 z_0
+#: that gives the same work of adhesion and peak stress as a Lennard-Jones surface law (Maugis
+#: 1992), with the equilibrium separation z_0 = a_0 = 0.4 nm of Tomas/Krupp.  Numerically
+#: benign for fine powders: the tail's negative stiffness F_0/h_0 = 2 pi w R*/h_0 is below the
+#: Hertz stiffness the time step is based on (0.2 E_eff R* at 1 % overlap) whenever
+#: h_0 > 31 w / E_eff (limestone: 5e-13 m), and at powder speeds a contact crosses it in many
+#: steps; for fast, coarse particles (v dt ~ h_0) give a larger range.
+DEFAULT_ADHESION_RANGE = 0.97 * 0.4e-9
+
 
 def _real(name, v, lo=None, hi=None, lo_open=False, valid=None):
     if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
@@ -57,7 +70,11 @@ class HertzMindlin:
     """A Hertz-Mindlin material (or pair override), SI.
 
     E [Pa] > 0, nu [-] in (-1, 0.5], mu [-] >= 0, restitution e in (0, 1] (1: no damping),
-    rolling_friction mu_r [-] >= 0 (constant directional torque mu_r R* F_n).
+    rolling_friction mu_r [-] >= 0 (constant directional torque mu_r R* (F_N + F_0)),
+    adhesion_work w [J/m^2] >= 0: constant (load-independent, DMT-type) pull-off force
+    F_0 = 2 pi w R* (particle-wall: R* = r); to match Tomas' F_H0 at every size set
+    w = F_H0 / (2 pi r_1,2).  adhesion_range h_0 [m] > 0: the attraction decays linearly to
+    zero over this separation beyond contact (default :data:`DEFAULT_ADHESION_RANGE`).
     """
 
     E: float
@@ -65,6 +82,8 @@ class HertzMindlin:
     mu: float
     restitution: float = 1.0
     rolling_friction: float = 0.0
+    adhesion_work: float = 0.0
+    adhesion_range: float | None = None
     name: str = "hertz-mindlin"
 
     def __post_init__(self):
@@ -73,10 +92,22 @@ class HertzMindlin:
         _real("mu", self.mu, 0.0, valid="[0, inf)")
         _real("restitution", self.restitution, 0.0, 1.0, lo_open=True, valid="(0, 1]")
         _real("rolling_friction", self.rolling_friction, 0.0, valid="[0, inf)")
+        _real("adhesion_work", self.adhesion_work, 0.0, valid="[0, inf) J/m^2")
+        if self.adhesion_range is not None:
+            _real("adhesion_range", self.adhesion_range, 0.0, lo_open=True, valid="(0, inf) m")
 
     @property
     def G(self) -> float:
         return self.E / (2 * (1 + self.nu))
+
+    @property
+    def range(self) -> float:
+        """Range h_0 of the adhesive tail [m] (the default when not given)."""
+        return DEFAULT_ADHESION_RANGE if self.adhesion_range is None else float(self.adhesion_range)
+
+    def pull_off_force(self, r_eff: float) -> float:
+        """F_0 = 2 pi w R* [N] of a like pair of effective radius ``r_eff`` [m]."""
+        return 2.0 * math.pi * self.adhesion_work * float(r_eff)
 
 
 @dataclass(frozen=True)
@@ -110,9 +141,13 @@ class Tomas2007:
         return 10.0 * self.material.a0 if self.cutoff is None else float(self.cutoff)
 
 
-def _hm_pair(a: HertzMindlin, b: HertzMindlin) -> np.ndarray:
-    return hm_parameters(a.E, a.nu, b.E, b.nu, 0.5 * (a.mu + b.mu), 0.5 * (a.restitution + b.restitution),
-                         0.5 * (a.rolling_friction + b.rolling_friction))
+def _hm_pair(a: HertzMindlin, b: HertzMindlin) -> tuple[np.ndarray, float]:
+    """Parameter row and interaction range (the cutoff: 0 without adhesion) of a pair."""
+    w = math.sqrt(a.adhesion_work * b.adhesion_work) if a is not b else a.adhesion_work
+    h0 = 0.5 * (a.range + b.range) if a is not b else a.range
+    row = hm_parameters(a.E, a.nu, b.E, b.nu, 0.5 * (a.mu + b.mu), 0.5 * (a.restitution + b.restitution),
+                        0.5 * (a.rolling_friction + b.rolling_friction), w, h0)
+    return row, (h0 if w > 0.0 else 0.0)
 
 
 def _tomas_row(t: Tomas2007) -> np.ndarray:
@@ -165,7 +200,7 @@ class ContactModel:
                 ma, mb = materials[a], materials[b]
                 if law is None:
                     if isinstance(ma, HertzMindlin) and isinstance(mb, HertzMindlin):
-                        self._set(a, b, MODEL_HERTZ_MINDLIN, _hm_pair(ma, mb), 0.0)
+                        self._set(a, b, MODEL_HERTZ_MINDLIN, *_hm_pair(ma, mb))
                         continue
                     if a == b:
                         law = ma
@@ -174,7 +209,7 @@ class ContactModel:
                                              "a HertzMindlin or Tomas2007 law for this pair",
                                              f"materials {ma.name!r} and {mb.name!r} have no mixing rule")
                 if isinstance(law, HertzMindlin):
-                    self._set(a, b, MODEL_HERTZ_MINDLIN, _hm_pair(law, law), 0.0)
+                    self._set(a, b, MODEL_HERTZ_MINDLIN, *_hm_pair(law, law))
                 else:
                     self._set(a, b, MODEL_TOMAS, _tomas_row(law), law.range)
 
@@ -194,6 +229,8 @@ class ContactModel:
 
     @property
     def max_cutoff(self) -> float:
+        """Largest interaction range beyond contact over all pairs [m] (Tomas cutoff,
+        Hertz-Mindlin adhesion range): the neighbour search reaches this far."""
         return float(self.cutoff.max())
 
     def names(self) -> dict:
@@ -203,4 +240,4 @@ class ContactModel:
 
 
 __all__ = ["ContactModel", "HertzMindlin", "Tomas2007", "MODEL_NONE", "MODEL_HERTZ_MINDLIN",
-           "MODEL_TOMAS", "MODEL_NAMES", "T_R12REF", "T_CUTOFF", "T_ZETA_N", "T_ZETA_T", "NP_TABLE"]
+           "MODEL_TOMAS", "MODEL_NAMES", "DEFAULT_ADHESION_RANGE", "T_R12REF", "T_CUTOFF", "T_ZETA_N", "T_ZETA_T", "NP_TABLE"]

@@ -70,23 +70,17 @@ def apply_stage(sim, scn, k: int) -> None:
     from .walls import Servo
 
     stage = scn.stages[k]
-    for w, spec in zip(sim.walls, scn.walls):
-        w.velocity[...] = spec.velocity
-        w.servo = None
-    # the engine keeps servo settings in its own wall array (one row per wall)
-    sim._servo[...] = 0.0
+    for kw, spec in enumerate(scn.walls):
+        sim.set_wall_velocity(kw, spec.velocity)  # also switches any servo off
     if stage.wall is None:
         return
-    kw = [w.name for w in scn.walls].index(stage.wall)
-    wall = sim.walls[kw]
+    kw = sim.wall_index(stage.wall)
     if stage.kind == "move_wall":
-        wall.velocity[...] = stage.velocity
+        sim.set_wall_velocity(kw, stage.velocity)
     elif stage.kind == "servo":
-        area = stage.area if stage.area is not None else _cross_section(scn, wall.normal)
-        servo = Servo(stress=stage.stress, area=area, max_speed=stage.max_speed, gain=stage.gain)
-        wall.servo = servo
-        wall.velocity[...] = 0.0
-        sim._servo[kw] = (1.0, servo.target_force, servo.k, servo.max_speed)
+        area = stage.area if stage.area is not None else _cross_section(scn, sim.wall_normal(kw))
+        sim.set_wall_servo(kw, Servo(stress=stage.stress, area=area, max_speed=stage.max_speed,
+                                     gain=stage.gain))
 
 
 def _cross_section(scn, normal) -> float:

@@ -14,7 +14,8 @@ Layout (see ``examples/settle_and_compress.toml`` for a complete file)::
     [domain]       lo, hi                          box of the run (periodic axes wrap here)
     [materials.NAME]  preset = "limestone" and/or inline Tomas values (d, E, nu, C_H, a0, p_f,
                    mu_i, kappa_A, F_H0, kappa_p, ...), density, restitution, damping,
-                   rolling_friction
+                   rolling_friction, adhesion_work ("J/m^2"), adhesion_range ("nm")
+                   (the last two: Hertz-Mindlin constant adhesion)
     [particles]    count + radius (+ radius_max, region, seed) for a random packing, or
                    file = "bed.xyz" (+ radius); material
     [contacts]     model = "tomas2007" | "hertz-mindlin" for all pairs, and
@@ -145,6 +146,8 @@ class MaterialSpec:
     restitution: float = 0.5       # [-] hertz-mindlin damping
     damping: float = 0.0           # [-] tomas2007 viscous damping ratio (quasi-static relaxation)
     rolling_friction: float = 0.0  # [-] hertz-mindlin constant rolling resistance
+    adhesion_work: float = 0.0     # [J/m^2] hertz-mindlin constant adhesion F_0 = 2 pi w R*
+    adhesion_range: float | None = None  # [m] its range (None: models.DEFAULT_ADHESION_RANGE)
 
 
 @dataclass
@@ -224,7 +227,8 @@ _TOMAS_UNITS = {"d": LENGTH, "r1": LENGTH, "r2": LENGTH, "C_H": ENERGY, "a0": LE
                 "nu1": None, "nu2": None, "mu_i": None, "kappa_A": None, "F_H0": FORCE,
                 "kappa_p": None}
 _TOMAS_STR = ("adhesion_in_limits", "tangential_modulus", "description", "source")
-_DEM_KEYS = {"density", "restitution", "damping", "rolling_friction", "preset"}
+_DEM_KEYS = {"density", "restitution", "damping", "rolling_friction", "preset", "adhesion_work",
+             "adhesion_range"}
 
 
 def _material(name, t) -> MaterialSpec:
@@ -257,6 +261,13 @@ def _material(name, t) -> MaterialSpec:
             if v < 0:
                 raise ParameterError(f"{where}.{k}", t[k], "[0, inf)")
             setattr(spec, k, v)
+    if "adhesion_work" in t:
+        v = quantity(f"{where}.adhesion_work", t["adhesion_work"], "J/m^2")
+        if v < 0:
+            raise ParameterError(f"{where}.adhesion_work", t["adhesion_work"], "[0, inf) J/m^2")
+        spec.adhesion_work = v
+    if "adhesion_range" in t:
+        spec.adhesion_range = _positive(f"{where}.adhesion_range", t["adhesion_range"], LENGTH)
     return spec
 
 
@@ -567,7 +578,8 @@ def build_simulation(scn: Scenario, threads: int | None = None):
     def hm(m: MaterialSpec) -> HertzMindlin:
         t = m.tomas
         return HertzMindlin(E=t.E1, nu=t.nu1, mu=t.mu_i, restitution=m.restitution,
-                            rolling_friction=m.rolling_friction, name=m.name)
+                            rolling_friction=m.rolling_friction, adhesion_work=m.adhesion_work,
+                            adhesion_range=m.adhesion_range, name=m.name)
 
     laws = []
     for n in names:
@@ -584,12 +596,15 @@ def build_simulation(scn: Scenario, threads: int | None = None):
             model = scn.model_of(a, b)
             if model == "hertz-mindlin" and not (isinstance(laws[ia], HertzMindlin)
                                                  and isinstance(laws[ib], HertzMindlin)):
-                # one side is a Tomas material: arithmetic means of both sides' data
+                # one side is a Tomas material: arithmetic means of both sides' data (work of
+                # adhesion: geometric mean, as in ContactModel's Hertz-Mindlin mixing rule)
                 ha, hb = hm(scn.materials[a]), hm(scn.materials[b])
                 pairs[(ia, ib)] = HertzMindlin(E=0.5 * (ha.E + hb.E), nu=0.5 * (ha.nu + hb.nu),
                                                mu=0.5 * (ha.mu + hb.mu),
                                                restitution=0.5 * (ha.restitution + hb.restitution),
-                                               rolling_friction=0.5 * (ha.rolling_friction + hb.rolling_friction))
+                                               rolling_friction=0.5 * (ha.rolling_friction + hb.rolling_friction),
+                                               adhesion_work=math.sqrt(ha.adhesion_work * hb.adhesion_work),
+                                               adhesion_range=0.5 * (ha.range + hb.range))
             elif model == "tomas2007" and a != b and (a, b) in scn.pair_models:
                 raise ParameterError(f"contacts.pair[{a}, {b}].model", model, "hertz-mindlin",
                                      "tomas2007 between unlike materials has no mixing rule yet")

@@ -27,7 +27,7 @@ from .integrate import NTALLY_ALL, TL_GRAVITY, TL_WALLS, advance, gather_kick, w
 from .models import MODEL_TOMAS, ContactModel
 from .neighbors import cell_sort, count_candidates, fill_candidates, index_j, make_grid
 from .state import ParticleState
-from .walls import PlaneWall
+from .walls import PlaneWall, Servo, _vec3
 
 #: systems smaller than this run on one thread unless ``threads`` is given
 SERIAL_BELOW = 2000
@@ -140,13 +140,14 @@ class Simulation:
         self._wf = np.zeros((nw, 3))
         self._wmat = np.zeros(nw, np.int32)
         self._wdisp = np.zeros(nw)
-        self._servo = np.zeros((nw, 4))
+        self._servo = np.zeros((nw, 4))       # engine rows: see walls.servo_rows
+        self._servo_spec = np.zeros((nw, 3))  # what the Servo was made of (stress, area, gain)
         for k, w in enumerate(self.walls):
             self._wp[k], self._wn[k], self._wv[k] = w.point, w.normal, w.velocity
             self._wmat[k] = w.material
-            if w.servo is not None:
-                self._servo[k] = (1.0, w.servo.target_force, w.servo.k, w.servo.max_speed)
+            self._servo[k], self._servo_spec[k] = w._servo, w._servo_spec
             w.point, w.velocity, w.force = self._wp[k], self._wv[k], self._wf[k]
+            w._servo, w._servo_spec = self._servo[k], self._servo_spec[k]
         self._ptab = np.ascontiguousarray(model.params.reshape(model.n_materials ** 2, -1))
         self._cut = np.ascontiguousarray(model.cutoff)
         self._cutmax = model.max_cutoff
@@ -263,6 +264,59 @@ class Simulation:
         self._x0[...] = st.x
         self._wdisp[...] = 0.0
         self.rebuilds += 1
+
+    # ------------------------------------------------------------------ walls
+    def _wall(self, k) -> int:
+        nw = len(self.walls)
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < nw:
+            raise ParameterError("k", k, f"a wall index in [0, {nw})" if nw else "no index: the simulation has no walls")
+        return int(k)
+
+    def wall_index(self, name: str) -> int:
+        """Index of the wall called ``name``."""
+        names = [w.name for w in self.walls]
+        if name not in names:
+            raise ParameterError("name", name, "one of the wall names " + ", ".join(map(repr, names)))
+        return names.index(name)
+
+    def set_wall_velocity(self, k: int, velocity) -> None:
+        """Move wall ``k`` at ``velocity`` (3-vector) [m/s] from the next step on; switches off
+        any servo of that wall."""
+        k = self._wall(k)
+        v = _vec3("velocity", velocity)
+        self.walls[k].servo = None
+        self._wv[k] = v
+
+    def set_wall_servo(self, k: int, servo: Servo | None) -> None:
+        """Servo-control wall ``k`` (a :class:`~adhesio.dem.walls.Servo`), or ``None`` to switch
+        the servo off.  Either way the wall's velocity is set to zero: the servo sets it from the
+        wall force at the next force evaluation; switched off, the wall stops until
+        :meth:`set_wall_velocity`."""
+        k = self._wall(k)
+        if servo is not None and not isinstance(servo, Servo):
+            raise ParameterError("servo", type(servo).__name__, "a Servo or None")
+        self.walls[k].servo = servo
+        self._wv[k] = 0.0
+
+    def wall_servo(self, k: int) -> Servo | None:
+        """The servo setting of wall ``k`` (None: prescribed velocity)."""
+        return self.walls[self._wall(k)].servo
+
+    def wall_force(self, k: int) -> np.ndarray:
+        """Force the particles exert on wall ``k`` at the last evaluation [N] (a copy)."""
+        return self._wf[self._wall(k)].copy()
+
+    def wall_position(self, k: int) -> np.ndarray:
+        """A point of wall ``k`` [m] (a copy of ``walls[k].point``; it moves with the wall)."""
+        return self._wp[self._wall(k)].copy()
+
+    def wall_normal(self, k: int) -> np.ndarray:
+        """Unit normal of wall ``k``, towards the particles (a copy)."""
+        return self._wn[self._wall(k)].copy()
+
+    def wall_velocity(self, k: int) -> np.ndarray:
+        """Current velocity of wall ``k`` [m/s] (a copy; a servo updates it every step)."""
+        return self._wv[self._wall(k)].copy()
 
     def contact_arrays(self) -> dict:
         """Interacting particle-particle contacts (i, j, fn, branch, overlap) and wall contacts
