@@ -18,6 +18,10 @@ from adhesio.powder.cli import main
     (["shear", "--set", "kappa_p=2"], "kappa_p"),
     (["compression", "--path", "1kPa"], "path"),
     (["compression", "--density", "heavy"], "--density"),
+    (["shear", "--model", "hertz-mindlin", "--adhesion-work", "sticky"], "--adhesion-work"),
+    (["shear", "--model", "hertz-mindlin", "--adhesion-work", "-1J/m^2"], "--adhesion-work"),
+    (["shear", "--adhesion-work", "auto"], "--adhesion-work"),   # the Tomas law has its own
+    (["shear", "--threads", "0"], "--threads"),
     (["bogus"], "invalid choice"),
 ])
 def test_bad_input_is_one_line_exit_2(argv, word, capsys, tmp_path):
@@ -53,3 +57,14 @@ def test_compression_run_writes_table_plot_and_resumes(tmp_path, capsys):
     assert main(argv + ["--resume"]) == 0
     again = json.loads((out / "results.json").read_text())
     assert [r["steps_total"] for r in again["steps"]] == steps
+
+
+def test_adhesion_work_auto_matches_the_materials_pull_off_force():
+    from adhesio.material import preset
+    from adhesio.powder.cli import _adhesion_work
+    import math
+    m = preset("limestone")
+    w = _adhesion_work("auto", m)
+    assert 2 * math.pi * w * m.r12 == pytest.approx(m.F_H0, rel=1e-12)
+    assert _adhesion_work("0.35J/m^2", m) == pytest.approx(0.35)
+    assert _adhesion_work("350 mJ/m^2", m) == pytest.approx(0.35)

@@ -1,12 +1,12 @@
 """Shear cell: cohesionless friction angle and zero cohesion; contact vs boundary stresses;
-resume; a cohesive (Tomas) sample gaining strength with consolidation (slow)."""
+resume; a cohesive (Tomas) sample gaining strength with consolidation."""
 import json
 
 import numpy as np
 import pytest
 
 from adhesio import dem
-from adhesio.material import preset
+from adhesio.material import TomasMaterial
 from adhesio.powder import sample as S
 from adhesio.powder import shear as H
 
@@ -117,20 +117,44 @@ def test_rolling_resistance_raises_the_friction_angle(hm_glass, small_spec, cohe
     assert r["loci"][0]["phi_st"] > res["loci"][0]["phi_st"] + 2.0
 
 
-@pytest.mark.slow
-def test_cohesive_sample_gains_strength_with_consolidation(tmp_path):
-    """Tomas (2007) limestone, real size (1.2 um): sigma_c > 0 and growing with sigma_1.
+def _cohesive_mm(kappa_p):
+    """A coarse, soft cohesive material, 1 mm and E = 1 GPa: fast, since the steps per unit strain
+    scale as (E/sigma)^(1/3)/I.  Kept from limestone: contacts that yield below the mean contact
+    force (p_f = 8 MPa) and a Bond number F_H0/(sigma d^2) of order one (0.25 at 2 kPa).  The
+    adhesion is strongly load dependent, kappa_p = 0.3 (kappa = 0.56; limestone: 0.22)."""
+    return TomasMaterial.equal_spheres(1e-3, 1e9, 0.25, C_H=1e-19, a0=0.4e-9, p_f=8e6, mu_i=0.5,
+                                       kappa_A=5.0 / 6.0, F_H0_given=5e-4, kappa_p_given=kappa_p,
+                                       name=f"cohesive-mm-kp{kappa_p}")
 
-    Slow, and not part of the default run: with 150 particles the growth of sigma_c is of the
-    order of the sample-to-sample scatter (seed 3 with sigma_pre = 2 and 20 kPa gives a falling
-    sigma_c), so the outcome flips with any round-off change of the dynamics.  Run it with
-    `pytest -m slow`; docs/micro-macro.md has the larger study."""
-    m = preset("limestone")
-    spec = S.CellSpec(n=150, seed=2)
-    proto = H.ShearProtocol(sigma_pre=(2e3, 8e3), fractions=(0.3, 0.6), inertial_number=5e-3)
-    r = H.ShearTest(m, spec, proto, tmp_path, threads=1, vtk=False).run()
-    lo, hi = r["loci"]
-    assert lo["sigma_c"] > 0
-    assert hi["sigma_c"] > lo["sigma_c"]
-    assert hi["sigma_1"] > lo["sigma_1"]
-    _ = np
+
+COHESIVE_KP = (0.3, 0.0)
+
+
+@pytest.fixture(scope="module")
+def consolidated(tmp_path_factory):
+    """Shear tests at sigma_pre = 2 and 16 kPa of the load-dependent and the constant-adhesion
+    (kappa_p = 0) variant of the same sample (about 5 s each)."""
+    spec = S.CellSpec(n=120, seed=1)
+    proto = H.ShearProtocol(sigma_pre=(2e3, 16e3), fractions=(0.3, 0.6), inertial_number=1e-2)
+    out = {}
+    for kp in COHESIVE_KP:
+        d = tmp_path_factory.mktemp(f"kp{kp}")
+        out[kp] = H.ShearTest(_cohesive_mm(kp), spec, proto, d, threads=1, vtk=False).run()
+    return out
+
+
+def test_cohesive_sample_gains_strength_with_consolidation(consolidated):
+    """Tomas (2007): sigma_c > 0, growing with sigma_1 when the adhesion grows with the load that
+    flattened the contacts (Eq. 17); with constant adhesion (kappa_p = 0) it does not grow.
+
+    Robust by design: the 8-fold stress contrast and kappa = 0.56 make the growth many times the
+    sample scatter of sigma_c.  Seeds 1 and 2 (measured): sigma_c = 0.5 / 2.2 kPa at 2 kPa and
+    9.9 / 9.2 kPa at 16 kPa; with kappa_p = 0: 0.2 / 0 and 0 / 0 kPa."""
+    lo, hi = consolidated[0.3]["loci"]
+    assert hi["sigma_1"] > 2 * lo["sigma_1"]
+    assert hi["sigma_c"] > 0.2 * hi["sigma_pre"]
+    assert hi["sigma_c"] > 2 * lo["sigma_c"] >= 0
+    # the growth comes from the load-dependent adhesion: without it, it is absent
+    lo0, hi0 = consolidated[0.0]["loci"]
+    assert hi0["sigma_c"] - lo0["sigma_c"] < 0.25 * (hi["sigma_c"] - lo["sigma_c"])
+    assert hi0["sigma_c"] < 0.25 * hi["sigma_c"]

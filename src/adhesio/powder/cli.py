@@ -10,6 +10,7 @@ Units only here (pint through :mod:`adhesio.units`); errors are one line, exit c
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -63,12 +64,16 @@ def _parser():
         s.add_argument("--model", choices=("tomas2007", "hertz-mindlin"), default="tomas2007")
         s.add_argument("--mu", type=float, default=0.5, help="friction (hertz-mindlin only)")
         s.add_argument("--mu-roll", type=float, default=0.0, help="rolling friction (hertz-mindlin)")
-        s.add_argument("--n", type=int, default=500, help="bulk particles")
+        s.add_argument("--adhesion-work", default="0",
+                       help="hertz-mindlin only: work of adhesion w (e.g. 0.35J/m^2) of a constant "
+                            "pull-off force 2 pi w R*, or 'auto': w = F_H0/(2 pi r_1,2) of the material")
+        s.add_argument("--n", type=int, default=1000, help="bulk particles")
         s.add_argument("--seed", type=int, default=1)
         s.add_argument("--sigma-ln", type=float, default=0.1, help="std of ln d (log-normal)")
         s.add_argument("--density", default="2700kg/m^3")
         s.add_argument("--inertial-number", type=float, default=1e-3)
-        s.add_argument("--threads", type=int, default=None)
+        s.add_argument("--threads", type=int, default=None,
+                       help="engine threads (default: the engine's choice, one thread below 2000 particles)")
         s.add_argument("--out", default=None, help="results folder")
         s.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
         s.add_argument("--no-vtk", action="store_true")
@@ -159,13 +164,44 @@ def _material(args):
     from ..units import resolve_material
 
     m = resolve_material(args.material, args.set)
+    w = _adhesion_work(args.adhesion_work, m)
     if args.model == "hertz-mindlin":
         if not (args.mu >= 0):
             raise ParameterError("--mu", args.mu, "[0, inf)")
+        kw = {"adhesion_work": w} if w > 0 else {}  # engines without the option still run w = 0
         hm = dem.HertzMindlin(E=m.E1, nu=m.nu1, mu=args.mu, restitution=0.5,
-                              rolling_friction=args.mu_roll)
-        return hm, m.r1 + m.r2, None
-    return m, None, None
+                              rolling_friction=args.mu_roll, **kw)
+        info = {"law": "hertz-mindlin", "material": args.material, "E": m.E1, "nu": m.nu1,
+                "mu": args.mu, "mu_roll": args.mu_roll, "restitution": 0.5,
+                "adhesion_work": w, "adhesion_work_given": str(args.adhesion_work),
+                "pull_off_force": 2 * math.pi * w * m.r12}
+        return hm, m.r1 + m.r2, info
+    if w > 0:
+        raise ParameterError("--adhesion-work", args.adhesion_work, "0 with --model tomas2007",
+                             "the Tomas law has its own adhesion (F_H0, kappa_p)")
+    info = {"law": "tomas2007", "material": args.material,
+            "F_H0": m.F_H0, "kappa_p": m.kappa_p, "kappa": m.kappa, "set": list(args.set)}
+    return m, None, info
+
+
+def _adhesion_work(text, m) -> float:
+    """--adhesion-work: 'auto' = F_H0/(2 pi r_1,2), so that F_0 = 2 pi w R* equals the material's
+    F_H0 for its own pair; else a surface energy [J/m^2] (a bare number is SI)."""
+    t = str(text).strip()
+    if t.lower() == "auto":
+        return m.F_H0 / (2 * math.pi * m.r12)
+    try:
+        v = float(t)
+    except ValueError:
+        from ..units import ureg
+
+        try:
+            v = float(ureg().Quantity(t).to("J/m^2").magnitude)
+        except Exception:
+            raise ParameterError("--adhesion-work", text, "'auto' or a work of adhesion such as 0.35J/m^2") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise ParameterError("--adhesion-work", text, "[0, inf) J/m^2 or 'auto'")
+    return v
 
 
 def _density(text) -> float:
@@ -188,11 +224,21 @@ def _spec(args, d50):
                     d50=d50)
 
 
+def _threads(args) -> int | None:
+    """--threads; default None: the engine's choice (one thread below SERIAL_BELOW = 2000
+    particles).  Measured for a 572-particle limestone cell on the shared 2-core machine: 0.31
+    ms/step on one thread, 0.8-3.9 ms on two (numba threads wait at barriers when the cores are
+    taken; docs/powder.md, "Cost")."""
+    if args.threads is not None and args.threads < 1:
+        raise ParameterError("--threads", args.threads, "[1, cores]")
+    return args.threads
+
+
 def _run_shear(args) -> int:
     from . import plots
     from .shear import ShearProtocol, ShearTest
 
-    mat, d50, _ = _material(args)
+    mat, d50, info = _material(args)
     spec = _spec(args, d50)
     sp = _stresses(args.sigma_pre, "--sigma-pre")
     fr = _floats(args.fractions, "--fractions", 0.0, 1.0)
@@ -211,8 +257,8 @@ def _run_shear(args) -> int:
         print(f"  {mode:>3} sigma={s / 1e3:7.3g} kPa  gamma={g:6.3f}  tau={tau / 1e3:7.3g} kPa  "
               f"sigma_meas={sig / 1e3:7.3g} kPa  [{time.perf_counter() - t0:6.0f} s]", file=sys.stderr)
 
-    test = ShearTest(mat, spec, proto, out, threads=args.threads, label=args.material,
-                     progress=progress, vtk=not args.no_vtk)
+    test = ShearTest(mat, spec, proto, out, threads=_threads(args), label=args.material,
+                     progress=progress, vtk=not args.no_vtk, model=info)
     res = test.run(resume=args.resume)
     loci = res["loci"]
     if loci:
@@ -246,7 +292,7 @@ def _run_compression(args) -> int:
             print(f"  step {k}: sigma_zz={row['szz'] / 1e3:.3g} kPa porosity={row['porosity']:.3f} "
                   f"K0={row['K0']:.2f} Z={row['Z']:.2f}", file=sys.stderr)
 
-    res = run_compression(mat, spec, path, out=out, threads=args.threads, resume=args.resume,
+    res = run_compression(mat, spec, path, out=out, threads=_threads(args), resume=args.resume,
                           vtk=not args.no_vtk, progress=progress,
                           i_target=max(args.inertial_number, 1e-4))
     plots.plot_compression(res, out / "compression.png", title=f"{args.material}: confined compression")

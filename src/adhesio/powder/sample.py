@@ -40,7 +40,7 @@ class CellSpec:
     damping : viscous damping of the contacts, fraction of critical (quasi-static relaxation).
     """
 
-    n: int = 500
+    n: int = 1000
     d50: float | None = None
     sigma_ln: float = 0.1
     rho: float = 2700.0
@@ -165,29 +165,45 @@ class Cell:
         self.bottom_ids = np.arange(spec.n, spec.n + nb)
         self.top_ids = np.arange(spec.n + nb, spec.n + 2 * nb)
         self.solid_volume = vs + 0.5 * float(np.sum(np.pi / 6 * (2 * rad[spec.n:]) ** 3))
-        # time step: a fraction of the period of the stiffest contact at the largest force
-        # expected (30 x the mean contact force sigma_max d50^2; see quasistatic.py)
-        fmax = 30.0 * sigma_max * d50 ** 2
-        rmin = float(diam.min()) / 2
-        if isinstance(law, dem.HertzMindlin):
-            Es = 1.0 / (2 * (1 - law.nu ** 2) / law.E)
-            reff = rmin / 2
-            ov = (3 * fmax / (4 * Es * math.sqrt(reff))) ** (2 / 3) / reff
-            est = dem.estimate_timestep(state, model, (), max_overlap=max(ov, 1e-6))
-        else:
-            est = dem.estimate_timestep(state, model, (), max_normal_force=fmax + material.F_H0)
-        self.estimate = est
-        dt = qs.contact_time_step(est, spec.dt_fraction)
+        self.state, self.model, self._law = state, model, law
+        self._rmin = float(diam.min()) / 2
+        dt = self.time_step(sigma_max)
         # top of the box: room for the top layer to rise when the sample dilates
         box = ((0.0, 0.0, -10 * d50), (W, W, zt.max() + 20 * d50))
         self._box, self._threads, self.model = box, threads, model
         self.servo_gain = None  # servo gain [m/(N s)] (adapted by BoundaryDriver)
         self.servo_sigma = None
         self.servo_ierr = 0.0
-        self.state = state
         self.sim = self._simulation(model, dt)
         self.strain = 0.0          # accumulated engineering shear strain of the cell
         self.steps_total = 0
+
+    def time_step(self, sigma: float) -> float:
+        """Time step for stresses up to ``sigma`` [Pa]: ``dt_fraction`` of the period of the
+        stiffest contact branch at the largest force expected, 30 x the mean contact force
+        sigma d50^2 (quasistatic.py).  Sets ``self.estimate``.  The period falls only as
+        F^(-1/6) (Hertz tangent), so a stage at 2 kPa may take a 1.3 times longer step than one
+        at 10 kPa; the shear test takes each consolidation level's own step (shear.py)."""
+        if not (math.isfinite(sigma) and sigma > 0):
+            raise ParameterError("sigma_max", sigma, "(0, inf) Pa")
+        law, state, model = self._law, self.state, self.model
+        fmax = 30.0 * sigma * self.d50 ** 2
+        if isinstance(law, dem.HertzMindlin):
+            Es = 1.0 / (2 * (1 - law.nu ** 2) / law.E)
+            reff = self._rmin / 2
+            # a constant adhesion F_0 = 2 pi w R* adds to the load that sets the overlap
+            fmax += 2 * math.pi * float(getattr(law, "adhesion_work", 0.0)) * reff
+            ov = (3 * fmax / (4 * Es * math.sqrt(reff))) ** (2 / 3) / reff
+            est = dem.estimate_timestep(state, model, (), max_overlap=max(ov, 1e-6))
+        else:
+            est = dem.estimate_timestep(state, model, (), max_normal_force=fmax + self.material.F_H0)
+        self.estimate = est
+        return qs.contact_time_step(est, self.spec.dt_fraction)
+
+    def set_stress_level(self, sigma: float) -> float:
+        """Use the time step of stresses up to ``sigma`` from now on; returns it [s]."""
+        self.sim.dt = self.time_step(sigma)
+        return self.sim.dt
 
     def _simulation(self, model, dt):
         return dem.Simulation(self.state, model, box=self._box, periodic=(True, True, False),

@@ -49,6 +49,8 @@ class ShearProtocol:
     max_strain_sh: float = 0.2
     peak_drop: float = 0.05
     chunk_strain: float = 0.005
+    #: time step of each consolidation level from its own sigma_pre (else from the largest)
+    dt_per_level: bool = True
 
     def __post_init__(self):
         sp = tuple(float(s) for s in self.sigma_pre)
@@ -68,6 +70,19 @@ class ShearProtocol:
         d["sigma_pre"] = list(self.sigma_pre)
         d["fractions"] = list(self.fractions)
         return d
+
+
+def _model_info(material) -> dict:
+    """What results.json records of the contact law (the CLI passes a fuller record)."""
+    from dataclasses import fields, is_dataclass
+
+    if is_dataclass(material):
+        d = {f.name: getattr(material, f.name) for f in fields(material)}
+        d = {k: v for k, v in d.items() if isinstance(v, (int, float, str, bool)) or v is None}
+    else:  # pragma: no cover
+        d = {}
+    d["law"] = "tomas2007" if type(material).__name__ == "TomasMaterial" else "hertz-mindlin"
+    return d
 
 
 def _chunk(cell: Cell, gamma_dot: float, strain: float) -> int:
@@ -153,7 +168,7 @@ class ShearTest:
     """
 
     def __init__(self, material, spec: CellSpec, proto: ShearProtocol, out, threads=None,
-                 label: str = "", progress=None, vtk: bool = True):
+                 label: str = "", progress=None, vtk: bool = True, model: dict | None = None):
         self.material, self.spec, self.proto = material, spec, proto
         self.out = Path(out)
         self.threads = threads
@@ -162,7 +177,8 @@ class ShearTest:
         self.vtk = vtk
         self.cell: Cell | None = None
         self.results = {"label": label, "spec": spec.as_dict(), "protocol": proto.as_dict(),
-                        "stages": {}, "loci": [], "wall_time": 0.0}
+                        "model": _model_info(material) if model is None else dict(model),
+                        "threads": threads, "stages": {}, "loci": [], "wall_time": 0.0}
 
     # ------------------------------------------------------------------ files
     def _ckpt(self, name):
@@ -195,6 +211,7 @@ class ShearTest:
             st = self.cell.sim.state
             io.write_particles_vtk(str(d / name), st, extra={"boundary": (st.id >= self.spec.n).astype(np.int32)})
         summary["steps_total"] = self.cell.steps_total
+        summary["dt"] = self.cell.sim.dt
         summary["wall_time"] = time.perf_counter() - self._t0
         self.results["stages"][name] = summary
         self._save_results()
@@ -214,8 +231,10 @@ class ShearTest:
         done = {}
         if resume and (self.out / "results.json").exists():
             old = json.loads((self.out / "results.json").read_text())
+            same_model = "model" not in old or \
+                old["model"] == json.loads(json.dumps(self.results["model"], default=float))
             if old.get("spec") != json.loads(json.dumps(self.spec.as_dict())) or \
-                    old.get("protocol") != json.loads(json.dumps(self.proto.as_dict())):
+                    old.get("protocol") != json.loads(json.dumps(self.proto.as_dict())) or not same_model:
                 raise ParameterError("--resume", str(self.out), "a results folder of the same test",
                                      "its sample or protocol differ")
             done = old["stages"]
@@ -229,7 +248,8 @@ class ShearTest:
             last = "prep"
         else:
             rec = StageRecord("prep")
-            self.cell, summ = prepare(self.material, self.spec, sp[0], sigma_max=smax,
+            self.cell, summ = prepare(self.material, self.spec, sp[0],
+                                      sigma_max=sp[0] if self.proto.dt_per_level else smax,
                                       threads=self.threads, record=rec)
             summ["I_flag"] = ""
             self._finish("prep", summ, rec)
@@ -239,6 +259,10 @@ class ShearTest:
             if pre not in done:
                 if last is not None:
                     self._load(last)
+                if self.proto.dt_per_level:
+                    # forces of level k stay below those of sigma_pre[k]; the shear points of
+                    # the level restart from its checkpoint, which carries this step
+                    self.cell.set_stress_level(s)
                 rec = StageRecord(pre)
                 c = consolidate(self.cell, s, record=rec, i_target=5e-3, max_steps=200000)
                 summ = _shear_stage(self.cell, s, self.proto, "pre", rec, self.progress)
