@@ -50,3 +50,21 @@ def test_fit_refuses_bad_points():
         A.fit_yield_locus([1e3], [1.0])
     with pytest.raises(ParameterError, match="different"):
         A.fit_yield_locus([1e3, 1e3], [1.0, 2.0])
+
+
+def test_love_weber_counts_wall_contacts():
+    """A sphere squeezed between two walls: sigma_zz = F h / V (compression positive) from the
+    wall branch of Love-Weber (the walls through the public Simulation wall API)."""
+    from adhesio import dem
+    r, h = 1e-3, 1.998e-3
+    st = dem.ParticleState.spheres(np.array([[0.0, 0.0, h / 2]]), radius=r, density=2700.0)
+    model = dem.ContactModel([dem.HertzMindlin(E=1e9, nu=0.25, mu=0.5)])
+    walls = dem.box_walls((-2e-3, -2e-3, 0.0), (2e-3, 2e-3, h), faces=("z-", "z+"))
+    sim = dem.Simulation(st, model, walls=walls, dt=1e-8, gravity=(0, 0, 0), energy_every=0)
+    sim.compute_forces()
+    F = sim.wall_force(0)[2]
+    assert F < 0 < sim.wall_force(1)[2]  # pushed down on the floor, up on the lid
+    V = 1e-9
+    s = A.love_weber(sim, V, kinetic=False)
+    assert s[2, 2] == pytest.approx(abs(F) * h / V, rel=1e-9)
+    assert abs(s[0, 0]) < 1e-12 * abs(s[2, 2])

@@ -49,7 +49,9 @@ def love_weber(sim, volume: float, exclude=None, kinetic: bool = True,
     pw = live & (j < 0)
     if np.any(pw):
         k = -1 - j[pw]
-        wp, wn = sim._wp[k], sim._wn[k]  # engine wall arrays (views of PlaneWall.point/normal)
+        kw = np.unique(k)
+        wp = np.array([sim.wall_position(int(w)) for w in kw])[np.searchsorted(kw, k)]
+        wn = np.array([sim.wall_normal(int(w)) for w in kw])[np.searchsorted(kw, k)]
         dist = np.einsum("ij,ij->i", st.x[i[pw]] - wp, wn)
         s -= (dist[:, None] * wn).T @ f[pw]
     if kinetic:
