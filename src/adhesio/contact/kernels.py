@@ -20,7 +20,7 @@ from .adhesion import adhesion_force_linear, contact_radius
 from .masing import (ROLLING_LAW, TANGENTIAL_LAW, TWISTING_LAW, reset, scalar_step,
                      stored_energy, vector_step)
 from .normal import in_contact, normal_stored_energy, normal_update, pull_off_force
-from .rolling import critical_rolling_angle, rolling_moment_limit
+from .rolling import critical_rolling_angle_at_radius, rolling_moment_limit
 from .tangential import coulomb_limit, limit_displacement
 from .twisting import critical_twist_angle, twisting_moment_limit
 
@@ -44,17 +44,23 @@ NLIMITS = 8
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def limit_adhesion_at(p, hist, row):
+    """:func:`limit_adhesion` of the history row that starts at ``hist[row]``."""
+    if hist[row + H.NORMAL + H.N_HU] <= p[P.H_F]:
+        return p[P.F_H0]
+    if p[P.ADHESION] == P.ADHESION_LINEAR:
+        return adhesion_force_linear(hist[row + H.NORMAL + H.N_FU], p[P.F_H0], p[P.KAPPA])
+    return pull_off_force(p, hist, row + H.NORMAL)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def limit_adhesion(p, hist):
     """F_H that enters the friction limits of a contact with this history [N] (O1, O2).
 
     The pre-consolidation F_N,U stored in the history sets it (not the current F_N): linear
     Eq. 17 at F_N,U, or the exact pull-off force of the normal law (Eq. 16 = pi r12 kappa_p p_f
     h_A + F_H0).  Never yielded: F_H0 (R7)."""
-    if hist[H.NORMAL + H.N_HU] <= p[P.H_F]:
-        return p[P.F_H0]
-    if p[P.ADHESION] == P.ADHESION_LINEAR:
-        return adhesion_force_linear(hist[H.NORMAL + H.N_FU], p[P.F_H0], p[P.KAPPA])
-    return pull_off_force(p, hist, H.NORMAL)
+    return limit_adhesion_at(p, hist, 0)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -70,9 +76,38 @@ def friction_limits(p, F_N, F_H):
     F_TC = coulomb_limit(F_N, F_H, p[P.MU])
     return (F_H, r_K, F_TC, limit_displacement(F_TC, p[P.G_TAN], r_K),
             rolling_moment_limit(F_N, F_H, r_K),
-            critical_rolling_angle(F_N, F_H, p[P.G_ROT], p[P.NU], p[P.KAPPA_A], p[P.P_F], p[P.R_LEVER]),
+            critical_rolling_angle_at_radius(r_K, p[P.G_ROT], p[P.NU], p[P.KAPPA_A], p[P.P_F], p[P.R_LEVER]),
             twisting_moment_limit(F_N, F_H, p[P.MU], r_K),
             critical_twist_angle(F_N, F_H, p[P.MU], p[P.G_ROT], r_K))
+
+
+@njit(cache=True, error_model="numpy")
+def tomas_step(p, hist, row, h, nx, ny, nz, tx, ty, tz, rx, ry, rz, dtwist):
+    """:func:`tomas_contact` with scalar arguments: the form the DEM engine calls.
+
+    ``hist`` is a flat float64 array and the contact's history row is ``hist[row:row + NHIST]``
+    (the engine passes its 2D history array flattened and ``row = c * NHIST``), so the hot loop
+    creates no array views (each would cost reference counting).  (nx, ny, nz) is the unit
+    normal, (tx, ty, tz) dtan, (rx, ry, rz) droll.  Returns the tuple
+    (F_N, F_Tx, F_Ty, F_Tz, M_Rx, M_Ry, M_Rz, M_to)."""
+    # row >= 0: clearing the top bits tells LLVM so, which drops the negative-index
+    # wraparound (compare + select) from every history access below
+    row = row & 0x3FFFFFFFFFFFFFFF
+    F_N = normal_update(p, hist, row + H.NORMAL, h)
+    if not in_contact(p, hist, row + H.NORMAL):
+        reset(hist, row + H.TANGENTIAL, H.VECTOR_SIZE)
+        reset(hist, row + H.ROLLING, H.VECTOR_SIZE)
+        reset(hist, row + H.TWISTING, H.SCALAR_SIZE)
+        return F_N, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    F_H, r_K, F_TC, delta_C, M_RC, gamma_C, M_toC, phi_C = friction_limits(
+        p, F_N, limit_adhesion_at(p, hist, row))
+    chi, e0, e1, e2 = vector_step(TANGENTIAL_LAW, hist, row + H.TANGENTIAL, nx, ny, nz,
+                                  tx, ty, tz, delta_C)
+    ft = F_TC * chi
+    chi, g0, g1, g2 = vector_step(ROLLING_LAW, hist, row + H.ROLLING, nx, ny, nz, rx, ry, rz, gamma_C)
+    mr = M_RC * chi
+    chi = scalar_step(TWISTING_LAW, hist, row + H.TWISTING, dtwist, phi_C)
+    return F_N, ft * e0, ft * e1, ft * e2, mr * g0, mr * g1, mr * g2, M_toC * chi
 
 
 @njit(cache=True, error_model="numpy")
@@ -92,27 +127,10 @@ def tomas_contact(p, hist, h, normal, dtan, droll, dtwist, out):
                           M_to point along the displacements that loaded them, so that
                           F_T.dtan + M_R.droll + M_to dtwist is the work done on the contact.
     """
-    F_N = normal_update(p, hist, H.NORMAL, h)
-    out[OUT_FN] = F_N
-    for k in range(1, NOUT):
-        out[k] = 0.0
-    if not in_contact(p, hist, H.NORMAL):
-        reset(hist, H.TANGENTIAL, H.VECTOR_SIZE)
-        reset(hist, H.ROLLING, H.VECTOR_SIZE)
-        reset(hist, H.TWISTING, H.SCALAR_SIZE)
-        return
-    F_H, r_K, F_TC, delta_C, M_RC, gamma_C, M_toC, phi_C = friction_limits(
-        p, F_N, limit_adhesion(p, hist))
-    chi, e0, e1, e2 = vector_step(TANGENTIAL_LAW, hist, H.TANGENTIAL, normal, dtan, delta_C)
-    out[OUT_FT] = F_TC * chi * e0
-    out[OUT_FT + 1] = F_TC * chi * e1
-    out[OUT_FT + 2] = F_TC * chi * e2
-    chi, e0, e1, e2 = vector_step(ROLLING_LAW, hist, H.ROLLING, normal, droll, gamma_C)
-    out[OUT_MR] = M_RC * chi * e0
-    out[OUT_MR + 1] = M_RC * chi * e1
-    out[OUT_MR + 2] = M_RC * chi * e2
-    chi = scalar_step(TWISTING_LAW, hist, H.TWISTING, dtwist, phi_C)
-    out[OUT_MTO] = M_toC * chi
+    r = tomas_step(p, hist, 0, h, normal[0], normal[1], normal[2], dtan[0], dtan[1], dtan[2],
+                   droll[0], droll[1], droll[2], dtwist)
+    for k in range(NOUT):
+        out[k] = r[k]
 
 
 @njit(cache=True, error_model="numpy")
@@ -141,6 +159,7 @@ def tomas_contacts(p, hist, h, normal, dtan, droll, dtwist, out):
         tomas_contact(p, hist[c], h[c], normal[c], dtan[c], droll[c], dtwist[c], out[c])
 
 
-__all__ = ["tomas_contact", "tomas_contacts", "friction_limits", "limit_adhesion",
+__all__ = ["tomas_contact", "tomas_step", "tomas_contacts", "friction_limits", "limit_adhesion",
+           "limit_adhesion_at",
            "contact_stored_energy", "OUT_FN", "OUT_FT", "OUT_MR", "OUT_MTO", "NOUT",
            "L_FH", "L_RK", "L_FTC", "L_DELTAC", "L_MRC", "L_GAMMAC", "L_MTOC", "L_PHIC", "NLIMITS"]

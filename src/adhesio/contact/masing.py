@@ -194,47 +194,60 @@ def scalar_step(law, hist, base, dx, x_C):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def vector_step(law, hist, base, normal, dx, x_C):
-    """Vector DOF (tangential, rolling): advance by the in-plane increment ``dx`` (3,).
+def vector_step(law, hist, base, nx, ny, nz, dx, dy, dz, x_C):
+    """Vector DOF (tangential, rolling): advance by the in-plane increment (dx, dy, dz).
 
-    Returns (chi, e0, e1, e2): the mobilisation and the loading axis e, so that the generalised
-    force is X_C chi e (no allocation: the DEM calls this per contact and step)."""
+    (nx, ny, nz) is the unit contact normal.  Returns (chi, e0, e1, e2): the mobilisation and
+    the loading axis e, so that the generalised force is X_C chi e (scalars in and out: the DEM
+    calls this per contact and step, and array arguments would cost views and reference counts)."""
     if not x_C > 0.0:
         reset(hist, base, H.VECTOR_SIZE)
         return 0.0, 0.0, 0.0, 0.0
+    # (one division per step, then products: the kernel is bound by div/sqrt latency)
+    inv = 1.0 / x_C
     a = base + H.MS_AXIS
     # keep the stored axis in the current contact plane
-    en = hist[a] * normal[0] + hist[a + 1] * normal[1] + hist[a + 2] * normal[2]
-    e0 = hist[a] - en * normal[0]
-    e1 = hist[a + 1] - en * normal[1]
-    e2 = hist[a + 2] - en * normal[2]
-    ne = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-    dn = dx[0] * normal[0] + dx[1] * normal[1] + dx[2] * normal[2]
-    d0 = dx[0] - dn * normal[0]
-    d1 = dx[1] - dn * normal[1]
-    d2 = dx[2] - dn * normal[2]
-    nd = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    en = hist[a] * nx + hist[a + 1] * ny + hist[a + 2] * nz
+    e0 = hist[a] - en * nx
+    e1 = hist[a + 1] - en * ny
+    e2 = hist[a + 2] - en * nz
+    ne2 = e0 * e0 + e1 * e1 + e2 * e2
+    dn = dx * nx + dy * ny + dz * nz
+    d0 = dx - dn * nx
+    d1 = dy - dn * ny
+    d2 = dz - dn * nz
+    nd2 = d0 * d0 + d1 * d1 + d2 * d2
     unloaded = hist[base + H.MS_S] == 0.0 and int(hist[base + H.MS_N]) == 0
-    if ne < 1e-12 or (unloaded and nd > 0.0):
+    if ne2 < 1e-24 or (unloaded and nd2 > 0.0):
         # no axis yet (or a fresh state): the first motion defines it
-        if nd == 0.0:
+        if nd2 == 0.0:
             return hist[base + H.MS_CHI], 0.0, 0.0, 0.0
-        e0, e1, e2 = d0 / nd, d1 / nd, d2 / nd
+        f = 1.0 / math.sqrt(nd2)
+        e0, e1, e2 = d0 * f, d1 * f, d2 * f
     else:
-        e0, e1, e2 = e0 / ne, e1 / ne, e2 / ne
+        # re-normalise the projected unit axis; the normal turns little per step, so
+        # |e|^2 = 1 - x with tiny x, and 1/sqrt(1 - x) = 1 + x/2 + 3x^2/8 + O(x^3) is exact to
+        # round-off for |x| < 1e-6 (saves a square root and a division)
+        x = 1.0 - ne2
+        if abs(x) < 1e-6:
+            f = 1.0 + x * (0.5 + 0.375 * x)
+        else:
+            f = 1.0 / math.sqrt(ne2)
+        e0, e1, e2 = e0 * f, e1 * f, e2 * f
     dpar = d0 * e0 + d1 * e1 + d2 * e2
-    chi = masing_step(law, hist, base, base + H.VECTOR_STACK, dpar / x_C)
+    chi = masing_step(law, hist, base, base + H.VECTOR_STACK, dpar * inv)
     s = hist[base + H.MS_S]
     # perpendicular motion rotates the axis (and the force) at constant mobilisation
     p0, p1, p2 = d0 - dpar * e0, d1 - dpar * e1, d2 - dpar * e2
     # (perpendicular parts at round-off level of the increment are noise, not motion)
-    if s != 0.0 and p0 * p0 + p1 * p1 + p2 * p2 > 1e-18 * nd * nd:
-        w0 = s * e0 + p0 / x_C
-        w1 = s * e1 + p1 / x_C
-        w2 = s * e2 + p2 / x_C
-        nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-        sg = 1.0 if s > 0.0 else -1.0
-        e0, e1, e2 = sg * w0 / nw, sg * w1 / nw, sg * w2 / nw
+    if s != 0.0 and p0 * p0 + p1 * p1 + p2 * p2 > 1e-18 * nd2:
+        w0 = s * e0 + p0 * inv
+        w1 = s * e1 + p1 * inv
+        w2 = s * e2 + p2 * inv
+        f = 1.0 / math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        if s < 0.0:
+            f = -f
+        e0, e1, e2 = w0 * f, w1 * f, w2 * f
     hist[a] = e0
     hist[a + 1] = e1
     hist[a + 2] = e2

@@ -28,18 +28,39 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import get_thread_id, njit, prange
+from numba import carray, get_thread_id, njit, prange
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 from ..contact import history as H
 from ..contact import params as P
 from ..contact.hertz_mindlin import hm_contact, hm_tail
-from ..contact.kernels import contact_stored_energy, tomas_contact
+from ..contact.kernels import contact_stored_energy, tomas_step
 from .models import MODEL_HERTZ_MINDLIN, MODEL_TOMAS, T_R12REF, T_ZETA_N, T_ZETA_T
 
 NTALLY = 9
 TALLY_NAMES = ("dissipated_damping", "dissipated_friction", "dissipated_rolling", "elastic_hm",
                "contact_work_normal", "contact_work_tangential", "contact_work_rolling",
                "contact_work_twisting", "n_touching")
+
+
+@intrinsic
+def _voidptr(typingctx, address):
+    """The integer ``address`` as a void pointer (for :func:`_unmanaged`)."""
+    def codegen(context, builder, sig, args):
+        return builder.inttoptr(args[0], cgutils.voidptr_t)
+    return types.voidptr(address), codegen
+
+
+@njit(cache=True, inline="always")
+def _unmanaged(a):
+    """A flat float64 view of the C-contiguous array ``a`` without a reference count.
+
+    The Tomas kernel is inlined from many small functions, and numba increments and decrements
+    the reference count of every array argument at each of them: atomic operations that cost
+    ~15 % of the kernel.  A view without a meminfo makes them no-ops.  It does not keep ``a``
+    alive: use it only while ``a`` is (here: inside the pass that was given ``a``)."""
+    return carray(_voidptr(a.ctypes.data), a.size, np.float64)
 
 
 @njit(cache=True, error_model="numpy")
@@ -86,20 +107,20 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
     w_w = 0.0
     n_touch = 0
     n = force.shape[0]
+    # the Tomas kernel addresses rows of the flat history (no per-contact views)
+    if not hist.flags.c_contiguous:
+        raise ValueError("contact_forces: the history array must be C-contiguous")
+    nh = np.int64(hist.shape[1])
+    flat = _unmanaged(hist)
     for i in prange(np.uint64(n)):
         fix = fiy = fiz = 0.0
         tix = tiy = tiz = 0.0
         ri = rad[i]
         mi = mat[i]
-        # per-thread scratch for the Tomas kernel's array arguments, made once per particle
+        # per-thread scratch for the (rescaled) Tomas parameters, made once per particle
         # (views cost reference counting; per contact they doubled the pass)
         tid = get_thread_id()
-        p = sc_p[tid]
-        sv = sc_v[tid]
-        n3 = sv[0:3]
-        dt3 = sv[3:6]
-        dr3 = sv[6:9]
-        out = sv[9:17]
+        p = _unmanaged(sc_p[tid])
         last_q = -1
         last_r12 = -1.0
         for c in range(np.uint64(istart[i]), np.uint64(istart[i + 1])):
@@ -182,21 +203,17 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
                     scale_tomas(ptab, q, r12, p)
                     last_q = q
                     last_r12 = r12
-                n3[0], n3[1], n3[2] = nx, ny, nz
-                dt3[0], dt3[1], dt3[2] = vtx * dt, vty * dt, vtz * dt
-                dr3[0], dr3[1], dr3[2] = wrx * dt, wry * dt, wrz * dt
+                dtx, dty, dtz = vtx * dt, vty * dt, vtz * dt
+                drx, dry, drz = wrx * dt, wry * dt, wrz * dt
                 dtw = wrn * dt
                 h_old = hist[c, H.N_H]
                 f_old = hist[c, H.N_F]
-                tomas_contact(p, hist[c], h, n3, dt3, dr3, dtw, out)
-                Fn = out[0]
-                Ftx, Fty, Ftz = out[1], out[2], out[3]
-                Mrx, Mry, Mrz = out[4], out[5], out[6]
-                Mto = out[7]
+                Fn, Ftx, Fty, Ftz, Mrx, Mry, Mrz, Mto = tomas_step(
+                    p, flat, np.int64(c) * nh, h, nx, ny, nz, dtx, dty, dtz, drx, dry, drz, dtw)
                 if live[c]:
                     w_n += 0.5 * (Fn + f_old) * (h - h_old)
-                w_t += Ftx * dt3[0] + Fty * dt3[1] + Ftz * dt3[2]
-                w_r += Mrx * dr3[0] + Mry * dr3[1] + Mrz * dr3[2]
+                w_t += Ftx * dtx + Fty * dty + Ftz * dtz
+                w_r += Mrx * drx + Mry * dry + Mrz * drz
                 w_w += Mto * dtw
                 if h > 0.0 and (ptab[q, T_ZETA_N] > 0.0 or ptab[q, T_ZETA_T] > 0.0):
                     # relaxation damping, a fraction of critical of the Hertz tangent stiffness
