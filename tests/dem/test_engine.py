@@ -236,3 +236,24 @@ def test_wall_settings_survive_a_checkpoint_bitwise(tmp_path):
     for k in (0, 1):
         np.testing.assert_array_equal(fresh.wall_position(k), sim.wall_position(k))
         np.testing.assert_array_equal(fresh.wall_force(k), sim.wall_force(k))
+
+
+def test_unlike_tomas_pair_error_says_how_and_the_advice_works():
+    import dataclasses
+
+    from adhesio.dem import Tomas2007
+    from adhesio.dem.models import MODEL_TOMAS
+    from adhesio.material import limestone
+
+    stiff, soft = limestone(), dataclasses.replace(limestone(), E1=1e11, E2=1e11)
+    with pytest.raises(ParameterError) as exc:
+        ContactModel([Tomas2007(stiff), Tomas2007(soft, name="soft")])
+    msg = str(exc.value)
+    assert exc.value.name == "pairs[(0, 1)]"
+    assert "'soft'" in msg and "a TomasMaterial describes a pair" in msg
+    assert "pairs={(0, 1): Tomas2007(TomasMaterial(r1=..., r2=..., E1=..., nu1=..., E2=..." in msg
+    mixed = dataclasses.replace(limestone(), E2=1e11)  # the contact of the two: its own data
+    cm = ContactModel([Tomas2007(stiff), Tomas2007(soft)], pairs={(0, 1): Tomas2007(mixed)})
+    assert cm.model_id[0, 1] == cm.model_id[1, 0] == MODEL_TOMAS
+    with pytest.raises(ParameterError, match=r"pairs\[\(0, 1\)\].*HertzMindlin\(E=\.\.\."):
+        ContactModel([HM, Tomas2007(stiff)])

@@ -160,6 +160,19 @@ def _tomas_row(t: Tomas2007) -> np.ndarray:
     return row
 
 
+def _no_mixing_rule(a: int, b: int, materials) -> ParameterError:
+    """The error for an unlike pair with a Tomas side and no law in ``pairs``, saying how to
+    give one (a TomasMaterial describes a pair: its r1/E1/nu1 and r2/E2/nu2 are the two sides)."""
+    ma, mb = materials[a], materials[b]
+    return ParameterError(
+        f"pairs[({a}, {b})]", None, "a HertzMindlin or Tomas2007 law for this pair",
+        f"materials {a} ({ma.name!r}, {type(ma).__name__}) and {b} ({mb.name!r}, "
+        f"{type(mb).__name__}) have no mixing rule: a TomasMaterial describes a pair, so give "
+        f"this one explicitly, pairs={{({a}, {b}): Tomas2007(TomasMaterial(r1=..., r2=..., E1=..., "
+        f"nu1=..., E2=..., nu2=..., C_H=..., a0=..., p_f=..., mu_i=..., kappa_A=...))}} with the "
+        f"data of the contact between the two, or pairs={{({a}, {b}): HertzMindlin(E=..., nu=..., mu=...)}}")
+
+
 class ContactModel:
     """Materials and pair laws of a simulation.
 
@@ -205,9 +218,7 @@ class ContactModel:
                     if a == b:
                         law = ma
                     else:
-                        raise ParameterError(f"pairs[({min(a, b)}, {max(a, b)})]", None,
-                                             "a HertzMindlin or Tomas2007 law for this pair",
-                                             f"materials {ma.name!r} and {mb.name!r} have no mixing rule")
+                        raise _no_mixing_rule(min(a, b), max(a, b), materials)
                 if isinstance(law, HertzMindlin):
                     self._set(a, b, MODEL_HERTZ_MINDLIN, *_hm_pair(law, law))
                 else:
