@@ -11,8 +11,6 @@ import math
 import numpy as np
 from numba import njit
 
-from .adhesion import contact_radius
-
 _PI = math.pi
 
 
@@ -81,15 +79,7 @@ def rolling_moment_limit(F_N, F_H, r_K):
 def critical_rolling_angle(F_N, F_H, G, nu, kappa_A, p_f, r):
     """Eq. 34 with R5: gamma_C,H = 3 (4 - 3 nu)/(16 G r) sqrt(pi kappa_A p_f (F_N + F_H)) [rad]
     = 3 F_R,C,H / k_R,H0 (the paper writes (1 + kappa)(F_N + F_H0) for F_N + F_H)."""
-    return critical_rolling_angle_at_radius(contact_radius(F_N, F_H, kappa_A, p_f), G, nu, kappa_A, p_f, r)
-
-
-@njit(cache=True, error_model="numpy")
-def critical_rolling_angle_at_radius(r_K, G, nu, kappa_A, p_f, r):
-    """Eq. 34 in terms of the contact radius r_K of Eqs. 23/24 (adhesio's form, O3):
-    sqrt(pi kappa_A p_f (F_N + F_H)) = pi kappa_A p_f r_K, so
-    gamma_C,H = 3 (4 - 3 nu) pi kappa_A p_f r_K / (16 G r) [rad] (no second square root)."""
-    return 3.0 * (4.0 - 3.0 * nu) * (_PI * kappa_A * p_f) * r_K / (16.0 * G * r)
+    return 3.0 * (4.0 - 3.0 * nu) / (16.0 * G * r) * np.sqrt(_PI * kappa_A * p_f * np.maximum(F_N + F_H, 0.0))
 
 
 @njit(cache=True, error_model="numpy")
@@ -131,6 +121,5 @@ def reloading_moment(gamma, gamma_reload, M_Rreload, M_RC, gamma_C):
 __all__ = ["virgin_curve", "virgin_curve_inverse", "virgin_curve_integral", "rolling_angle",
            "initial_rolling_stiffness", "rolling_stiffness", "rolling_force_limit",
            "rolling_force_limit_linear", "rolling_moment_limit", "critical_rolling_angle",
-           "critical_rolling_angle_at_radius",
            "first_loading_force", "unloading_force", "reloading_force", "first_loading_moment",
            "unloading_moment", "reloading_moment"]
