@@ -105,6 +105,11 @@ def test_continuity_at_contact_and_at_the_range():
     # the stored energy is continuous too, and zero at the range
     assert kernel(p, eps)[0][11] == pytest.approx(kernel(p, -eps)[0][11], rel=1e-6, abs=0)
     assert kernel(p, -H0 + eps)[0][11] == pytest.approx(0.0, abs=1e-12 * f0 * H0)
+    # beyond the range, or apart without adhesion: nothing, and the row is fresh again
+    plain = hm_parameters(E, NU, E, NU, 0.3, 1.0)
+    for q, d in ((p, -H0), (p, -2 * H0), (plain, -1e-9), (plain, 0.0)):
+        out, row = kernel(q, d, s=(1e-7, 0, 0))
+        assert np.all(out == 0.0) and np.all(row == 0.0)
     # apart, there is no contact area: no shear force, and the shear spring is dropped
     out, row = kernel(p, -0.5 * H0, s=(1e-7, 0, 0), vt=(0, 1e-3, 0), w=(0, 0, 5.0))
     assert np.all(out[1:8] == 0.0) and np.all(row[3:6] == 0.0)

@@ -201,10 +201,13 @@ def hm_contact_array(p, hist_row, delta, r_eff, m_eff, n, vn, vt, wroll, dt, out
     """:func:`hm_contact` with array arguments (for the lab and tests): ``out`` gets HM_NOUT
     values, [F_N, F_T (3), M_R (3), M_to = 0, W_damp, W_fric, W_roll, E_elastic]."""
     h2 = hist_row.reshape((1, hist_row.shape[0]))
-    if delta <= 0.0:
+    if delta <= 0.0:  # apart: the adhesive tail, or out of contact (a fresh row)
         for k in range(HM_NOUT):
             out[k] = 0.0
-        out[0], out[OUT_ELASTIC] = hm_tail(p.reshape((1, p.shape[0])), 0, h2, 0, delta, r_eff)
+        if p[HM_ADH] > 0.0 and delta > -p[HM_RANGE]:
+            out[0], out[OUT_ELASTIC] = hm_tail(p.reshape((1, p.shape[0])), 0, h2, 0, delta, r_eff)
+        else:
+            hist_row[:] = 0.0
         return
     r = hm_contact(p.reshape((1, p.shape[0])), 0, h2, 0, delta, r_eff, m_eff, n[0], n[1], n[2], vn, vt[0], vt[1], vt[2],
                    wroll[0], wroll[1], wroll[2], dt)

@@ -9,6 +9,10 @@ one entry per sample, see :data:`ENERGY_KEYS`), ``sim.dt``, ``sim.timestep`` (th
 
 Operations: objects with ``trigger`` (an int N: run after every step that is a multiple of N)
 and ``__call__(sim)``.
+
+Walls are steered through ``set_wall_velocity(k, v)`` / ``set_wall_servo(k, servo)`` and read
+through ``wall_force(k)``, ``wall_position(k)``, ``wall_normal(k)``, ``wall_velocity(k)``,
+``wall_servo(k)`` (copies); the engine's wall arrays (``_wp``, ``_servo``, ...) are private.
 """
 from __future__ import annotations
 
