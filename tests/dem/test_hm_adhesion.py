@@ -219,3 +219,23 @@ def test_bad_adhesion_input_is_refused(kw, name):
     with pytest.raises(ParameterError, match=name) as exc:
         HertzMindlin(E=E, nu=NU, mu=0.3, **kw)
     assert exc.value.name == name
+
+
+def test_adhesive_restart_is_bitwise(tmp_path):
+    """A checkpoint taken while the pair sits in the adhesive tail continues bitwise."""
+    from adhesio.dem import io
+
+    def build():
+        return pair(2 * H0, v_rel=2e-3, law=adhesive(restitution=0.5))
+
+    ref = build().run(300)
+    assert any(ref.contacts.hist[c, H.N_BR] == H.APPROACH and ref.contacts.live[c]
+               for c in range(ref.contacts.n_active))  # in the tail now
+    io.save_checkpoint(tmp_path / "c.h5", ref)
+    ref.run(2000)
+    sim = build()
+    io.restore_checkpoint(sim, tmp_path / "c.h5")
+    sim.run(2000)
+    for k in ("x", "v", "omega", "force"):
+        np.testing.assert_array_equal(getattr(sim.state, k), getattr(ref.state, k))
+    assert sim.energy["balance_error"][-1] == ref.energy["balance_error"][-1]
