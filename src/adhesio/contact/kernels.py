@@ -12,17 +12,19 @@ Outside contact (approach, detached) only F_N acts and the three hysteretic wind
 """
 from __future__ import annotations
 
+import math
+
 from numba import njit, prange
 
 from . import history as H
 from . import params as P
-from .adhesion import adhesion_force_linear, contact_radius
+from .adhesion import adhesion_force_linear
 from .masing import (ROLLING_LAW, TANGENTIAL_LAW, TWISTING_LAW, reset, scalar_step,
                      stored_energy, vector_step)
 from .normal import in_contact, normal_stored_energy, normal_update, pull_off_force
-from .rolling import critical_rolling_angle_at_radius, rolling_moment_limit
-from .tangential import coulomb_limit, limit_displacement
-from .twisting import critical_twist_angle, twisting_moment_limit
+from .rolling import rolling_moment_limit
+from .tangential import coulomb_limit
+from .twisting import twisting_moment_limit
 
 # ---- output slots of tomas_contact
 OUT_FN = 0
@@ -69,16 +71,15 @@ def friction_limits(p, F_N, F_H):
 
     Returns the tuple (F_H, r_K, F_T,C,H, delta_C,H, M_R,C,H, gamma_C,H, M_to,C,H, phi_C,H),
     indexed by the ``L_*`` constants (Eqs. 23/24, 25, 26, 37, 34, 46, 50); all zero when
-    F_N + F_H <= 0."""
-    r_K = contact_radius(F_N, F_H, p[P.KAPPA_A], p[P.P_F])
-    if r_K <= 0.0:
+    F_N + F_H <= 0.  With r_K^2 = (F_N + F_H)/(pi kappa_A p_f) the limit displacements are
+    delta_C,H = DELTA_RK r_K (Eq. 26), gamma_C,H = GAMMA_RK r_K (Eq. 34) and phi_C,H = PHI_C
+    (Eq. 50 = Eq. 51): the constants are in ``p`` (:mod:`params`), so no division is needed."""
+    r_K = math.sqrt(max(F_N + F_H, 0.0) * p[P.RK2_PER_F])
+    if not r_K > 0.0:
         return F_H, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    F_TC = coulomb_limit(F_N, F_H, p[P.MU])
-    return (F_H, r_K, F_TC, limit_displacement(F_TC, p[P.G_TAN], r_K),
-            rolling_moment_limit(F_N, F_H, r_K),
-            critical_rolling_angle_at_radius(r_K, p[P.G_ROT], p[P.NU], p[P.KAPPA_A], p[P.P_F], p[P.R_LEVER]),
-            twisting_moment_limit(F_N, F_H, p[P.MU], r_K),
-            critical_twist_angle(F_N, F_H, p[P.MU], p[P.G_ROT], r_K))
+    return (F_H, r_K, coulomb_limit(F_N, F_H, p[P.MU]), p[P.DELTA_RK] * r_K,
+            rolling_moment_limit(F_N, F_H, r_K), p[P.GAMMA_RK] * r_K,
+            twisting_moment_limit(F_N, F_H, p[P.MU], r_K), p[P.PHI_C])
 
 
 @njit(cache=True, error_model="numpy")
@@ -101,12 +102,16 @@ def tomas_step(p, hist, row, h, nx, ny, nz, tx, ty, tz, rx, ry, rz, dtwist):
         return F_N, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     F_H, r_K, F_TC, delta_C, M_RC, gamma_C, M_toC, phi_C = friction_limits(
         p, F_N, limit_adhesion_at(p, hist, row))
+    # the hysteretic laws take 1/x_C (0: the limit vanished): one division for all three
+    inv_r = 1.0 / r_K if r_K > 0.0 else 0.0
     chi, e0, e1, e2 = vector_step(TANGENTIAL_LAW, hist, row + H.TANGENTIAL, nx, ny, nz,
-                                  tx, ty, tz, delta_C)
+                                  tx, ty, tz, p[P.INV_DELTA_RK] * inv_r)
     ft = F_TC * chi
-    chi, g0, g1, g2 = vector_step(ROLLING_LAW, hist, row + H.ROLLING, nx, ny, nz, rx, ry, rz, gamma_C)
+    chi, g0, g1, g2 = vector_step(ROLLING_LAW, hist, row + H.ROLLING, nx, ny, nz, rx, ry, rz,
+                                  p[P.INV_GAMMA_RK] * inv_r)
     mr = M_RC * chi
-    chi = scalar_step(TWISTING_LAW, hist, row + H.TWISTING, dtwist, phi_C)
+    chi = scalar_step(TWISTING_LAW, hist, row + H.TWISTING, dtwist,
+                      p[P.INV_PHI_C] if r_K > 0.0 else 0.0)
     return F_N, ft * e0, ft * e1, ft * e2, mr * g0, mr * g1, mr * g2, M_toC * chi
 
 

@@ -44,6 +44,7 @@ ROLLING_LAW = 1
 TWISTING_LAW = 2
 
 _DEPTH = H.MASING_DEPTH
+_INF = math.inf
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -185,26 +186,28 @@ def slip_state(hist, base):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def scalar_step(law, hist, base, dx, x_C):
-    """Scalar DOF (twisting): advance by the physical increment ``dx`` at limit displacement ``x_C``."""
-    if not x_C > 0.0:
+def scalar_step(law, hist, base, dx, inv_x_C):
+    """Scalar DOF (twisting): advance by the physical increment ``dx``; ``inv_x_C`` is 1 over
+    the limit displacement x_C (0 when the limit vanished: the state is reset)."""
+    if not 0.0 < inv_x_C < _INF:   # (an infinite 1/x_C: a limit below ~1e-308, none)
         reset(hist, base, H.SCALAR_SIZE)
         return 0.0
-    return masing_step(law, hist, base, base + H.SCALAR_STACK, dx / x_C)
+    return masing_step(law, hist, base, base + H.SCALAR_STACK, dx * inv_x_C)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def vector_step(law, hist, base, nx, ny, nz, dx, dy, dz, x_C):
+def vector_step(law, hist, base, nx, ny, nz, dx, dy, dz, inv_x_C):
     """Vector DOF (tangential, rolling): advance by the in-plane increment (dx, dy, dz).
 
-    (nx, ny, nz) is the unit contact normal.  Returns (chi, e0, e1, e2): the mobilisation and
+    (nx, ny, nz) is the unit contact normal; ``inv_x_C`` is 1 over the limit displacement x_C
+    (0 when the limit vanished: the state is reset; products, not divisions, in the hot
+    loop, which is bound by division and square-root latency).  Returns (chi, e0, e1, e2): the mobilisation and
     the loading axis e, so that the generalised force is X_C chi e (scalars in and out: the DEM
     calls this per contact and step, and array arguments would cost views and reference counts)."""
-    if not x_C > 0.0:
+    if not 0.0 < inv_x_C < _INF:   # (an infinite 1/x_C: a limit below ~1e-308, none)
         reset(hist, base, H.VECTOR_SIZE)
         return 0.0, 0.0, 0.0, 0.0
-    # (one division per step, then products: the kernel is bound by div/sqrt latency)
-    inv = 1.0 / x_C
+    inv = inv_x_C
     a = base + H.MS_AXIS
     # keep the stored axis in the current contact plane
     en = hist[a] * nx + hist[a + 1] * ny + hist[a + 2] * nz

@@ -7,6 +7,7 @@ one such row per material pair in a 2D table.  Build it with :func:`contact_para
 """
 from __future__ import annotations
 
+import math
 
 import numpy as np
 
@@ -26,10 +27,29 @@ MU = 12        # Coulomb friction coefficient mu_i [-]
 H_F = 13       # centre approach at yield h_K,f [m] (Eq. 5)
 F_Y = 14       # normal force at yield [N] (Eq. 7 at Y)
 ADHESION = 15  # adhesion in the friction limits: 0 = linear Eq. 17, 1 = non-linear Eq. 16 (O2)
-NPARAM = 16
+# derived (the kernel's friction limits without divisions).  With adhesio's contact radius
+# r_K^2 = (F_N + F_H)/(pi kappa_A p_f) (Eqs. 23/24, O3) every limit displacement is a constant
+# times r_K or a constant: delta_C,H = 3 pi mu kappa_A p_f r_K/(8 G_T) (Eqs. 25/26),
+# gamma_C,H = 3 (4 - 3 nu) pi kappa_A p_f r_K/(16 G r) (Eq. 34), phi_C,H of Eq. 51
+RK2_PER_F = 16      # r_K^2 / (F_N + F_H) = 1/(pi kappa_A p_f) [m^2/N]
+DELTA_RK = 17       # delta_C,H / r_K [-]
+GAMMA_RK = 18       # gamma_C,H / r_K [rad/m]  (~ 1/r: rescaled with the size)
+PHI_C = 19          # phi_C,H [rad] (Eq. 51, independent of F_N)
+INV_DELTA_RK = 20   # 1 / DELTA_RK
+INV_GAMMA_RK = 21   # 1 / GAMMA_RK  (~ r)
+INV_PHI_C = 22      # 1 / PHI_C
+NPARAM = 23
 
 ADHESION_LINEAR = 0.0
 ADHESION_NONLINEAR = 1.0
+
+
+def _inverse(x: float) -> float:
+    """1/x, or 0 (the kernel's "no limit": the law is reset) where x is 0 or 1/x overflows
+    (e.g. a subnormal mu_i: a limit ~1e-308 N is no limit)."""
+    with np.errstate(over="ignore", divide="ignore"):
+        y = np.float64(1.0) / np.float64(x)
+    return float(y) if x > 0 and np.isfinite(y) else 0.0
 
 
 def contact_parameters(material) -> np.ndarray:
@@ -51,6 +71,14 @@ def contact_parameters(material) -> np.ndarray:
     p[H_F] = material.h_yield
     p[F_Y] = material.F_N_yield
     p[ADHESION] = ADHESION_LINEAR if material.adhesion_in_limits == "linear" else ADHESION_NONLINEAR
+    c = math.pi * material.kappa_A * material.p_f
+    p[RK2_PER_F] = 1.0 / c
+    p[DELTA_RK] = 3.0 * material.mu_i * c / (8.0 * material.G_tangential)
+    p[GAMMA_RK] = 3.0 * (4.0 - 3.0 * material.nu) * c / (16.0 * material.G * material.r)
+    p[PHI_C] = 3.0 * material.mu_i * c / (4.0 * material.G)
+    p[INV_DELTA_RK] = _inverse(p[DELTA_RK])
+    p[INV_GAMMA_RK] = _inverse(p[GAMMA_RK])
+    p[INV_PHI_C] = _inverse(p[PHI_C])
     if not np.all(np.isfinite(p)):
         bad = int(np.flatnonzero(~np.isfinite(p))[0])
         raise ValueError(f"contact parameter #{bad} is not finite: {p[bad]!r}")

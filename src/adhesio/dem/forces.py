@@ -67,8 +67,8 @@ def _unmanaged(a):
 def scale_tomas(ptab, q, r12, out):
     """Tomas parameters of pair row q for a contact of radius r12 into ``out`` (NPARAM).
 
-    The size-dependent entries scale from the reference r_1,2: F_H0, h_K,f, r ~ r12 (Eqs. 1, 5)
-    and F_Y + F_H0 ~ r12^2 (Eq. 7 at h_K,f)."""
+    The size-dependent entries scale from the reference r_1,2: F_H0, h_K,f, r ~ r12 (Eqs. 1, 5),
+    F_Y + F_H0 ~ r12^2 (Eq. 7 at h_K,f) and gamma_C,H / r_K ~ 1/r (Eq. 34)."""
     for k in range(P.NPARAM):
         out[k] = ptab[q, k]
     s = r12 / ptab[q, T_R12REF]
@@ -78,6 +78,8 @@ def scale_tomas(ptab, q, r12, out):
         out[P.F_H0] = ptab[q, P.F_H0] * s
         out[P.H_F] = ptab[q, P.H_F] * s
         out[P.F_Y] = (ptab[q, P.F_Y] + ptab[q, P.F_H0]) * s * s - out[P.F_H0]
+        out[P.GAMMA_RK] = ptab[q, P.GAMMA_RK] / s
+        out[P.INV_GAMMA_RK] = ptab[q, P.INV_GAMMA_RK] * s
 
 
 @njit(cache=True, error_model="numpy")
