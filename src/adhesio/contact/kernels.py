@@ -82,14 +82,15 @@ def friction_limits(p, F_N, F_H):
             twisting_moment_limit(F_N, F_H, p[P.MU], r_K), p[P.PHI_C])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def tomas_step(p, hist, row, h, nx, ny, nz, tx, ty, tz, rx, ry, rz, dtwist):
     """:func:`tomas_contact` with scalar arguments: the form the DEM engine calls.
 
     ``hist`` is a flat float64 array and the contact's history row is ``hist[row:row + NHIST]``
     (the engine passes its 2D history array flattened and ``row = c * NHIST``), so the hot loop
     creates no array views (each would cost reference counting).  (nx, ny, nz) is the unit
-    normal, (tx, ty, tz) dtan, (rx, ry, rz) droll.  Returns the tuple
+    normal, (tx, ty, tz) dtan and (rx, ry, rz) droll, both in the contact plane (the DEM builds
+    them so; :func:`tomas_contact` projects them).  Returns the tuple
     (F_N, F_Tx, F_Ty, F_Tz, M_Rx, M_Ry, M_Rz, M_to)."""
     # row >= 0: clearing the top bits tells LLVM so, which drops the negative-index
     # wraparound (compare + select) from every history access below
@@ -132,8 +133,12 @@ def tomas_contact(p, hist, h, normal, dtan, droll, dtwist, out):
                           M_to point along the displacements that loaded them, so that
                           F_T.dtan + M_R.droll + M_to dtwist is the work done on the contact.
     """
-    r = tomas_step(p, hist, 0, h, normal[0], normal[1], normal[2], dtan[0], dtan[1], dtan[2],
-                   droll[0], droll[1], droll[2], dtwist)
+    nx, ny, nz = normal[0], normal[1], normal[2]
+    # tomas_step takes in-plane increments: drop any normal component here
+    t = dtan[0] * nx + dtan[1] * ny + dtan[2] * nz
+    g = droll[0] * nx + droll[1] * ny + droll[2] * nz
+    r = tomas_step(p, hist, 0, h, nx, ny, nz, dtan[0] - t * nx, dtan[1] - t * ny, dtan[2] - t * nz,
+                   droll[0] - g * nx, droll[1] - g * ny, droll[2] - g * nz, dtwist)
     for k in range(NOUT):
         out[k] = r[k]
 

@@ -95,7 +95,7 @@ def symmetric_loop_energy(law, X_C, x_C, x_U):
 def _direction(hist, stack, k):
     # directions alternate; the first reversal heads back towards the origin
     d0 = -1.0 if hist[stack] > 0.0 else 1.0
-    return d0 if k % 2 == 0 else -d0
+    return d0 if (k & 1) == 0 else -d0   # (k >= 0: a bit test, not Python's signed modulo)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -197,7 +197,8 @@ def scalar_step(law, hist, base, dx, inv_x_C):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def vector_step(law, hist, base, nx, ny, nz, dx, dy, dz, inv_x_C):
-    """Vector DOF (tangential, rolling): advance by the in-plane increment (dx, dy, dz).
+    """Vector DOF (tangential, rolling): advance by the increment (dx, dy, dz), which must lie
+    in the contact plane.
 
     (nx, ny, nz) is the unit contact normal; ``inv_x_C`` is 1 over the limit displacement x_C
     (0 when the limit vanished: the state is reset; products, not divisions, in the hot
@@ -215,10 +216,9 @@ def vector_step(law, hist, base, nx, ny, nz, dx, dy, dz, inv_x_C):
     e1 = hist[a + 1] - en * ny
     e2 = hist[a + 2] - en * nz
     ne2 = e0 * e0 + e1 * e1 + e2 * e2
-    dn = dx * nx + dy * ny + dz * nz
-    d0 = dx - dn * nx
-    d1 = dy - dn * ny
-    d2 = dz - dn * nz
+    # the increment is in the contact plane (the caller's contract: the DEM and the lab build
+    # it so; projecting it again costs ~5 % of the kernel)
+    d0, d1, d2 = dx, dy, dz
     nd2 = d0 * d0 + d1 * d1 + d2 * d2
     unloaded = hist[base + H.MS_S] == 0.0 and int(hist[base + H.MS_N]) == 0
     if ne2 < 1e-24 or (unloaded and nd2 > 0.0):
