@@ -87,6 +87,17 @@ def test_results_folder_and_resume(cohesionless, hm_glass, small_spec):
         assert a["sigma_c"] == b["sigma_c"] and a["sigma_1"] == b["sigma_1"]
 
 
+def test_resume_refuses_another_contact_law(cohesionless, small_spec):
+    from adhesio.errors import ParameterError
+    _, out = cohesionless
+    other = dem.HertzMindlin(E=1e9, nu=0.25, mu=0.3, restitution=0.5)
+    proto = H.ShearProtocol(sigma_pre=(5e3, 10e3), fractions=(0.3, 0.6), inertial_number=1e-2)
+    with pytest.raises(ParameterError, match="resume"):
+        H.ShearTest(other, small_spec, proto, out, threads=1, vtk=False).run(resume=True)
+    saved = json.loads((out / "results.json").read_text())
+    assert saved["model"]["law"] == "hertz-mindlin" and saved["model"]["mu"] == 0.5
+
+
 def test_resume_after_an_interrupted_stage(hm_glass, tmp_path):
     spec = S.CellSpec(n=100, d50=1e-3, seed=5)
     proto = H.ShearProtocol(sigma_pre=(5e3,), fractions=(0.3, 0.6), inertial_number=2e-2)
