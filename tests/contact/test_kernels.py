@@ -90,3 +90,37 @@ def test_energy_and_limit_queries_do_not_change_history(lime, adhesion):
     K.limit_adhesion(p, hist)
     unloading_stiffness(p, hist, H.NORMAL)
     assert np.array_equal(hist, before)
+
+
+@pytest.mark.parametrize("adhesion", ["linear", "nonlinear"])
+def test_friction_limits_closed_forms_equal_the_equations(lime, adhesion):
+    # the kernel's limits are constants times r_K (no divisions): they must equal Eqs. 26, 34, 50
+    from adhesio.contact import rolling, tangential, twisting
+    from adhesio.contact.adhesion import contact_radius
+    m = lime.with_(adhesion_in_limits=adhesion)
+    p = contact_parameters(m)
+    for F_N in (-0.5 * m.F_H0, 0.0, 3e-8, 2e-7):
+        F_H = 1.3 * m.F_H0
+        F_H_, r_K, F_TC, dC, M_RC, gC, M_toC, phiC = K.friction_limits(p, F_N, F_H)
+        assert r_K == pytest.approx(contact_radius(F_N, F_H, m.kappa_A, m.p_f), rel=1e-14)
+        assert dC == pytest.approx(tangential.limit_displacement(F_TC, m.G_tangential, r_K), rel=1e-13)
+        assert gC == pytest.approx(rolling.critical_rolling_angle(F_N, F_H, m.G, m.nu, m.kappa_A, m.p_f, m.r),
+                                   rel=1e-13)
+        assert phiC == pytest.approx(twisting.critical_twist_angle(F_N, F_H, m.mu_i, m.G, r_K), rel=1e-13)
+        assert phiC == pytest.approx(twisting.critical_twist_angle_closed(m.mu_i, m.kappa_A, m.p_f, m.G), rel=1e-14)
+    assert K.friction_limits(p, -2 * m.F_H0, m.F_H0)[1:] == (0.0,) * 7     # no contact: no limits
+
+
+def test_tomas_contact_drops_normal_components_of_increments(lime):
+    # tomas_step takes in-plane increments; the array API projects what it is given
+    p = contact_parameters(lime)
+    n = np.array([0.6, 0.0, 0.8])
+    t = np.array([0.8, 0.3, -0.6]) * 1e-11       # in plane (t.n = 0)
+    r = np.array([0.0, 2e-5, 0.0])
+    a, b = H.new_history(1)[0], H.new_history(1)[0]
+    oa, ob = np.zeros(K.NOUT), np.zeros(K.NOUT)
+    for _ in range(3):
+        K.tomas_contact(p, a, 0.5e-9, n, t, r, 1e-4, oa)
+        K.tomas_contact(p, b, 0.5e-9, n, t + 3e-11 * n, r - 1e-5 * n, 1e-4, ob)
+    np.testing.assert_allclose(ob, oa, rtol=1e-12, atol=1e-30)
+    assert np.abs(oa[K.OUT_FT:K.OUT_FT + 3]).max() > 0 and np.abs(oa[K.OUT_MR:K.OUT_MR + 3]).max() > 0
