@@ -1,11 +1,12 @@
 """``adhesio test shear | compression``: the powder tests from the command line.
 
-    adhesio test shear --material limestone --sigma-pre 2kPa,5kPa,10kPa [--n 500] [--out DIR] [--resume]
+    adhesio test shear --material limestone --sigma-pre 2kPa,5kPa,10kPa [--n 1000] [--out DIR] [--resume]
     adhesio test compression --material limestone --path 1kPa,2kPa,5kPa,10kPa,5kPa,20kPa [--out DIR]
 
 Units only here (pint through :mod:`adhesio.units`); errors are one line, exit code 2.
-``--model hertz-mindlin`` runs the cohesionless Hertz-Mindlin twin (E, nu of the material,
-``--mu``, ``--mu-roll``) instead of the Tomas law.
+``--model hertz-mindlin`` runs the Hertz-Mindlin twin (E, nu of the material, ``--mu``,
+``--mu-roll``) instead of the Tomas law: cohesionless, or with a constant DMT-type adhesion
+(``--adhesion-work``; ``auto`` matches the material's F_H0).
 """
 from __future__ import annotations
 
