@@ -68,7 +68,7 @@ def _parser():
         s.add_argument("--adhesion-work", default="0",
                        help="hertz-mindlin only: work of adhesion w (e.g. 0.35J/m^2) of a constant "
                             "pull-off force 2 pi w R*, or 'auto': w = F_H0/(2 pi r_1,2) of the material")
-        s.add_argument("--n", type=int, default=1000, help="bulk particles")
+        s.add_argument("--n", type=int, default=3000, help="bulk particles")
         s.add_argument("--seed", type=int, default=1)
         s.add_argument("--sigma-ln", type=float, default=0.1, help="std of ln d (log-normal)")
         s.add_argument("--density", default="2700kg/m^3")
@@ -227,9 +227,8 @@ def _spec(args, d50):
 
 def _threads(args) -> int | None:
     """--threads; default None: the engine's choice (one thread below SERIAL_BELOW = 2000
-    particles).  Measured for a 572-particle limestone cell on the shared 2-core machine: 0.31
-    ms/step on one thread, 0.8-3.9 ms on two (numba threads wait at barriers when the cores are
-    taken; docs/powder.md, "Cost")."""
+    particles, all cores above).  The default 3000-particle run took 18.7 min on the quiet 2-core
+    machine with two threads (OpenMP; docs/powder.md, "Where the steps go")."""
     if args.threads is not None and args.threads < 1:
         raise ParameterError("--threads", args.threads, "[1, cores]")
     return args.threads
