@@ -28,6 +28,19 @@ TL_WALLS = 10       # work done by the walls on the particles [J]
 NTALLY_ALL = 11
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _drift(a, x, x0, vx, vy, vz, dt, lim2):
+    """Drift particle a by v dt; 1 if it is now farther than sqrt(lim2) from its position at
+    the last rebuild (the Verlet list needs a rebuild), else 0."""
+    x[a, 0] += vx * dt
+    x[a, 1] += vy * dt
+    x[a, 2] += vz * dt
+    d0 = x[a, 0] - x0[a, 0]
+    d1 = x[a, 1] - x0[a, 1]
+    d2 = x[a, 2] - x0[a, 2]
+    return 1 if d0 * d0 + d1 * d1 + d2 * d2 > lim2 else 0
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2):
     """First half kick and drift; returns (number of particles beyond skin/2, gravity work)."""
@@ -46,15 +59,8 @@ def kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2):
         om[a, 0] += torque[a, 0] * ii
         om[a, 1] += torque[a, 1] * ii
         om[a, 2] += torque[a, 2] * ii
-        x[a, 0] += vx * dt
-        x[a, 1] += vy * dt
-        x[a, 2] += vz * dt
         wg += mass[a] * (g[0] * vx + g[1] * vy + g[2] * vz) * dt
-        d0 = x[a, 0] - x0[a, 0]
-        d1 = x[a, 1] - x0[a, 1]
-        d2 = x[a, 2] - x0[a, 2]
-        if d0 * d0 + d1 * d1 + d2 * d2 > lim2:
-            nfar += 1
+        nfar += _drift(a, x, x0, vx, vy, vz, dt, lim2)
     return nfar, wg
 
 
@@ -129,15 +135,8 @@ def gather_kick_drift(jstart, jlist, live, fo, force, torque, x, v, om, mass, in
         om[a, 0] = om[a, 0] + tx * ii + tx * ii
         om[a, 1] = om[a, 1] + ty * ii + ty * ii
         om[a, 2] = om[a, 2] + tz * ii + tz * ii
-        x[a, 0] += vx * dt
-        x[a, 1] += vy * dt
-        x[a, 2] += vz * dt
         wg += m * (g[0] * vx + g[1] * vy + g[2] * vz) * dt
-        d0 = x[a, 0] - x0[a, 0]
-        d1 = x[a, 1] - x0[a, 1]
-        d2 = x[a, 2] - x0[a, 2]
-        if d0 * d0 + d1 * d1 + d2 * d2 > lim2:
-            nfar += 1
+        nfar += _drift(a, x, x0, vx, vy, vz, dt, lim2)
     return nfar, wg
 
 
