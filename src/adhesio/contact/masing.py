@@ -92,76 +92,61 @@ def symmetric_loop_energy(law, X_C, x_C, x_U):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _direction(hist, stack, k):
-    # directions alternate; the first reversal heads back towards the origin
-    d0 = -1.0 if hist[stack] > 0.0 else 1.0
-    return d0 if (k & 1) == 0 else -d0   # (k >= 0: a bit test, not Python's signed modulo)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _backbone(law, s):
-    if s >= 1.0:
-        return 1.0
-    if s <= -1.0:
-        return -1.0
-    if s >= 0.0:
-        return shape(law, s)
-    return -shape(law, -s)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
 def masing_step(law, hist, base, stack, ds):
     """Advance a scalar hysteretic state by the normalised increment ``ds``; return chi.
 
     ``hist[base + MS_S / MS_CHI / MS_N]`` hold s, chi and the stack size; the stack of
-    (s_k, chi_k) pairs starts at ``hist[stack]``."""
+    (s_k, chi_k) pairs starts at ``hist[stack]``.
+
+    Written with selects instead of branches where the outcome depends on the data (a
+    reversal or not, the stack depth, the sign of s): in a vibrating packing those decisions
+    are random from contact to contact and every mispredicted branch costs ~15-20 cycles."""
     s_old = hist[base + H.MS_S]
     chi_old = hist[base + H.MS_CHI]
-    n = int(hist[base + H.MS_N])
     if ds == 0.0:
         return chi_old
+    n = int(hist[base + H.MS_N])
     s = s_old + ds
-    mv = 1.0 if ds > 0.0 else -1.0
-    if n == 0:
-        cur = mv if s_old == 0.0 else (1.0 if s_old > 0.0 else -1.0)
-    else:
-        cur = _direction(hist, stack, n - 1)
-    if mv != cur and n < _DEPTH:
-        hist[stack + 2 * n] = s_old
-        hist[stack + 2 * n + 1] = chi_old
-        n += 1
-    chi = 0.0
+    # direction of branch k: d_k = d0 (-1)^k, d0 = -1 if s_1 > 0 else +1 (the first reversal
+    # heads back towards the origin); as a float product, not a branch
+    d0 = -1.0 if hist[stack] > 0.0 else 1.0
+    # the current direction is d_{n-1}, or on the virgin curve the sign of s (none at s = 0)
+    cur = d0 * (1.0 - 2.0 * ((n - 1) & 1)) if n > 0 else s_old
+    # a reversal pushes the current point (rule 2), unless the stack is full (rule 4): written
+    # unconditionally to the slot min(n, DEPTH - 1), with the old value where nothing is pushed
+    push = (ds * cur < 0.0) & (n < _DEPTH)
+    slot = stack + 2 * min(n, _DEPTH - 1)
+    kept_s = hist[slot]
+    kept_chi = hist[slot + 1]
+    hist[slot] = s_old if push else kept_s
+    hist[slot + 1] = chi_old if push else kept_chi
+    n += 1 if push else 0
+    d0 = -1.0 if hist[stack] > 0.0 else 1.0   # (s_1 is new if the stack was empty)
     while True:
         if n == 0:
-            if s > 1.0:
-                s = 1.0
-            elif s < -1.0:
-                s = -1.0
-            chi = _backbone(law, s)
+            a = min(abs(s), 1.0)
+            chi = math.copysign(shape(law, a), s)
+            s = math.copysign(a, s)
             break
         k = n - 1
         s_k = hist[stack + 2 * k]
         chi_k = hist[stack + 2 * k + 1]
-        d = _direction(hist, stack, k)
+        d = d0 * (1.0 - 2.0 * (k & 1))
         span = d * (s - s_k)
         if span < 0.0:
             # retracing past the start of this branch (rule 4): continue on the enclosing one
             n -= 1
             continue
-        if n == 1:
-            if d * (s + s_k) >= 0.0:       # mirrored virgin point (-s_1, -chi_1) reached
-                n = 0
-                continue
-        else:
-            if d * (s - hist[stack + 2 * (k - 1)]) >= 0.0:   # previous reversal reached
-                n -= 2
-                continue
+        # the branch closes at the previous reversal point, or (first branch) at the mirrored
+        # virgin point (-s_1, -chi_1) (rule 3)
+        prev = hist[stack + 2 * max(k - 1, 0)]
+        target = -s_k if k == 0 else prev
+        if d * (s - target) >= 0.0:
+            n = max(n - 2, 0)
+            continue
         chi = chi_k + 2.0 * d * shape(law, 0.5 * span)
         break
-    if chi > 1.0:
-        chi = 1.0
-    elif chi < -1.0:
-        chi = -1.0
+    chi = min(max(chi, -1.0), 1.0)
     hist[base + H.MS_S] = s
     hist[base + H.MS_CHI] = chi
     hist[base + H.MS_N] = n
@@ -247,9 +232,7 @@ def vector_step(law, hist, base, nx, ny, nz, dx, dy, dz, inv_x_C):
         w0 = s * e0 + p0 * inv
         w1 = s * e1 + p1 * inv
         w2 = s * e2 + p2 * inv
-        f = 1.0 / math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-        if s < 0.0:
-            f = -f
+        f = math.copysign(1.0 / math.sqrt(w0 * w0 + w1 * w1 + w2 * w2), s)
         e0, e1, e2 = w0 * f, w1 * f, w2 * f
     hist[a] = e0
     hist[a + 1] = e1
