@@ -92,7 +92,7 @@ def _reset(hist, live, c):
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
 def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat, L,
-                   wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, sc_v, tally):
+                   wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally):
     """Evaluate all rows, particle by particle (rows istart[a]:istart[a+1] have i = a).
 
     The i-side sums go straight into ``force[a]``, ``torque[a]`` (a belongs to one iteration);

@@ -185,7 +185,7 @@ def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
 @njit(cache=True, error_model="numpy")
 def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass, inertia, mat,
             x0, L, ci, cj, img, hist, live, fo, istart, jstart, jlist, n_rows, wall_c, n_wall,
-            wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, cuttab, sc_p, sc_v, tally):
+            wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, cuttab, sc_p, tally):
     """Run up to ``nsteps`` steps; returns (completed steps, True if a rebuild is needed).
 
     When a rebuild is needed the returned step has been drifted but not yet evaluated: call
@@ -202,7 +202,7 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
                 return s, True
         drifted = False
         contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat,
-                       L, wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, sc_v, tally)
+                       L, wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally)
         wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally)
         if s == nsteps - 1:
             gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt)

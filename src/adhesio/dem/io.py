@@ -37,7 +37,7 @@ TRAJECTORY_FORMAT = "adhesio-trajectory-1"
 _SCALARS = (bool, int, float, str, np.bool_, np.integer, np.floating)
 # per-thread scratch of the engine, sized by the process's thread count: neither state nor safe
 # to restore into a process with another thread count
-_SCRATCH = ("_sc_p", "_sc_v")
+_SCRATCH = ("_sc_p",)
 # attributes newer than some checkpoints: a checkpoint without them restores the rest (the
 # servo's stress/area split is informative; the engine row ``_servo`` drives the wall)
 _OPTIONAL = ("_servo_spec",)

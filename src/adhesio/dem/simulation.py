@@ -163,7 +163,6 @@ class Simulation:
         # whole cache lines plus one spare line, so two threads never write the same line
         # (false sharing made two threads slower than one)
         self._sc_p = np.zeros((nt, _padded(P.NPARAM)))
-        self._sc_v = np.zeros((nt, _padded(17)))
         self.energy: dict[str, list] = {k: [] for k in ENERGY_KEYS}
         self.rebuilds = 0
         self.sorts = 0
@@ -410,7 +409,7 @@ class Simulation:
         contact_forces(cl.istart, cl.i, cl.j, cl.img, cl.hist, cl.live, cl.fo, st.force, st.torque,
                        st.x, st.v, st.omega, st.radius, st.mass, st.material, self.box_length,
                        self._wp, self._wn, self._wv, self._wmat, self.model.model_id, self._ptab,
-                       self._cut, float(dt), self._sc_p, self._sc_v, tl)
+                       self._cut, float(dt), self._sc_p, tl)
         self.tally[:NTALLY] += tl
         self.tally[3] = tl[3]
         self.tally[8] = tl[8]
@@ -430,7 +429,7 @@ class Simulation:
                               cl.hist, cl.live, cl.fo, cl.istart, cl.jstart, cl.jlist, cl.n_active,
                               cl.wall_c, cl.n_wall, self._wp, self._wn, self._wv, self._wf,
                               self._wmat, self._wdisp, self._servo, self.model.model_id, self._ptab,
-                              self._cut, self._sc_p, self._sc_v, self.tally)
+                              self._cut, self._sc_p, self.tally)
             done += k
             st.step += k
             st.time += k * self.dt
