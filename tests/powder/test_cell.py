@@ -54,3 +54,9 @@ def test_same_seed_same_sample(hm_glass, small_spec):
 def test_bad_spec_names_the_parameter(kw, name):
     with pytest.raises(ParameterError, match=name):
         S.CellSpec(**kw)
+
+
+def test_api_and_cli_default_sizes_agree():
+    from adhesio.powder.cli import _parser
+    for test in ("shear", "compression"):
+        assert _parser().parse_args([test]).n == S.CellSpec().n == 3000

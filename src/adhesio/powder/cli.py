@@ -68,6 +68,7 @@ def _parser():
         s.add_argument("--adhesion-work", default="0",
                        help="hertz-mindlin only: work of adhesion w (e.g. 0.35J/m^2) of a constant "
                             "pull-off force 2 pi w R*, or 'auto': w = F_H0/(2 pi r_1,2) of the material")
+        # = CellSpec.n (not imported here: the parser stays light; a test checks they agree)
         s.add_argument("--n", type=int, default=3000, help="bulk particles")
         s.add_argument("--seed", type=int, default=1)
         s.add_argument("--sigma-ln", type=float, default=0.1, help="std of ln d (log-normal)")

@@ -40,7 +40,7 @@ class CellSpec:
     damping : viscous damping of the contacts, fraction of critical (quasi-static relaxation).
     """
 
-    n: int = 1000
+    n: int = 3000   # = the CLI's --n default (tests/powder/test_cell.py checks it)
     d50: float | None = None
     sigma_ln: float = 0.1
     rho: float = 2700.0
