@@ -247,3 +247,20 @@ def test_2d_path_is_isotropic_and_bounded(lime):
         r1 = lab1.drive(h=np.full(len(s), lab1.hist[0]), delta=s)
         assert np.allclose(r2.F_T[:, 0], r1.F_T * math.cos(ang), rtol=1e-9, atol=1e-20)
         assert np.allclose(r2.F_T[:, 1], r1.F_T * math.sin(ang), rtol=1e-9, atol=1e-20)
+
+
+def test_layout_1_upgrade_leaves_other_widths_and_refuses_bad_depths():
+    from adhesio.contact import history as H
+    from adhesio.contact.masing import upgrade_layout_1
+    hm = np.arange(12.0).reshape(2, 6)
+    assert np.array_equal(upgrade_layout_1(hm.copy()), hm)
+    row = np.zeros((1, H.NHIST))
+    row[0, H.TANGENTIAL + H.MS_N] = 2
+    row[0, H.TANGENTIAL + H.VECTOR_STACK:H.TANGENTIAL + H.VECTOR_STACK + 4] = [0.5, 0.4, -0.2, -0.1]
+    up = upgrade_layout_1(row.copy())
+    # newest first; d_1 = -d_0 = +1 (s_1 > 0: the first reversal headed down, the second up)
+    assert list(up[0, H.TANGENTIAL + H.VECTOR_STACK:H.TANGENTIAL + H.VECTOR_STACK + 4]) == [-0.2, -0.1, 0.5, 0.4]
+    assert up[0, H.TANGENTIAL + H.MS_N] == 2.0
+    row[0, H.ROLLING + H.MS_N] = 7
+    with pytest.raises(ValueError, match="depth"):
+        upgrade_layout_1(row)

@@ -78,3 +78,51 @@ def test_contact_view_and_vtk_of_engine(tmp_path):
     w = VTKWriter(tmp_path, every=1, contacts=True)
     w(sim)
     assert len(w.files) == 2 and all((tmp_path / f).exists() for f in w.files)
+
+
+def test_checkpoint_of_history_layout_1_resumes(tmp_path):
+    # written by adhesio at commit 0e3daaa (Masing stacks oldest first, MS_N the bare depth):
+    # _sim() run 200 steps and checkpointed, then run on to step 500 (the .npz).  The kernel
+    # has been recompiled since (fastmath may round differently), so the continuation agrees
+    # to round-off, not bitwise; read without the conversion it is off by O(1) (control).
+    import shutil
+
+    import h5py
+    from adhesio.contact import history as H
+    data = Path(__file__).parent / "data"
+    old = np.load(data / "layout1_after300.npz")
+
+    def resumed(path):
+        b = _sim()
+        io.restore_checkpoint(b, path)
+        depth = np.abs(b.contacts.hist[:b.contacts.n_active, H.TANGENTIAL + H.MS_N]).max()
+        b.run(300)
+        assert b.state.step == int(old["step"])
+        return b, depth
+
+    b, depth = resumed(data / "checkpoint_layout1.h5")
+    assert depth >= 3                    # the file holds real reversal stacks
+    np.testing.assert_allclose(b.state.x, old["x"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(b.state.omega, old["omega"], rtol=0, atol=1e-9 * np.abs(old["omega"]).max())
+    raw = tmp_path / "raw.h5"
+    shutil.copy(data / "checkpoint_layout1.h5", raw)
+    with h5py.File(raw, "r+") as f:
+        f.attrs["history_layout"] = 2    # the old stacks read as if they were layout 2
+    c, _ = resumed(raw)
+    assert np.abs(c.state.omega - old["omega"]).max() > 1e-3 * np.abs(old["omega"]).max()
+    # and the checkpoints written now say which layout they hold
+    path = io.save_checkpoint(tmp_path / "new.h5", b)
+    with h5py.File(path) as f:
+        assert int(f.attrs["history_layout"]) == H.LAYOUT == 2
+
+
+def test_checkpoint_of_a_newer_layout_is_refused(tmp_path):
+    import h5py
+    from adhesio.errors import ParameterError
+    a = _sim()
+    a.run(20)
+    path = io.save_checkpoint(tmp_path / "cp.h5", a)
+    with h5py.File(path, "r+") as f:
+        f.attrs["history_layout"] = 99
+    with pytest.raises(ParameterError, match="layout 99"):
+        io.restore_checkpoint(_sim(), path)

@@ -26,14 +26,19 @@ the Masing state of :mod:`adhesio.contact.masing`:
 ========= ===========================================================================
 +MS_S     normalised elastic displacement s = x / x_C along the loading axis
 +MS_CHI   mobilisation chi = X / X_C (force or moment over its current limit)
-+MS_N     number of stored reversal points (0 ... MASING_DEPTH)
++MS_N     number of stored reversal points (0 ... MASING_DEPTH) times the direction (+-1) of
+          the current branch (layout 2; layout 1 stored the bare number)
 +MS_AXIS  loading axis, a unit 3-vector in the contact plane (vector DOF only)
-+stack    MASING_DEPTH pairs (s_k, chi_k) of reversal points, oldest first
++stack    MASING_DEPTH pairs (s_k, chi_k) of reversal points, newest first (layout 1: oldest
+          first), so that the common step reads fixed columns
 ========= ===========================================================================
 """
 from __future__ import annotations
 
 import numpy as np
+
+# ---- version of this layout (checkpoints record it; masing.upgrade_layout_1 converts 1 -> 2)
+LAYOUT = 2
 
 # ---- normal branch codes
 APPROACH = 0

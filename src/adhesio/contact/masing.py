@@ -6,7 +6,9 @@ X = X_r + 2 d X_C f(d (x - x_r) / (2 x_C)) with d = +-1 the new direction (Eqs. 
 42/43, 53/54).  The DOF modules own the shape functions f; this module owns the memory.
 
 State, normalised by the *current* limits (decision O4, docs/decisions.md): s = x/x_C and
-chi = X/X_C, plus a stack of reversal points (s_k, chi_k).  When F_N changes the limits, the
+chi = X/X_C, plus a stack of reversal points (s_k, chi_k), newest first, and the direction of
+the current branch (stored as the sign of the depth: history layout 2, :data:`history.LAYOUT`;
+:func:`upgrade_layout_1` converts older rows).  When F_N changes the limits, the
 normalised state is kept, so X = X_C(F_N) chi follows the limit at constant mobilisation: |X|
 never exceeds a shrunken limit and the force stays continuous.  A displacement increment dx
 advances s by dx / x_C(current), which gives the paper's tangent stiffness at any load.
@@ -34,6 +36,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from . import history as H
@@ -95,53 +98,57 @@ def symmetric_loop_energy(law, X_C, x_C, x_U):
 def masing_step(law, hist, base, stack, ds):
     """Advance a scalar hysteretic state by the normalised increment ``ds``; return chi.
 
-    ``hist[base + MS_S / MS_CHI / MS_N]`` hold s, chi and the stack size; the stack of
-    (s_k, chi_k) pairs starts at ``hist[stack]``.
-
-    Written with selects instead of branches where the outcome depends on the data (a
-    reversal or not, the stack depth, the sign of s): in a vibrating packing those decisions
-    are random from contact to contact and every mispredicted branch costs ~15-20 cycles."""
+    ``hist[base + MS_S / MS_CHI]`` hold s and chi, ``hist[base + MS_N]`` the number of stored
+    reversal points times the direction (+-1) of the current branch; the stack of (s_k, chi_k)
+    pairs starts at ``hist[stack]``, newest first, so that the common step reads fixed
+    offsets (the newest point and the one before it), not offsets that depend on the depth."""
     s_old = hist[base + H.MS_S]
     chi_old = hist[base + H.MS_CHI]
     if ds == 0.0:
         return chi_old
-    n = int(hist[base + H.MS_N])
+    nd = hist[base + H.MS_N]
+    n = int(abs(nd))
     s = s_old + ds
-    # direction of branch k: d_k = d0 (-1)^k, d0 = -1 if s_1 > 0 else +1 (the first reversal
-    # heads back towards the origin); as a float product, not a branch
-    d0 = -1.0 if hist[stack] > 0.0 else 1.0
-    # the current direction is d_{n-1}, or on the virgin curve the sign of s (none at s = 0)
-    cur = d0 * (1.0 - 2.0 * ((n - 1) & 1)) if n > 0 else s_old
-    # a reversal pushes the current point (rule 2), unless the stack is full (rule 4): written
-    # unconditionally to the slot min(n, DEPTH - 1), with the old value where nothing is pushed
-    push = (ds * cur < 0.0) & (n < _DEPTH)
-    slot = stack + 2 * min(n, _DEPTH - 1)
-    kept_s = hist[slot]
-    kept_chi = hist[slot + 1]
-    hist[slot] = s_old if push else kept_s
-    hist[slot + 1] = chi_old if push else kept_chi
-    n += 1 if push else 0
-    d0 = -1.0 if hist[stack] > 0.0 else 1.0   # (s_1 is new if the stack was empty)
+    # the current direction: that of the newest branch, or on the virgin curve the sign of s
+    cur = nd if n > 0 else s_old
+    d_new = 1.0 if nd > 0.0 else -1.0
+    if ds * cur < 0.0 and n < _DEPTH:
+        # a reversal (rule 2): push the current point; the new branch heads the other way
+        for k in range(_DEPTH - 1, 0, -1):
+            hist[stack + 2 * k] = hist[stack + 2 * (k - 1)]
+            hist[stack + 2 * k + 1] = hist[stack + 2 * (k - 1) + 1]
+        hist[stack] = s_old
+        hist[stack + 1] = chi_old
+        n += 1
+        d_new = 1.0 if ds > 0.0 else -1.0
+    flips = 0
     while True:
+        # (the direction flips with every single pop; a counter, because numba's parfor
+        # analysis rejects a variable defined from itself, d = -d, inside the engine's loop)
+        d = d_new if (flips & 1) == 0 else -d_new
         if n == 0:
             a = min(abs(s), 1.0)
             chi = math.copysign(shape(law, a), s)
             s = math.copysign(a, s)
             break
-        k = n - 1
-        s_k = hist[stack + 2 * k]
-        chi_k = hist[stack + 2 * k + 1]
-        d = d0 * (1.0 - 2.0 * (k & 1))
+        s_k = hist[stack]
+        chi_k = hist[stack + 1]
         span = d * (s - s_k)
         if span < 0.0:
             # retracing past the start of this branch (rule 4): continue on the enclosing one
+            for q in range(_DEPTH - 1):
+                hist[stack + 2 * q] = hist[stack + 2 * q + 2]
+                hist[stack + 2 * q + 1] = hist[stack + 2 * q + 3]
             n -= 1
+            flips += 1
             continue
         # the branch closes at the previous reversal point, or (first branch) at the mirrored
         # virgin point (-s_1, -chi_1) (rule 3)
-        prev = hist[stack + 2 * max(k - 1, 0)]
-        target = -s_k if k == 0 else prev
+        target = -s_k if n == 1 else hist[stack + 2]
         if d * (s - target) >= 0.0:
+            for q in range(_DEPTH - 2):
+                hist[stack + 2 * q] = hist[stack + 2 * q + 4]
+                hist[stack + 2 * q + 1] = hist[stack + 2 * q + 5]
             n = max(n - 2, 0)
             continue
         chi = chi_k + 2.0 * d * shape(law, 0.5 * span)
@@ -149,7 +156,7 @@ def masing_step(law, hist, base, stack, ds):
     chi = min(max(chi, -1.0), 1.0)
     hist[base + H.MS_S] = s
     hist[base + H.MS_CHI] = chi
-    hist[base + H.MS_N] = n
+    hist[base + H.MS_N] = n * (d_new if (flips & 1) == 0 else -d_new)
     return chi
 
 
@@ -163,7 +170,7 @@ def reset(hist, base, size):
 @njit(cache=True, error_model="numpy")
 def slip_state(hist, base):
     """STICK_VIRGIN, SLIDING or HYSTERESIS for the lab's branch labels."""
-    if int(hist[base + H.MS_N]) > 0:
+    if hist[base + H.MS_N] != 0.0:
         return H.HYSTERESIS
     if abs(hist[base + H.MS_CHI]) >= 1.0:
         return H.SLIDING
@@ -205,7 +212,7 @@ def vector_step(law, hist, base, nx, ny, nz, dx, dy, dz, inv_x_C):
     # it so; projecting it again costs ~5 % of the kernel)
     d0, d1, d2 = dx, dy, dz
     nd2 = d0 * d0 + d1 * d1 + d2 * d2
-    unloaded = hist[base + H.MS_S] == 0.0 and int(hist[base + H.MS_N]) == 0
+    unloaded = hist[base + H.MS_S] == 0.0 and hist[base + H.MS_N] == 0.0
     if ne2 < 1e-24 or (unloaded and nd2 > 0.0):
         # no axis yet (or a fresh state): the first motion defines it
         if nd2 == 0.0:
@@ -251,6 +258,39 @@ def stored_energy(law, chi, X_C, x_C):
     return X_C * x_C * (c * D - 4.0 * shape_integral(law, 0.5 * D))
 
 
+def upgrade_layout_1(hist):
+    """Convert history rows of layout 1 to layout 2 (:data:`history.LAYOUT`) in place; returns
+    ``hist``.
+
+    Layout 1 stored each stack oldest first and MS_N as the bare depth n; layout 2 stores the
+    stack newest first and MS_N = n d_(n-1), the depth times the direction of the current
+    branch (d_k = d_0 (-1)^k, d_0 = -1 if s_1 > 0 else +1).  ``hist`` is a float64 array whose
+    last axis is a row (NHIST columns); arrays of another width (Hertz-Mindlin rows, which
+    have no Masing windows) are returned unchanged."""
+    h = np.asarray(hist)
+    if h.ndim == 0 or h.shape[-1] != H.NHIST:
+        return hist
+    rows = h.reshape(-1, H.NHIST).copy()
+    for base, stack in ((H.TANGENTIAL, H.TANGENTIAL + H.VECTOR_STACK),
+                        (H.ROLLING, H.ROLLING + H.VECTOR_STACK),
+                        (H.TWISTING, H.TWISTING + H.SCALAR_STACK)):
+        depth = rows[:, base + H.MS_N]
+        n = depth.astype(np.int64)
+        if np.any((n != depth) | (n < 0) | (n > _DEPTH)):
+            raise ValueError(f"history: a stack depth outside 0..{_DEPTH}; not a layout-1 row")
+        pairs = rows[:, stack:stack + 2 * _DEPTH].reshape(-1, _DEPTH, 2)
+        new = pairs.copy()
+        for m in range(1, _DEPTH + 1):
+            sel = n == m
+            new[sel, :m] = pairs[sel, m - 1::-1]
+        d0 = np.where(pairs[:, 0, 0] > 0.0, -1.0, 1.0)
+        d = d0 * np.where((n - 1) % 2 == 0, 1.0, -1.0)
+        rows[:, stack:stack + 2 * _DEPTH] = new.reshape(-1, 2 * _DEPTH)
+        rows[:, base + H.MS_N] = np.where(n > 0, n * d, 0.0)
+    h[...] = rows.reshape(h.shape)
+    return hist
+
+
 __all__ = ["TANGENTIAL_LAW", "ROLLING_LAW", "TWISTING_LAW", "shape", "shape_inverse",
            "shape_integral", "symmetric_loop_energy", "masing_step", "scalar_step", "vector_step",
-           "reset", "slip_state", "stored_energy"]
+           "reset", "slip_state", "stored_energy", "upgrade_layout_1"]

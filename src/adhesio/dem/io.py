@@ -29,6 +29,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from ..contact import history as H
+from ..contact.masing import upgrade_layout_1
 from ..errors import ParameterError
 
 CHECKPOINT_FORMAT = "adhesio-checkpoint-1"
@@ -58,7 +60,6 @@ def contact_view(sim):
         br = np.asarray(d.get("branch", np.zeros(len(i))), dtype=np.int32)
         ov = np.asarray(d.get("overlap", np.zeros(len(i))), dtype=float)
         return i, j, fn, br, ov
-    from ..contact import history as H
 
     cl = sim.contacts
     n = int(cl.n_active)
@@ -310,6 +311,7 @@ def save_checkpoint(path, sim, meta: dict | None = None) -> Path:
     try:
         with h5py.File(tmp, "w") as f:
             f.attrs["format"] = CHECKPOINT_FORMAT
+            f.attrs["history_layout"] = H.LAYOUT
             f.attrs["meta"] = json.dumps(meta or {})
             g = f.create_group("state")
             for key, v in values.items():
@@ -364,6 +366,15 @@ def read_checkpoint(path) -> tuple[dict, dict]:
                 values[name] = v
 
         g.visititems(visit)
+        # a checkpoint without a layout number predates layout 2 (its Masing stacks were
+        # stored oldest first): convert the history rows, so old runs resume exactly
+        layout = int(f.attrs.get("history_layout", 1))
+        if layout > H.LAYOUT:
+            raise ParameterError("checkpoint", str(path),
+                                 f"a contact-history layout <= {H.LAYOUT} (this adhesio)",
+                                 f"it has layout {layout}: written by a newer adhesio")
+        if layout == 1 and isinstance(values.get("contacts/hist"), np.ndarray):
+            values["contacts/hist"] = upgrade_layout_1(np.array(values["contacts/hist"]))
         for k, a in g.attrs.items():
             key = k.replace("|", "/")
             if a.startswith("rng:"):
