@@ -488,7 +488,7 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
                               velocity=vector(f"{where}.velocity", w.get("velocity", [0, 0, 0]), VELOCITY)))
     rmax_all = float(radius.max())
     for k, w in enumerate(walls):
-        gap = (x - w.point) @ w.normal - radius
+        gap = np.einsum("ij,j->i", x - w.point, w.normal) - radius
         if np.any(gap < 0):
             q = int(np.argmin(gap))
             raise ParameterError(f"walls[{k}].point", w.point.tolist(),

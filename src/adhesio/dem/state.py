@@ -122,8 +122,10 @@ class ParticleState:
 
     def kinetic_energy(self) -> tuple[float, float]:
         """(translational, rotational) kinetic energy [J]."""
-        et = 0.5 * float(np.dot(self.mass, np.einsum("ij,ij->i", self.v, self.v)))
-        er = 0.5 * float(np.dot(self.inertia, np.einsum("ij,ij->i", self.omega, self.omega)))
+        # einsum, not np.dot: a dot of N-vectors goes to a multi-threaded BLAS, whose worker
+        # threads then spin for a while and take a core from the engine (docs/performance.md)
+        et = 0.5 * float(np.einsum("i,ij,ij->", self.mass, self.v, self.v))
+        er = 0.5 * float(np.einsum("i,ij,ij->", self.inertia, self.omega, self.omega))
         return et, er
 
     def nbytes(self) -> int:

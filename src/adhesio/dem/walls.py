@@ -118,7 +118,7 @@ class PlaneWall:
 
     def distance(self, x) -> np.ndarray:
         """Signed distance of points ``x`` (N, 3) from the plane [m]."""
-        return (np.asarray(x) - self.point) @ self.normal
+        return np.einsum("...j,j->...", np.asarray(x, dtype=float) - self.point, self.normal)
 
     def __repr__(self):
         return (f"PlaneWall(point={self.point.tolist()}, normal={self.normal.tolist()}, "

@@ -45,7 +45,8 @@ def love_weber(sim, volume: float, exclude=None, kinetic: bool = True,
         pp &= ~(exclude[i] & exclude[np.maximum(j, 0)])
     ii, jj = i[pp], j[pp]
     l = st.x[jj] + cl.img[:n][pp] * sim.box_length - st.x[ii]
-    s = l.T @ f[pp]
+    # einsum, not @: see dem/state.py kinetic_energy (a threaded BLAS would spin after it)
+    s = np.einsum("ci,cj->ij", l, f[pp])
     pw = live & (j < 0)
     if np.any(pw):
         k = -1 - j[pw]
@@ -53,13 +54,13 @@ def love_weber(sim, volume: float, exclude=None, kinetic: bool = True,
         wp = np.array([sim.wall_position(int(w)) for w in kw])[np.searchsorted(kw, k)]
         wn = np.array([sim.wall_normal(int(w)) for w in kw])[np.searchsorted(kw, k)]
         dist = np.einsum("ij,ij->i", st.x[i[pw]] - wp, wn)
-        s -= (dist[:, None] * wn).T @ f[pw]
+        s -= np.einsum("c,ci,cj->ij", dist, wn, f[pw])
     if kinetic:
         keep = np.ones(st.n, bool) if exclude is None else ~exclude
         v = st.v[keep]
         if velocity_field is not None:
             v = v - velocity_field(st.x[keep, 2])
-        s -= (st.mass[keep, None] * v).T @ v
+        s -= np.einsum("c,ci,cj->ij", st.mass[keep], v, v)
     s = 0.5 * (s + s.T) / volume
     return s
 
