@@ -156,7 +156,7 @@ def masing_step(law, hist, base, stack, ds):
     chi = min(max(chi, -1.0), 1.0)
     hist[base + H.MS_S] = s
     hist[base + H.MS_CHI] = chi
-    hist[base + H.MS_N] = n * (d_new if (flips & 1) == 0 else -d_new)
+    hist[base + H.MS_N] = n * d   # (d of the branch the loop ended on)
     return chi
 
 
