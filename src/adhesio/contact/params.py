@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 
+from . import rolling, tangential, twisting
+
 R12 = 0        # median radius of contact curvature r_1,2 [m] (Eq. 2)
 R_LEVER = 1    # lever arm of rolling resistance r [m] (Eqs. 35-37, R5, O7)
 E_STAR = 2     # averaged elastic modulus E* [Pa] (Eq. 4)
@@ -71,11 +73,16 @@ def contact_parameters(material) -> np.ndarray:
     p[H_F] = material.h_yield
     p[F_Y] = material.F_N_yield
     p[ADHESION] = ADHESION_LINEAR if material.adhesion_in_limits == "linear" else ADHESION_NONLINEAR
+    # the limit displacements at r_K = 1 m, i.e. F_N + F_H = c, taken from the laws themselves
+    # (each is linear in r_K or constant), so the equations are written once
     c = math.pi * material.kappa_A * material.p_f
     p[RK2_PER_F] = 1.0 / c
-    p[DELTA_RK] = 3.0 * material.mu_i * c / (8.0 * material.G_tangential)
-    p[GAMMA_RK] = 3.0 * (4.0 - 3.0 * material.nu) * c / (16.0 * material.G * material.r)
-    p[PHI_C] = 3.0 * material.mu_i * c / (4.0 * material.G)
+    p[DELTA_RK] = tangential.limit_displacement(                         # Eqs. 25, 26
+        tangential.coulomb_limit(c, 0.0, material.mu_i), material.G_tangential, 1.0)
+    p[GAMMA_RK] = rolling.critical_rolling_angle(c, 0.0, material.G, material.nu,  # Eq. 34
+                                                 material.kappa_A, material.p_f, material.r)
+    p[PHI_C] = twisting.critical_twist_angle_closed(material.mu_i, material.kappa_A,  # Eq. 51
+                                                    material.p_f, material.G)
     p[INV_DELTA_RK] = _inverse(p[DELTA_RK])
     p[INV_GAMMA_RK] = _inverse(p[GAMMA_RK])
     p[INV_PHI_C] = _inverse(p[PHI_C])
