@@ -1,6 +1,6 @@
 """``adhesio test shear | compression``: the powder tests from the command line.
 
-    adhesio test shear --material limestone --sigma-pre 2kPa,5kPa,10kPa [--n 1000] [--out DIR] [--resume]
+    adhesio test shear --material limestone --sigma-pre 2kPa,5kPa,10kPa [--n 3000] [--out DIR] [--resume]
     adhesio test compression --material limestone --path 1kPa,2kPa,5kPa,10kPa,5kPa,20kPa [--out DIR]
 
 Units only here (pint through :mod:`adhesio.units`); errors are one line, exit code 2.
@@ -228,7 +228,7 @@ def _spec(args, d50):
 
 def _threads(args) -> int | None:
     """--threads; default None: the engine's choice (one thread below SERIAL_BELOW = 2000
-    particles, all cores above).  The default 3000-particle run took 18.7 min on the quiet 2-core
+    particles, all cores above).  The default 3000-particle run took 16.7 min on the quiet 2-core
     machine with two threads (OpenMP; docs/powder.md, "Where the steps go")."""
     if args.threads is not None and args.threads < 1:
         raise ParameterError("--threads", args.threads, "[1, cores]")
