@@ -126,3 +126,17 @@ def test_checkpoint_of_a_newer_layout_is_refused(tmp_path):
         f.attrs["history_layout"] = 99
     with pytest.raises(ParameterError, match="layout 99"):
         io.restore_checkpoint(_sim(), path)
+
+
+def test_corrupt_layout_1_checkpoint_is_refused_by_name(tmp_path):
+    import shutil
+
+    import h5py
+    from adhesio.contact import history as H
+    from adhesio.errors import ParameterError
+    bad = tmp_path / "bad.h5"
+    shutil.copy(Path(__file__).parent / "data" / "checkpoint_layout1.h5", bad)
+    with h5py.File(bad, "r+") as f:
+        f["state/contacts/hist"][0, H.ROLLING + H.MS_N] = 7.0   # no such stack depth
+    with pytest.raises(ParameterError, match="checkpoint.*depth"):
+        io.restore_checkpoint(_sim(), bad)

@@ -270,14 +270,15 @@ def upgrade_layout_1(hist):
     h = np.asarray(hist)
     if h.ndim == 0 or h.shape[-1] != H.NHIST:
         return hist
-    rows = h.reshape(-1, H.NHIST).copy()
-    for base, stack in ((H.TANGENTIAL, H.TANGENTIAL + H.VECTOR_STACK),
-                        (H.ROLLING, H.ROLLING + H.VECTOR_STACK),
-                        (H.TWISTING, H.TWISTING + H.SCALAR_STACK)):
+    rows = h.reshape(-1, H.NHIST)   # (a view; a copy for a non-contiguous array: written back below)
+    windows = ((H.TANGENTIAL, H.TANGENTIAL + H.VECTOR_STACK), (H.ROLLING, H.ROLLING + H.VECTOR_STACK),
+               (H.TWISTING, H.TWISTING + H.SCALAR_STACK))
+    for base, _ in windows:   # check every window before changing any
         depth = rows[:, base + H.MS_N]
-        n = depth.astype(np.int64)
-        if np.any((n != depth) | (n < 0) | (n > _DEPTH)):
+        if np.any((depth != np.trunc(depth)) | (depth < 0) | (depth > _DEPTH)):
             raise ValueError(f"history: a stack depth outside 0..{_DEPTH}; not a layout-1 row")
+    for base, stack in windows:
+        n = rows[:, base + H.MS_N].astype(np.int64)
         pairs = rows[:, stack:stack + 2 * _DEPTH].reshape(-1, _DEPTH, 2)
         new = pairs.copy()
         for m in range(1, _DEPTH + 1):

@@ -374,7 +374,11 @@ def read_checkpoint(path) -> tuple[dict, dict]:
                                  f"a contact-history layout <= {H.LAYOUT} (this adhesio)",
                                  f"it has layout {layout}: written by a newer adhesio")
         if layout == 1 and isinstance(values.get("contacts/hist"), np.ndarray):
-            values["contacts/hist"] = upgrade_layout_1(np.array(values["contacts/hist"]))
+            try:
+                upgrade_layout_1(values["contacts/hist"])
+            except ValueError as exc:
+                raise ParameterError("checkpoint", str(path), "a readable adhesio checkpoint",
+                                     str(exc)) from None
         for k, a in g.attrs.items():
             key = k.replace("|", "/")
             if a.startswith("rng:"):
