@@ -27,7 +27,7 @@ from ..errors import ParameterError
 class ContactList:
     """Contacts of a simulation (see the module docstring for the layout)."""
 
-    _checkpoint_skip = ("fo", "_spare")
+    _checkpoint_skip = ("fo", "jsum", "_spare")
 
     def __init__(self, n_particles: int, nhist: int, capacity: int = 0):
         self.nhist = int(nhist)
@@ -36,6 +36,8 @@ class ContactList:
         self.capacity = 0
         self.istart = np.zeros(n_particles + 1, np.int32)
         self.jstart = np.zeros(n_particles + 1, np.int32)
+        # per particle: the j-side sums of a one-thread contact pass (zero between steps)
+        self.jsum = np.zeros((n_particles, 6))
         self.grows = 0
         self._alloc(max(int(capacity), 1))
         self._spare = None
@@ -105,7 +107,7 @@ class ContactList:
     def nbytes(self) -> int:
         """Memory held by the contact arrays, spare buffer included [bytes]."""
         tot = sum(getattr(self, k).nbytes for k in ("i", "j", "img", "hist", "live", "fo", "jlist",
-                                                    "wall_c", "istart", "jstart"))
+                                                    "wall_c", "istart", "jstart", "jsum"))
         if self._spare is not None:
             tot += sum(a.nbytes for a in self._spare.values())
         return tot

@@ -90,9 +90,21 @@ def _reset(hist, live, c):
         live[c] = 0
 
 
+@njit(cache=True, error_model="numpy")
+def _add6(a, k, f0, f1, f2, f3, f4, f5):
+    """a[k:k+6] += f: plain IEEE adds (not fastmath), in the order the rows come, so the sums
+    equal the gather pass's bit for bit."""
+    a[k] += f0
+    a[k + 1] += f1
+    a[k + 2] += f2
+    a[k + 3] += f3
+    a[k + 4] += f4
+    a[k + 5] += f5
+
+
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
 def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat, L,
-                   wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally):
+                   wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally, jsum, direct):
     """Evaluate all rows, particle by particle (rows istart[a]:istart[a+1] have i = a).
 
     The i-side sums go straight into ``force[a]``, ``torque[a]`` (a belongs to one iteration);
@@ -114,6 +126,7 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
         raise ValueError("contact_forces: the history array must be C-contiguous")
     nh = np.int64(hist.shape[1])
     flat = _unmanaged(hist)
+    jflat = _unmanaged(jsum)
     for i in prange(np.uint64(n)):
         fix = fiy = fiz = 0.0
         tix = tiy = tiz = 0.0
@@ -245,12 +258,18 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
             tix += ai * cx + Mrx + Mto * nx
             tiy += ai * cy + Mry + Mto * ny
             tiz += ai * cz + Mrz + Mto * nz
-            fo[c, 0] = -fx
-            fo[c, 1] = -fy
-            fo[c, 2] = -fz
-            fo[c, 3] = aj * cx - Mrx - Mto * nx
-            fo[c, 4] = aj * cy - Mry - Mto * ny
-            fo[c, 5] = aj * cz - Mrz - Mto * nz
+            gx, gy, gz = -fx, -fy, -fz
+            ux = aj * cx - Mrx - Mto * nx
+            uy = aj * cy - Mry - Mto * ny
+            uz = aj * cz - Mrz - Mto * nz
+            fo[c, 0] = gx
+            fo[c, 1] = gy
+            fo[c, 2] = gz
+            fo[c, 3] = ux
+            fo[c, 4] = uy
+            fo[c, 5] = uz
+            if direct and cj[c] >= 0:
+                _add6(jflat, np.int64(cj[c]) * 6, gx, gy, gz, ux, uy, uz)
         force[i, 0] = fix
         force[i, 1] = fiy
         force[i, 2] = fiz

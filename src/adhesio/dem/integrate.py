@@ -65,24 +65,35 @@ def kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _gather(a, jstart, jlist, live, fo, force, torque, mass, g):
-    # total force and torque on particle a: its i-side sums (left by the contact pass), its
-    # j-side rows in a fixed order, and gravity; stored back and returned with the mass
-    fx, fy, fz = force[a, 0], force[a, 1], force[a, 2]
-    tx, ty, tz = torque[a, 0], torque[a, 1], torque[a, 2]
-    for q in range(jstart[a], jstart[a + 1]):
-        c = jlist[q]
-        if live[c]:
-            fx += fo[c, 0]
-            fy += fo[c, 1]
-            fz += fo[c, 2]
-            tx += fo[c, 3]
-            ty += fo[c, 4]
-            tz += fo[c, 5]
+def _gather(a, jstart, jlist, live, fo, force, torque, mass, g, jsum, direct):
+    # total force and torque on particle a: its i-side sums (left by the contact pass) plus
+    # its j-side rows summed from zero in ascending row order -- by the contact pass itself
+    # (``direct``, one thread: jsum[a], which is cleared here) or here through jlist -- plus
+    # gravity; stored back and returned with the mass.  Both ways add the same numbers in the
+    # same order, so the result does not depend on which ran.
+    jx = jy = jz = ux = uy = uz = 0.0
+    if direct:
+        jx, jy, jz = jsum[a, 0], jsum[a, 1], jsum[a, 2]
+        ux, uy, uz = jsum[a, 3], jsum[a, 4], jsum[a, 5]
+        for m in range(6):
+            jsum[a, m] = 0.0
+    else:
+        for q in range(jstart[a], jstart[a + 1]):
+            c = jlist[q]
+            if live[c]:
+                jx += fo[c, 0]
+                jy += fo[c, 1]
+                jz += fo[c, 2]
+                ux += fo[c, 3]
+                uy += fo[c, 4]
+                uz += fo[c, 5]
     m = mass[a]
-    fx += m * g[0]
-    fy += m * g[1]
-    fz += m * g[2]
+    fx = force[a, 0] + jx + m * g[0]
+    fy = force[a, 1] + jy + m * g[1]
+    fz = force[a, 2] + jz + m * g[2]
+    tx = torque[a, 0] + ux
+    ty = torque[a, 1] + uy
+    tz = torque[a, 2] + uz
     force[a, 0] = fx
     force[a, 1] = fy
     force[a, 2] = fz
@@ -93,12 +104,12 @@ def _gather(a, jstart, jlist, live, fo, force, torque, mass, g):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt):
+def gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt, jsum, direct):
     """Add the j-side rows of every particle (fixed order) and gravity to the i-side sums that
     the contact pass left in force/torque, then the second half kick."""
     n = force.shape[0]
     for a in prange(n):
-        fx, fy, fz, tx, ty, tz, m = _gather(a, jstart, jlist, live, fo, force, torque, mass, g)
+        fx, fy, fz, tx, ty, tz, m = _gather(a, jstart, jlist, live, fo, force, torque, mass, g, jsum, direct)
         im = hdt / m
         ii = hdt / inertia[a]
         v[a, 0] += fx * im
@@ -111,14 +122,14 @@ def gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g,
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def gather_kick_drift(jstart, jlist, live, fo, force, torque, x, v, om, mass, inertia, x0, g, hdt,
-                      dt, lim2):
+                      dt, lim2, jsum, direct):
     """:func:`gather_kick` of this step fused with :func:`kick_drift` of the next one (one pass
     over the particles instead of two); returns what kick_drift returns."""
     n = force.shape[0]
     nfar = 0
     wg = 0.0
     for a in prange(n):
-        fx, fy, fz, tx, ty, tz, m = _gather(a, jstart, jlist, live, fo, force, torque, mass, g)
+        fx, fy, fz, tx, ty, tz, m = _gather(a, jstart, jlist, live, fo, force, torque, mass, g, jsum, direct)
         im = hdt / m
         ii = hdt / inertia[a]
         # second half kick of this step, then first half kick of the next (same sums as the
@@ -185,7 +196,7 @@ def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
 @njit(cache=True, error_model="numpy")
 def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass, inertia, mat,
             x0, L, ci, cj, img, hist, live, fo, istart, jstart, jlist, n_rows, wall_c, n_wall,
-            wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, cuttab, sc_p, tally):
+            wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, cuttab, sc_p, tally, jsum, direct):
     """Run up to ``nsteps`` steps; returns (completed steps, True if a rebuild is needed).
 
     When a rebuild is needed the returned step has been drifted but not yet evaluated: call
@@ -202,13 +213,13 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
                 return s, True
         drifted = False
         contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat,
-                       L, wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally)
+                       L, wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally, jsum, direct)
         wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally)
         if s == nsteps - 1:
-            gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt)
+            gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt, jsum, direct)
         else:
             nfar, wg = gather_kick_drift(jstart, jlist, live, fo, force, torque, x, v, om, mass,
-                                         inertia, x0, g, hdt, dt, lim2)
+                                         inertia, x0, g, hdt, dt, lim2, jsum, direct)
             tally[TL_GRAVITY] += wg
             far = _move_walls(wp, wv, wdisp, dt, half_skin)
             drifted = True

@@ -406,15 +406,16 @@ class Simulation:
         """Forces of the current state without moving (initial evaluation)."""
         st, cl = self.state, self.contacts
         tl = np.zeros(NTALLY)
+        direct = _direct()  # the same for both passes
         contact_forces(cl.istart, cl.i, cl.j, cl.img, cl.hist, cl.live, cl.fo, st.force, st.torque,
                        st.x, st.v, st.omega, st.radius, st.mass, st.material, self.box_length,
                        self._wp, self._wn, self._wv, self._wmat, self.model.model_id, self._ptab,
-                       self._cut, float(dt), self._sc_p, tl)
+                       self._cut, float(dt), self._sc_p, tl, cl.jsum, direct)
         self.tally[:NTALLY] += tl
         self.tally[3] = tl[3]
         self.tally[8] = tl[8]
         gather_kick(cl.jstart, cl.jlist, cl.live, cl.fo, st.force, st.torque, st.v,
-                    st.omega, st.mass, st.inertia, self.gravity, 0.0)
+                    st.omega, st.mass, st.inertia, self.gravity, 0.0, cl.jsum, direct)
         wall_update(cl.n_wall, cl.wall_c, cl.j, cl.live, cl.fo, self._wf, self._wv, self._wn,
                     self._servo, 0.0, self.tally)
 
@@ -429,7 +430,7 @@ class Simulation:
                               cl.hist, cl.live, cl.fo, cl.istart, cl.jstart, cl.jlist, cl.n_active,
                               cl.wall_c, cl.n_wall, self._wp, self._wn, self._wv, self._wf,
                               self._wmat, self._wdisp, self._servo, self.model.model_id, self._ptab,
-                              self._cut, self._sc_p, self.tally)
+                              self._cut, self._sc_p, self.tally, cl.jsum, _direct())
             done += k
             st.step += k
             st.time += k * self.dt
@@ -438,6 +439,13 @@ class Simulation:
                 self._resume = True
             else:
                 self._resume = False
+
+
+def _direct() -> bool:
+    """Whether the contact pass adds the j-side rows itself (one thread: no race, and the
+    gather pass then reads one sum per particle instead of every row through jlist; the sums
+    are the same bit for bit)."""
+    return numba.get_num_threads() == 1
 
 
 def _tomas_stored(sim) -> np.ndarray:
