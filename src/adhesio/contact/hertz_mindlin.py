@@ -88,7 +88,7 @@ def damping_factor(e) -> float:
     return -2.0 * math.sqrt(5.0 / 6.0) * le / math.sqrt(le * le + math.pi ** 2)
 
 
-@njit(cache=True, error_model="numpy", fastmath=True)
+@njit(cache=True, error_model="numpy", fastmath=True, inline="always")
 def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz, wx, wy, wz, dt):
     """One Hertz-Mindlin contact over one step; scalar in, scalar out (no arrays created).
 
@@ -177,7 +177,7 @@ def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz
     return Fn, Ftx, Fty, Ftz, Mx, My, Mz, w_damp, w_fric, w_roll, e_el
 
 
-@njit(cache=True, error_model="numpy", fastmath=True)
+@njit(cache=True, error_model="numpy", fastmath=True, inline="always")
 def hm_tail(p, q, hist, c, delta, r_eff):
     """The adhesive tail of an adhesive pair apart, -h_0 < delta <= 0: (F_N, E_adhesion).
 

@@ -82,7 +82,7 @@ def scale_tomas(ptab, q, r12, out):
         out[P.INV_GAMMA_RK] = ptab[q, P.INV_GAMMA_RK] * s
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _reset(hist, live, c):
     if live[c]:
         for m in range(hist.shape[1]):
