@@ -9,7 +9,12 @@ Every pair closer than ``r_i + r_j + cutoff + skin`` at the last rebuild owns on
   NHIST with Tomas pairs, else :data:`~adhesio.contact.hertz_mindlin.HM_NHIST`); a row of zeros
   is a fresh contact.  Column ``N_F`` holds the last normal force and ``N_BR`` the branch
   (Hertz-Mindlin: ``ELASTIC`` while touching);
-* ``live[c]`` 1 while the pair interacts (within its interaction range), else 0 and the row is zero.
+* ``live[c]`` 1 while the pair interacts (within its interaction range), else 0 and the row is zero;
+* ``fo[c]`` (6) the force and torque on j of the last contact pass (on the wall, for a wall
+  row); zeros when the row does not interact, so the gather pass adds rows without a test.
+
+``jsum`` (particles x 6) holds the j-side sums while a one-thread contact pass runs (the pass
+adds each row into it, the gather pass reads and clears it): zero between steps.
 
 Pairs are grouped by i: the rows of particle a are ``istart[a]:istart[a+1]`` (particle pairs
 first, then walls); ``jlist[jstart[b]:jstart[b+1]]`` are the rows where b is j.  A rebuild
@@ -89,6 +94,10 @@ class ContactList:
             self.jlist = np.zeros(cap, np.int32)
             self.wall_c = np.zeros(cap, np.int32)
             self.capacity = cap
+        else:
+            # rows are renumbered: clear the old j-side forces (a row that does not interact
+            # must hold zeros; the contact pass writes the interacting ones)
+            self.fo[:max(self.n_active, count)] = 0.0
         self.n_active = int(count)
 
     # ------------------------------------------------------------------ queries
@@ -127,6 +136,8 @@ class ContactList:
         self.reserve(max(int(d.get("capacity", n)), n, 1))
         for k in ("i", "j", "img", "hist", "live", "jlist"):
             getattr(self, k)[:n] = d[k]
+        self.fo[...] = 0.0    # the next contact pass writes the interacting rows
+        self.jsum[...] = 0.0
         nw = int(d["n_wall"])
         self.wall_c[:nw] = d["wall_c"]
         self.istart[...] = d["istart"]

@@ -83,10 +83,14 @@ def scale_tomas(ptab, q, r12, out):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _reset(hist, live, c):
+def _reset(hist, live, fo, c):
+    # a row that stops interacting: zero history, and zero j-side force, so that the gather
+    # pass can add every row without testing live (rows that never interacted hold zeros)
     if live[c]:
         for m in range(hist.shape[1]):
             hist[c, m] = 0.0
+        for m in range(6):
+            fo[c, m] = 0.0
         live[c] = 0
 
 
@@ -151,7 +155,7 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
                 d2 = dx * dx + dy * dy + dz * dz
                 rs = ri + rj + cut
                 if d2 >= rs * rs:
-                    _reset(hist, live, c)
+                    _reset(hist, live, fo, c)
                     continue
                 d = math.sqrt(d2)
                 inv = 1.0 / d
@@ -173,7 +177,7 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
                 dist = ((x[i, 0] - wp[k, 0]) * wn[k, 0] + (x[i, 1] - wp[k, 1]) * wn[k, 1]
                         + (x[i, 2] - wp[k, 2]) * wn[k, 2])
                 if dist >= ri + cut:
-                    _reset(hist, live, c)
+                    _reset(hist, live, fo, c)
                     continue
                 nx, ny, nz = -wn[k, 0], -wn[k, 1], -wn[k, 2]
                 h = ri - dist
@@ -241,7 +245,7 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
                     Ftz += gt * vtz
                     e_damp += (gn * vnr * vnr + gt * (vtx * vtx + vty * vty + vtz * vtz)) * dt
             else:
-                _reset(hist, live, c)
+                _reset(hist, live, fo, c)
                 continue
             live[c] = 1
             n_touch += 1

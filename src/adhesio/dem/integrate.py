@@ -78,15 +78,16 @@ def _gather(a, jstart, jlist, live, fo, force, torque, mass, g, jsum, direct):
         for m in range(6):
             jsum[a, m] = 0.0
     else:
+        # every row, live or not: a row that does not interact holds zeros (ContactList.fo),
+        # and adding +0.0 to a sum that starts at +0.0 changes no bit; no test, no branch miss
         for q in range(jstart[a], jstart[a + 1]):
             c = jlist[q]
-            if live[c]:
-                jx += fo[c, 0]
-                jy += fo[c, 1]
-                jz += fo[c, 2]
-                ux += fo[c, 3]
-                uy += fo[c, 4]
-                uz += fo[c, 5]
+            jx += fo[c, 0]
+            jy += fo[c, 1]
+            jz += fo[c, 2]
+            ux += fo[c, 3]
+            uy += fo[c, 4]
+            uz += fo[c, 5]
     m = mass[a]
     fx = force[a, 0] + jx + m * g[0]
     fy = force[a, 1] + jy + m * g[1]
