@@ -63,7 +63,7 @@ def _unmanaged(a):
     return carray(_voidptr(a.ctypes.data), a.size, np.float64)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def scale_tomas(ptab, q, r12, out):
     """Tomas parameters of pair row q for a contact of radius r12 into ``out`` (NPARAM).
 
@@ -80,6 +80,13 @@ def scale_tomas(ptab, q, r12, out):
         out[P.F_Y] = (ptab[q, P.F_Y] + ptab[q, P.F_H0]) * s * s - out[P.F_H0]
         out[P.GAMMA_RK] = ptab[q, P.GAMMA_RK] / s
         out[P.INV_GAMMA_RK] = ptab[q, P.INV_GAMMA_RK] * s
+
+
+@njit(cache=True, inline="always")
+def _unmanaged_row(a, k):
+    """Row k of the C-contiguous 2D float64 array ``a`` as an unmanaged view (see
+    :func:`_unmanaged`): ``a[k]`` would be a managed view, one incref/decref pair per use."""
+    return carray(_voidptr(a.ctypes.data + k * a.shape[1] * 8), a.shape[1], np.float64)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -139,7 +146,7 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
         # per-thread scratch for the (rescaled) Tomas parameters, made once per particle
         # (views cost reference counting; per contact they doubled the pass)
         tid = get_thread_id()
-        p = _unmanaged(sc_p[tid])
+        p = _unmanaged_row(sc_p, tid)
         last_q = -1
         last_r12 = -1.0
         for c in range(np.uint64(istart[i]), np.uint64(istart[i + 1])):
