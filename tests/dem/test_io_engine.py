@@ -66,6 +66,29 @@ def test_restart_without_history_differs(tmp_path):
     assert not np.array_equal(ref.state.x, b.state.x)
 
 
+@pytest.mark.parametrize("into_same", [True, False], ids=["same-sim", "fresh-sim"])
+def test_restore_gives_the_stress_of_the_saved_state(tmp_path, into_same):
+    # an analysis run right after a restore (the powder cells measure their stress before the
+    # next step) must see the saved state's contact forces, not those of whatever the
+    # simulation did before the restore, nor zeros
+    from adhesio.powder.analysis import love_weber
+
+    a = _sim()
+    a.run(200)
+    vol = float(np.prod(a.state.x.max(0) - a.state.x.min(0)))
+    s0 = love_weber(a, vol, kinetic=False)
+    assert np.abs(s0).max() > 0.0
+    path = io.save_checkpoint(tmp_path / "cp.h5", a)
+    b = a if into_same else _sim()
+    b.run(150)  # moves on: the forces change
+    assert not np.array_equal(love_weber(b, vol, kinetic=False), s0)
+    io.restore_checkpoint(b, path)
+    np.testing.assert_array_equal(love_weber(b, vol, kinetic=False), s0)
+    n = b.contacts.n_active
+    np.testing.assert_array_equal(b.contacts.fo[:n], a.contacts.fo[:n] if not into_same else
+                                  io.read_checkpoint(path)[0]["contacts/fo"])
+
+
 def test_contact_view_and_vtk_of_engine(tmp_path):
     from adhesio.dem.operations import VTKWriter
 

@@ -32,7 +32,7 @@ from ..errors import ParameterError
 class ContactList:
     """Contacts of a simulation (see the module docstring for the layout)."""
 
-    _checkpoint_skip = ("fo", "jsum", "_spare")
+    _checkpoint_skip = ("jsum", "_spare")
 
     def __init__(self, n_particles: int, nhist: int, capacity: int = 0):
         self.nhist = int(nhist)
@@ -125,7 +125,7 @@ class ContactList:
         n = self.n_active
         return {"n_active": n, "n_wall": self.n_wall, "nhist": self.nhist, "capacity": self.capacity,
                 "i": self.i[:n].copy(), "j": self.j[:n].copy(), "img": self.img[:n].copy(),
-                "hist": self.hist[:n].copy(), "live": self.live[:n].copy(),
+                "hist": self.hist[:n].copy(), "live": self.live[:n].copy(), "fo": self.fo[:n].copy(),
                 "istart": self.istart.copy(), "jstart": self.jstart.copy(),
                 "jlist": self.jlist[:n].copy(), "wall_c": self.wall_c[:self.n_wall].copy()}
 
@@ -136,8 +136,12 @@ class ContactList:
         self.reserve(max(int(d.get("capacity", n)), n, 1))
         for k in ("i", "j", "img", "hist", "live", "jlist"):
             getattr(self, k)[:n] = d[k]
-        self.fo[...] = 0.0    # the next contact pass writes the interacting rows
-        self.jsum[...] = 0.0
+        # the last pass's j-side forces: what a stress analysis reads before the next step
+        # (a checkpoint older than this field has none: zeros, rewritten by the next pass)
+        self.fo[...] = 0.0
+        if "fo" in d:
+            self.fo[:n] = d["fo"]
+        self.jsum[...] = 0.0  # zero between steps
         nw = int(d["n_wall"])
         self.wall_c[:nw] = d["wall_c"]
         self.istart[...] = d["istart"]
