@@ -52,7 +52,7 @@ def _pass(sim, direct):
                    sim.model.model_id, sim._ptab, sim._cut, sim.dt, sim._sc_p, np.zeros(NTALLY),
                    jsum, direct)
     jsum_after_pass = jsum.copy()
-    gather_kick(cl.jstart, cl.jlist, live, fo, f, t, v, om, st.mass, st.inertia, sim.gravity, 0.0,
+    gather_kick(cl.jstart, cl.jlist, fo, f, t, v, om, st.mass, st.inertia, sim.gravity, 0.0,
                 jsum, direct)
     assert np.all(jsum == 0.0)  # the gather clears what it read: zero between steps
     return f, t, jsum_after_pass, fo

@@ -18,7 +18,9 @@ along the displacement that loaded them) become
 The pass runs over particles i (rows of i are contiguous): the i-side sums go straight into
 ``force[i]``/``torque[i]``, the j-side (force on j, torque on j; for a wall row the force on
 the wall) into ``fo[c]``, which the particle pass gathers through ``jlist`` -- race-free and in
-a fixed order, so results do not depend on the thread count.
+a fixed order, so results do not depend on the thread count.  On one thread (``direct``) the
+pass also adds the j-side into ``jsum[j]`` and the particle pass reads that instead: the same
+numbers added in the same order, so the same bits, without the gather's scattered reads.
 
 Beyond its interaction range (h < -cutoff; Hertz-Mindlin: h <= 0, or h <= -h_0 with adhesion)
 a row is reset to zeros.
@@ -119,8 +121,9 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
     """Evaluate all rows, particle by particle (rows istart[a]:istart[a+1] have i = a).
 
     The i-side sums go straight into ``force[a]``, ``torque[a]`` (a belongs to one iteration);
-    the j-side (force on j, torque on j) into ``fo[c]`` for the gather pass.  Adds the step's
-    energy increments to ``tally`` (NTALLY)."""
+    the j-side (force on j, torque on j) into ``fo[c]`` for the gather pass, and with ``direct``
+    (one thread only: it is a race otherwise) also into ``jsum[j]``.  Adds the step's energy
+    increments to ``tally`` (NTALLY)."""
     nmat = model_id.shape[0]
     e_damp = 0.0
     e_fric = 0.0

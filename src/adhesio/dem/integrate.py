@@ -7,7 +7,8 @@ One step (state holds v, omega at integer times and the forces F(t)):
 2. walls move (x_w += v_w dt);
 3. if the Verlet list may be stale, return to Python for a rebuild (the step resumes at 4);
 4. contact pass (:func:`adhesio.dem.forces.contact_forces`); wall forces, wall work, servo update;
-5. gather + kick (:func:`gather_kick`): F = sum of rows + m g, v += F/m dt/2, w += T/I dt/2.
+5. gather + kick (:func:`gather_kick`): F = sum of rows + m g, v += F/m dt/2, w += T/I dt/2
+   (on one thread the contact pass has already summed the j-side rows per particle: ``direct``).
 
 Inside a chunk, 5 and the next step's 1 run as one pass (:func:`gather_kick_drift`).
 
@@ -65,7 +66,7 @@ def kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _gather(a, jstart, jlist, live, fo, force, torque, mass, g, jsum, direct):
+def _gather(a, jstart, jlist, fo, force, torque, mass, g, jsum, direct):
     # total force and torque on particle a: its i-side sums (left by the contact pass) plus
     # its j-side rows summed from zero in ascending row order -- by the contact pass itself
     # (``direct``, one thread: jsum[a], which is cleared here) or here through jlist -- plus
@@ -105,12 +106,13 @@ def _gather(a, jstart, jlist, live, fo, force, torque, mass, g, jsum, direct):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt, jsum, direct):
-    """Add the j-side rows of every particle (fixed order) and gravity to the i-side sums that
-    the contact pass left in force/torque, then the second half kick."""
+def gather_kick(jstart, jlist, fo, force, torque, v, om, mass, inertia, g, hdt, jsum, direct):
+    """Add the j-side rows of every particle (fixed order; ``jsum`` when the contact pass ran
+    ``direct``) and gravity to the i-side sums that the contact pass left in force/torque, then
+    the second half kick."""
     n = force.shape[0]
     for a in prange(n):
-        fx, fy, fz, tx, ty, tz, m = _gather(a, jstart, jlist, live, fo, force, torque, mass, g, jsum, direct)
+        fx, fy, fz, tx, ty, tz, m = _gather(a, jstart, jlist, fo, force, torque, mass, g, jsum, direct)
         im = hdt / m
         ii = hdt / inertia[a]
         v[a, 0] += fx * im
@@ -122,7 +124,7 @@ def gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g,
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def gather_kick_drift(jstart, jlist, live, fo, force, torque, x, v, om, mass, inertia, x0, g, hdt,
+def gather_kick_drift(jstart, jlist, fo, force, torque, x, v, om, mass, inertia, x0, g, hdt,
                       dt, lim2, jsum, direct):
     """:func:`gather_kick` of this step fused with :func:`kick_drift` of the next one (one pass
     over the particles instead of two); returns what kick_drift returns."""
@@ -130,7 +132,7 @@ def gather_kick_drift(jstart, jlist, live, fo, force, torque, x, v, om, mass, in
     nfar = 0
     wg = 0.0
     for a in prange(n):
-        fx, fy, fz, tx, ty, tz, m = _gather(a, jstart, jlist, live, fo, force, torque, mass, g, jsum, direct)
+        fx, fy, fz, tx, ty, tz, m = _gather(a, jstart, jlist, fo, force, torque, mass, g, jsum, direct)
         im = hdt / m
         ii = hdt / inertia[a]
         # second half kick of this step, then first half kick of the next (same sums as the
@@ -217,9 +219,9 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
                        L, wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally, jsum, direct)
         wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally)
         if s == nsteps - 1:
-            gather_kick(jstart, jlist, live, fo, force, torque, v, om, mass, inertia, g, hdt, jsum, direct)
+            gather_kick(jstart, jlist, fo, force, torque, v, om, mass, inertia, g, hdt, jsum, direct)
         else:
-            nfar, wg = gather_kick_drift(jstart, jlist, live, fo, force, torque, x, v, om, mass,
+            nfar, wg = gather_kick_drift(jstart, jlist, fo, force, torque, x, v, om, mass,
                                          inertia, x0, g, hdt, dt, lim2, jsum, direct)
             tally[TL_GRAVITY] += wg
             far = _move_walls(wp, wv, wdisp, dt, half_skin)

@@ -414,7 +414,7 @@ class Simulation:
         self.tally[:NTALLY] += tl
         self.tally[3] = tl[3]
         self.tally[8] = tl[8]
-        gather_kick(cl.jstart, cl.jlist, cl.live, cl.fo, st.force, st.torque, st.v,
+        gather_kick(cl.jstart, cl.jlist, cl.fo, st.force, st.torque, st.v,
                     st.omega, st.mass, st.inertia, self.gravity, 0.0, cl.jsum, direct)
         wall_update(cl.n_wall, cl.wall_c, cl.j, cl.live, cl.fo, self._wf, self._wv, self._wn,
                     self._servo, 0.0, self.tally)
