@@ -8,6 +8,7 @@ gather adds every row without testing ``live``, which relies on rows that do not
 holding zeros in ``fo``."""
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pytest
 
@@ -40,8 +41,18 @@ def _bed(model, seed=3, n=125):
 
 
 def _pass(sim, direct):
-    """One contact pass + gather on copies of the engine's arrays; returns (force, torque,
-    jsum after the contact pass, fo)."""
+    """One contact pass + gather on copies of the engine's arrays, on one numba thread (the
+    direct sums are the one-thread path: on two threads they would race); returns (force,
+    torque, jsum after the contact pass, fo)."""
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        return _pass_one_thread(sim, direct)
+    finally:
+        numba.set_num_threads(old)
+
+
+def _pass_one_thread(sim, direct):
     st, cl = sim.state, sim.contacts
     hist, live, fo = cl.hist.copy(), cl.live.copy(), cl.fo.copy()
     jsum = np.zeros_like(cl.jsum)
