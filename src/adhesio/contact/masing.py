@@ -101,46 +101,7 @@ def masing_step(law, hist, base, stack, ds):
     ``hist[base + MS_S / MS_CHI]`` hold s and chi, ``hist[base + MS_N]`` the number of stored
     reversal points times the direction (+-1) of the current branch; the stack of (s_k, chi_k)
     pairs starts at ``hist[stack]``, newest first, so that the common step reads fixed
-    offsets (the newest point and the one before it), not offsets that depend on the depth.
-
-    Most steps of a contact change no reversal point: virgin loading goes on, or the current
-    branch goes on short of its start and of its closing point.  Those steps are done here in
-    straight-line code; every other step (a reversal pushed, a point popped or a loop closed)
-    goes to :func:`_masing_events`.  The straight-line code is the arithmetic that the general
-    loop does for such a step, so both give the same bits (the general loop alone costs ~15 %
-    more: its control flow, not its arithmetic)."""
-    s_old = hist[base + H.MS_S]
-    if ds == 0.0:
-        return hist[base + H.MS_CHI]
-    nd = hist[base + H.MS_N]
-    s = s_old + ds
-    if nd == 0.0:
-        if ds * s_old >= 0.0:
-            # virgin loading goes on (rule 1; a reversal from the virgin curve is an event)
-            a = min(abs(s), 1.0)
-            chi = min(max(math.copysign(shape(law, a), s), -1.0), 1.0)
-            hist[base + H.MS_S] = math.copysign(a, s)
-            hist[base + H.MS_CHI] = chi
-            return chi
-    elif ds * nd > 0.0:
-        # the current branch goes on (no reversal) ...
-        d = 1.0 if nd > 0.0 else -1.0
-        s_k = hist[stack]
-        span = d * (s - s_k)
-        target = -s_k if abs(nd) == 1.0 else hist[stack + 2]
-        if span >= 0.0 and d * (s - target) < 0.0:
-            # ... past its start and short of its closing point (rules 3, 4 do not apply)
-            chi = min(max(hist[stack + 1] + 2.0 * d * shape(law, 0.5 * span), -1.0), 1.0)
-            hist[base + H.MS_S] = s
-            hist[base + H.MS_CHI] = chi
-            return chi
-    return _masing_events(law, hist, base, stack, ds)
-
-
-@njit(cache=True, error_model="numpy")
-def _masing_events(law, hist, base, stack, ds):
-    """:func:`masing_step` in general: any reversal, pop or closure (rules 1-4).  Not inlined:
-    it runs in a few per cent of the steps, and out of line it keeps the hot loop short."""
+    offsets (the newest point and the one before it), not offsets that depend on the depth."""
     s_old = hist[base + H.MS_S]
     chi_old = hist[base + H.MS_CHI]
     if ds == 0.0:
