@@ -105,7 +105,7 @@ def tomas_step(p, hist, row, h, nx, ny, nz, tx, ty, tz, rx, ry, rz, dtwist):
         p, F_N, limit_adhesion_at(p, hist, row))
     # the hysteretic laws take 1/x_C (0: the limit vanished): one division for all three.
     # 1/r_K = r_K / r_K^2 with r_K^2 = (F_N + F_H) RK2_PER_F: the division runs beside the
-    # square root of friction_limits instead of after it (the kernel is latency-bound; ~3 %)
+    # square root of friction_limits instead of after it (1-3 % of the Tomas step)
     inv_r = r_K * (1.0 / ((F_N + F_H) * p[P.RK2_PER_F])) if r_K > 0.0 else 0.0
     chi, e0, e1, e2 = vector_step(TANGENTIAL_LAW, hist, row + H.TANGENTIAL, nx, ny, nz,
                                   tx, ty, tz, p[P.INV_DELTA_RK] * inv_r)
