@@ -16,8 +16,14 @@ Every pair closer than ``r_i + r_j + cutoff + skin`` at the last rebuild owns on
 ``jsum`` (particles x 6) holds the j-side sums while a one-thread contact pass runs (the pass
 adds each row into it, the gather pass reads and clears it): zero between steps.
 
-Pairs are grouped by i: the rows of particle a are ``istart[a]:istart[a+1]`` (particle pairs
-first, then walls); ``jlist[jstart[b]:jstart[b+1]]`` are the rows where b is j.  A rebuild
+Pairs are grouped by i in two parts: the rows of particle a are ``istart[a]:istart[a+1]``, the
+pairs that were within their interaction range at the last rebuild ("near"), and
+``bstart[a]:bstart[a+1]``, the others ("far"; ``bstart[0] == istart[n]``: all near rows come
+first), each part particle pairs first, then walls.  Why: most far rows never interact before
+the next rebuild, and with them out of the near part the contact pass streams the history of
+the interacting rows without the untouched far rows' in between (a Tomas row is 376 bytes;
+the far rows are ~1/3).  ``jlist[jstart[b]:jstart[b+1]]`` are the rows where b is j, in the
+order the contact pass visits them.  A rebuild
 creates a new list, copies the history of every surviving pair into it (matched by (i, j)
 through the spatial permutation) and swaps buffers; capacity grows (never a silent drop).
 """
@@ -40,6 +46,7 @@ class ContactList:
         self.n_wall = 0
         self.capacity = 0
         self.istart = np.zeros(n_particles + 1, np.int32)
+        self.bstart = np.zeros(n_particles + 1, np.int32)
         self.jstart = np.zeros(n_particles + 1, np.int32)
         # per particle: the j-side sums of a one-thread contact pass (zero between steps)
         self.jsum = np.zeros((n_particles, 6))
@@ -116,7 +123,7 @@ class ContactList:
     def nbytes(self) -> int:
         """Memory held by the contact arrays, spare buffer included [bytes]."""
         tot = sum(getattr(self, k).nbytes for k in ("i", "j", "img", "hist", "live", "fo", "jlist",
-                                                    "wall_c", "istart", "jstart", "jsum"))
+                                                    "wall_c", "istart", "bstart", "jstart", "jsum"))
         if self._spare is not None:
             tot += sum(a.nbytes for a in self._spare.values())
         return tot
@@ -126,7 +133,7 @@ class ContactList:
         return {"n_active": n, "n_wall": self.n_wall, "nhist": self.nhist, "capacity": self.capacity,
                 "i": self.i[:n].copy(), "j": self.j[:n].copy(), "img": self.img[:n].copy(),
                 "hist": self.hist[:n].copy(), "live": self.live[:n].copy(), "fo": self.fo[:n].copy(),
-                "istart": self.istart.copy(), "jstart": self.jstart.copy(),
+                "istart": self.istart.copy(), "bstart": self.bstart.copy(), "jstart": self.jstart.copy(),
                 "jlist": self.jlist[:n].copy(), "wall_c": self.wall_c[:self.n_wall].copy()}
 
     def load_state_dict(self, d: dict) -> None:
@@ -145,6 +152,8 @@ class ContactList:
         nw = int(d["n_wall"])
         self.wall_c[:nw] = d["wall_c"]
         self.istart[...] = d["istart"]
+        # (a checkpoint older than the near/far split has all rows in the first part)
+        self.bstart[...] = d["bstart"] if "bstart" in d else self.istart[-1]
         self.jstart[...] = d["jstart"]
         self.n_active, self.n_wall = n, nw
 

@@ -116,9 +116,11 @@ def _add6(a, k, f0, f1, f2, f3, f4, f5):
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat, L,
+def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass,
+                   mat, L,
                    wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally, jsum, direct):
-    """Evaluate all rows, particle by particle (rows istart[a]:istart[a+1] have i = a).
+    """Evaluate all rows, particle by particle (rows istart[a]:istart[a+1], then
+    bstart[a]:bstart[a+1], have i = a: :mod:`contacts`).
 
     The i-side sums go straight into ``force[a]``, ``torque[a]`` (a belongs to one iteration);
     the j-side (force on j, torque on j) into ``fo[c]`` for the gather pass, and with ``direct``
@@ -152,7 +154,11 @@ def contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om,
         p = _unmanaged_row(sc_p, tid)
         last_q = -1
         last_r12 = -1.0
-        for c in range(np.uint64(istart[i]), np.uint64(istart[i + 1])):
+        # the rows of i: its near part, then its far part (one loop: the body is large)
+        n1 = np.uint64(istart[i + 1])
+        gap = np.uint64(bstart[i]) - n1
+        for k in range(np.uint64(istart[i]), n1 + (np.uint64(bstart[i + 1]) - np.uint64(bstart[i]))):
+            c = k if k < n1 else k + gap
             j = cj[c]
             if j >= 0:
                 j = np.uint64(j)  # unsigned indices: no negative-index wraparound code

@@ -198,7 +198,7 @@ def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
 
 @njit(cache=True, error_model="numpy")
 def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass, inertia, mat,
-            x0, L, ci, cj, img, hist, live, fo, istart, jstart, jlist, n_rows, wall_c, n_wall,
+            x0, L, ci, cj, img, hist, live, fo, istart, bstart, jstart, jlist, n_rows, wall_c, n_wall,
             wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, cuttab, sc_p, tally, jsum, direct):
     """Run up to ``nsteps`` steps; returns (completed steps, True if a rebuild is needed).
 
@@ -215,7 +215,7 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
             if far or nfar > 0:
                 return s, True
         drifted = False
-        contact_forces(istart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat,
+        contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat,
                        L, wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally, jsum, direct)
         wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally)
         if s == nsteps - 1:

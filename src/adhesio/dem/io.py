@@ -43,8 +43,10 @@ _SCRATCH = ("_sc_p",)
 # attributes newer than some checkpoints: a checkpoint without them restores the rest (the
 # servo's stress/area split is informative; the engine row ``_servo`` drives the wall; the
 # contact list's ``fo``, the last pass's force on j per row, is rewritten by the next step and
-# read before it only by analyses such as powder.analysis.love_weber: zeros from an old file)
-_OPTIONAL = ("_servo_spec", "fo")
+# read before it only by analyses such as powder.analysis.love_weber: zeros from an old file;
+# ``bstart``, the start of each particle's far rows, is absent from files older than the
+# near/far split: they hold every row in the first part)
+_OPTIONAL = ("_servo_spec", "fo", "bstart")
 
 
 # ----------------------------------------------------------------------------- engine views

@@ -3,7 +3,9 @@
 A pair (a, b) is a candidate when |x_b - x_a| < r_a + r_b + cutoff_ab + skin (cutoff_ab: the
 pair law's interaction range beyond contact, 0 for Hertz-Mindlin); particle-wall pairs when the
 distance to the plane is < r_a + cutoff + skin.  The list stays valid until some particle has
-moved more than skin/2 (or a wall more than skin/2) since the build.
+moved more than skin/2 (or a wall more than skin/2) since the build.  Candidates within their
+interaction range at the build (the contact pass's own test, without the skin) are written
+to the near part of the list, the others to the far part (:mod:`contacts`).
 
 Cells are at least one interaction range wide; 27 neighbouring cells are scanned and a pair is
 emitted once, by its particle of lower id (so the pair orientation never depends on the row
@@ -100,10 +102,12 @@ def cell_sort(x, lo, inv, nc):
 
 
 @njit(cache=True)
-def _scan(a, fill, k, x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, cpart, lo, inv, nc,
-          periodic, L, ci, cj, img, hist, live, oistart, ocj, ohist, olive, old_of_new, new_of_old):
-    """Candidates of particle a: count them, or (fill) write them from row k on, carrying the
-    history of pairs that were in the old list."""
+def _scan(a, fill, k, kb, x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, cpart, lo, inv, nc,
+          periodic, L, ci, cj, img, hist, live, oistart, obstart, ocj, ohist, olive, old_of_new,
+          new_of_old):
+    """Candidates of particle a: count them, or (fill) write them, carrying the history of
+    pairs that were in the old list.  Returns (near, far): the number of candidates within
+    their interaction range now (written from row k on) and of the others (from row kb on)."""
     xa0, xa1, xa2 = x[a, 0], x[a, 1], x[a, 2]
     ra = rad[a]
     ida = ids[a]
@@ -112,6 +116,7 @@ def _scan(a, fill, k, x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, cpar
     cy = _cell_coord(xa1, lo[1], inv[1], nc[1])
     cz = _cell_coord(xa2, lo[2], inv[2], nc[2])
     cnt = 0
+    far = 0
     oa = old_of_new[a]
     for dz in range(-1, 2):
         z = cz + dz
@@ -145,25 +150,40 @@ def _scan(a, fill, k, x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, cpar
                     d0 = x[b, 0] + sx * L[0] - xa0
                     d1 = x[b, 1] + sy * L[1] - xa1
                     d2 = x[b, 2] + sz * L[2] - xa2
-                    rr = ra + rad[b] + cuttab[ma, mat[b]] + skin
-                    if d0 * d0 + d1 * d1 + d2 * d2 >= rr * rr:
+                    r0 = ra + rad[b] + cuttab[ma, mat[b]]
+                    rr = r0 + skin
+                    dd = d0 * d0 + d1 * d1 + d2 * d2
+                    if dd >= rr * rr:
                         continue
-                    if fill:
-                        _emit(k + cnt, a, b, sx, sy, sz, ci, cj, img, hist, live, oa, oistart, ocj,
-                              ohist, olive, new_of_old)
-                    cnt += 1
+                    if dd < r0 * r0:  # interacting now (the contact pass's test)
+                        if fill:
+                            _emit(k + cnt, a, b, sx, sy, sz, ci, cj, img, hist, live, oa, oistart,
+                                  obstart, ocj, ohist, olive, new_of_old)
+                        cnt += 1
+                    else:
+                        if fill:
+                            _emit(kb + far, a, b, sx, sy, sz, ci, cj, img, hist, live, oa, oistart,
+                                  obstart, ocj, ohist, olive, new_of_old)
+                        far += 1
     for w in range(wp.shape[0]):
         dist = (xa0 - wp[w, 0]) * wn[w, 0] + (xa1 - wp[w, 1]) * wn[w, 1] + (xa2 - wp[w, 2]) * wn[w, 2]
-        if dist < ra + cuttab[ma, wmat[w]] + skin:
+        r0 = ra + cuttab[ma, wmat[w]]
+        if dist < r0:
             if fill:
-                _emit(k + cnt, a, -1 - w, 0, 0, 0, ci, cj, img, hist, live, oa, oistart, ocj, ohist,
-                      olive, new_of_old)
+                _emit(k + cnt, a, -1 - w, 0, 0, 0, ci, cj, img, hist, live, oa, oistart, obstart,
+                      ocj, ohist, olive, new_of_old)
             cnt += 1
-    return cnt
+        elif dist < r0 + skin:
+            if fill:
+                _emit(kb + far, a, -1 - w, 0, 0, 0, ci, cj, img, hist, live, oa, oistart, obstart,
+                      ocj, ohist, olive, new_of_old)
+            far += 1
+    return cnt, far
 
 
 @njit(cache=True)
-def _emit(c, a, b, sx, sy, sz, ci, cj, img, hist, live, oa, oistart, ocj, ohist, olive, new_of_old):
+def _emit(c, a, b, sx, sy, sz, ci, cj, img, hist, live, oa, oistart, obstart, ocj, ohist, olive,
+          new_of_old):
     ci[c] = a
     cj[c] = b
     img[c, 0] = sx
@@ -171,14 +191,18 @@ def _emit(c, a, b, sx, sy, sz, ci, cj, img, hist, live, oa, oistart, ocj, ohist,
     img[c, 2] = sz
     nh = hist.shape[1]
     if oa >= 0:
-        for q in range(oistart[oa], oistart[oa + 1]):
-            ob = ocj[q]
-            nb = new_of_old[ob] if ob >= 0 else ob
-            if nb == b:
-                for m in range(nh):
-                    hist[c, m] = ohist[q, m]
-                live[c] = olive[q]
-                return
+        # the pair's old row: among the old near rows of oa, then its far rows
+        for part in range(2):
+            lo = oistart[oa] if part == 0 else obstart[oa]
+            hi = oistart[oa + 1] if part == 0 else obstart[oa + 1]
+            for q in range(lo, hi):
+                ob = ocj[q]
+                nb = new_of_old[ob] if ob >= 0 else ob
+                if nb == b:
+                    for m in range(nh):
+                        hist[c, m] = ohist[q, m]
+                    live[c] = olive[q]
+                    return
     for m in range(nh):
         hist[c, m] = 0.0
     live[c] = 0
@@ -186,50 +210,63 @@ def _emit(c, a, b, sx, sy, sz, ci, cj, img, hist, live, oa, oistart, ocj, ohist,
 
 @njit(cache=True, parallel=True)
 def count_candidates(x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, cpart, lo, inv, nc,
-                     periodic, L, counts, ci, cj, img, hist, live, oistart, ocj, ohist, olive,
-                     old_of_new, new_of_old):
-    """counts[a] = number of candidate pairs emitted by particle a (same arguments as
-    :func:`fill_candidates`, so that one compiled :func:`_scan` serves both)."""
+                     periodic, L, counts, bcounts, ci, cj, img, hist, live, oistart, obstart, ocj,
+                     ohist, olive, old_of_new, new_of_old):
+    """counts[a], bcounts[a] = number of near and far candidate rows of particle a (same
+    arguments as :func:`fill_candidates`, so that one compiled :func:`_scan` serves both)."""
     n = x.shape[0]
     for a in prange(n):
-        counts[a] = _scan(a, False, 0, x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, cpart,
-                          lo, inv, nc, periodic, L, ci, cj, img, hist, live, oistart, ocj, ohist,
-                          olive, old_of_new, new_of_old)
+        counts[a], bcounts[a] = _scan(a, False, 0, 0, x, rad, ids, mat, cuttab, skin, wp, wn, wmat,
+                                      cstart, cpart, lo, inv, nc, periodic, L, ci, cj, img, hist,
+                                      live, oistart, obstart, ocj, ohist, olive, old_of_new,
+                                      new_of_old)
 
 
 @njit(cache=True, parallel=True)
 def fill_candidates(x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, cpart, lo, inv, nc,
-                    periodic, L, istart, ci, cj, img, hist, live, oistart, ocj, ohist, olive,
-                    old_of_new, new_of_old):
-    """Write the candidates of every particle a into rows istart[a]:istart[a+1]."""
+                    periodic, L, istart, bstart, ci, cj, img, hist, live, oistart, obstart, ocj,
+                    ohist, olive, old_of_new, new_of_old):
+    """Write the near candidates of every particle a into rows istart[a]:istart[a+1] and the
+    far ones into bstart[a]:bstart[a+1]."""
     n = x.shape[0]
     for a in prange(n):
-        _scan(a, True, np.int64(istart[a]), x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, cpart, lo,
-              inv, nc, periodic, L, ci, cj, img, hist, live, oistart, ocj, ohist, olive,
-              old_of_new, new_of_old)
+        _scan(a, True, np.int64(istart[a]), np.int64(bstart[a]), x, rad, ids, mat, cuttab, skin, wp,
+              wn, wmat, cstart, cpart, lo, inv, nc, periodic, L, ci, cj, img, hist, live, oistart,
+              obstart, ocj, ohist, olive, old_of_new, new_of_old)
 
 
 @njit(cache=True)
-def index_j(n, nc_rows, ci, cj, jstart, jlist, wall_c):
-    """CSR of the rows by j (ascending row order) and the list of wall rows; returns n_wall."""
+def index_j(n, istart, bstart, cj, jstart, jlist, wall_c):
+    """CSR of the rows by j and the list of wall rows; returns n_wall.  The rows of each j
+    are listed in the order the contact pass visits them (particle by particle, its near rows
+    then its far rows), so that the gather pass adds them in the order in which the one-thread
+    pass adds them itself: the same bits."""
     for b in range(n + 1):
         jstart[b] = 0
     nw = 0
-    for c in range(nc_rows):
-        b = cj[c]
-        if b >= 0:
-            jstart[b + 1] += 1
-        else:
-            wall_c[nw] = c
-            nw += 1
+    for a in range(n):
+        for part in range(2):
+            lo = istart[a] if part == 0 else bstart[a]
+            hi = istart[a + 1] if part == 0 else bstart[a + 1]
+            for c in range(lo, hi):
+                b = cj[c]
+                if b >= 0:
+                    jstart[b + 1] += 1
+                else:
+                    wall_c[nw] = c
+                    nw += 1
     for b in range(n):
         jstart[b + 1] += jstart[b]
     fillp = jstart[:n].copy()
-    for c in range(nc_rows):
-        b = cj[c]
-        if b >= 0:
-            jlist[fillp[b]] = c
-            fillp[b] += 1
+    for a in range(n):
+        for part in range(2):
+            lo = istart[a] if part == 0 else bstart[a]
+            hi = istart[a + 1] if part == 0 else bstart[a + 1]
+            for c in range(lo, hi):
+                b = cj[c]
+                if b >= 0:
+                    jlist[fillp[b]] = c
+                    fillp[b] += 1
     return nw
 
 

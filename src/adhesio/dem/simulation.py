@@ -250,20 +250,30 @@ class Simulation:
         if first:
             old_of_new = np.full(n, -1, np.int32)
         counts = np.zeros(n, np.int32)
+        bcounts = np.zeros(n, np.int32)
         args = (st.x, st.radius, st.id, st.material, self._cut, self.skin, self._wp, self._wn,
                 self._wmat, cstart, cpart, grid.lo, grid.inv, grid.nc, grid.periodic, self.box_length)
         oi = cl.istart.copy()
-        olds = (cl.i, cl.j, cl.img, cl.hist, cl.live, oi, cl.j, cl.hist, cl.live, old_of_new, new_of_old)
-        count_candidates(*args, counts, *olds)
+        ob = cl.bstart.copy()
+        olds = (cl.i, cl.j, cl.img, cl.hist, cl.live, oi, ob, cl.j, cl.hist, cl.live, old_of_new,
+                new_of_old)
+        count_candidates(*args, counts, bcounts, *olds)
+        # near rows (interacting now) of all particles first, then the far ones: the contact
+        # pass streams the history of the near rows without the far rows' in between
         istart = np.zeros(n + 1, np.int32)
         np.cumsum(counts, out=istart[1:])
-        total = int(istart[-1])
+        bstart = np.empty(n + 1, np.int32)
+        bstart[0] = istart[-1]
+        np.cumsum(bcounts, out=bstart[1:])
+        bstart[1:] += istart[-1]
+        total = int(bstart[-1])
         sp = cl.spare(total)  # grows when needed: no contact is ever dropped
-        fill_candidates(*args, istart, sp["i"], sp["j"], sp["img"], sp["hist"], sp["live"],
-                        oi, cl.j, cl.hist, cl.live, old_of_new, new_of_old)
+        fill_candidates(*args, istart, bstart, sp["i"], sp["j"], sp["img"], sp["hist"], sp["live"],
+                        oi, ob, cl.j, cl.hist, cl.live, old_of_new, new_of_old)
         cl.swap(total)
         cl.istart[...] = istart
-        cl.n_wall = index_j(n, total, cl.i, cl.j, cl.jstart, cl.jlist, cl.wall_c)
+        cl.bstart[...] = bstart
+        cl.n_wall = index_j(n, istart, bstart, cl.j, cl.jstart, cl.jlist, cl.wall_c)
         self._x0[...] = st.x
         self._wdisp[...] = 0.0
         self.rebuilds += 1
@@ -407,7 +417,8 @@ class Simulation:
         st, cl = self.state, self.contacts
         tl = np.zeros(NTALLY)
         direct = _direct()  # the same for both passes
-        contact_forces(cl.istart, cl.i, cl.j, cl.img, cl.hist, cl.live, cl.fo, st.force, st.torque,
+        contact_forces(cl.istart, cl.bstart, cl.i, cl.j, cl.img, cl.hist, cl.live, cl.fo, st.force,
+                       st.torque,
                        st.x, st.v, st.omega, st.radius, st.mass, st.material, self.box_length,
                        self._wp, self._wn, self._wv, self._wmat, self.model.model_id, self._ptab,
                        self._cut, float(dt), self._sc_p, tl, cl.jsum, direct)
@@ -427,7 +438,7 @@ class Simulation:
             k, need = advance(nsteps - done, self._resume, self.dt, self.gravity, 0.5 * self.skin,
                               st.x, st.v, st.omega, st.force, st.torque, st.radius, st.mass,
                               st.inertia, st.material, self._x0, self.box_length, cl.i, cl.j, cl.img,
-                              cl.hist, cl.live, cl.fo, cl.istart, cl.jstart, cl.jlist, cl.n_active,
+                              cl.hist, cl.live, cl.fo, cl.istart, cl.bstart, cl.jstart, cl.jlist, cl.n_active,
                               cl.wall_c, cl.n_wall, self._wp, self._wn, self._wv, self._wf,
                               self._wmat, self._wdisp, self._servo, self.model.model_id, self._ptab,
                               self._cut, self._sc_p, self.tally, cl.jsum, _direct())
