@@ -22,6 +22,9 @@ from adhesio.powder.cli import main
     (["shear", "--model", "hertz-mindlin", "--adhesion-work", "-1J/m^2"], "--adhesion-work"),
     (["shear", "--adhesion-work", "auto"], "--adhesion-work"),   # the Tomas law has its own
     (["shear", "--threads", "0"], "--threads"),
+    (["shear", "--seeds", "1,x"], "--seeds"),
+    (["shear", "--seeds", "2,2"], "--seeds"),
+    (["shear", "--seeds", "-1"], "--seeds"),
     (["bogus"], "invalid choice"),
 ])
 def test_bad_input_is_one_line_exit_2(argv, word, capsys, tmp_path):
@@ -68,3 +71,37 @@ def test_adhesion_work_auto_matches_the_materials_pull_off_force():
     assert 2 * math.pi * w * m.r12 == pytest.approx(m.F_H0, rel=1e-12)
     assert _adhesion_work("0.35J/m^2", m) == pytest.approx(0.35)
     assert _adhesion_work("350 mJ/m^2", m) == pytest.approx(0.35)
+
+
+def test_seed_ensemble_runs_each_seed_and_writes_the_spread(tmp_path, capsys):
+    # two 150-particle samples (seeds 1 and 2) of the cohesionless Hertz-Mindlin twin
+    out = tmp_path / "ens"
+    argv = ["shear", "--seeds", "1,2", "--n", "150", "--model", "hertz-mindlin", "--sigma-pre",
+            "5kPa,10kPa", "--inertial-number", "1e-2", "--no-vtk", "--quiet", "--threads", "1",
+            "--out", str(out)]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "ensemble of 2 seeds" in text
+    for k in (1, 2):
+        assert (out / f"seed{k}" / "results.json").exists()
+    for f in ("ensemble.csv", "ensemble.json", "flow_function_ensemble.png"):
+        assert (out / f).stat().st_size > 0
+    rows = json.loads((out / "ensemble.json").read_text())["rows"]
+    assert [r["sigma_pre"] for r in rows] == [5e3, 10e3]
+    seeds = [json.loads((out / f"seed{k}" / "results.json").read_text())["loci"] for k in (1, 2)]
+    for r, a, b in zip(rows, *seeds):
+        assert r["runs"] == ["seed1", "seed2"]
+        # the two samples differ, and the ensemble is their mean and spread
+        assert a["sigma_1"] != b["sigma_1"]
+        assert r["sigma_1_mean"] == pytest.approx(0.5 * (a["sigma_1"] + b["sigma_1"]), rel=1e-12)
+        assert r["sigma_1_std"] == pytest.approx(abs(a["sigma_1"] - b["sigma_1"]) / 2 ** 0.5, rel=1e-12)
+        assert r["sigma_1_min"] == min(a["sigma_1"], b["sigma_1"])
+    # a second call resumes: every seed is complete, nothing runs again, the same ensemble
+    assert main(argv + ["--resume"]) == 0
+    assert json.loads((out / "ensemble.json").read_text())["rows"] == rows
+    # and `adhesio test compare --ensemble` gives the same rows from the folders
+    csv_path = tmp_path / "cmp.csv"
+    assert main(["compare", str(out / "seed1"), str(out / "seed2"), "--labels", "seed1,seed2",
+                 "--out", str(tmp_path / "ff.png"), "--ensemble", str(csv_path)]) == 0
+    assert json.loads(csv_path.with_suffix(".json").read_text())["rows"] == rows
+    assert "nan" not in csv_path.read_text().lower()

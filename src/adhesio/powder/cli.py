@@ -1,6 +1,7 @@
 """``adhesio test shear | compression``: the powder tests from the command line.
 
     adhesio test shear --material limestone --sigma-pre 2kPa,5kPa,10kPa [--n 3000] [--out DIR] [--resume]
+    adhesio test shear --seeds 1,2,3 [...]       # one sample per seed, and their spread
     adhesio test compression --material limestone --path 1kPa,2kPa,5kPa,10kPa,5kPa,20kPa [--out DIR]
 
 Units only here (pint through :mod:`adhesio.units`); errors are one line, exit code 2.
@@ -71,6 +72,10 @@ def _parser():
         # = CellSpec.n (not imported here: the parser stays light; a test checks they agree)
         s.add_argument("--n", type=int, default=3000, help="bulk particles")
         s.add_argument("--seed", type=int, default=1)
+        if name == "shear":
+            s.add_argument("--seeds", default=None, metavar="K,K,...",
+                           help="run one sample per seed (DIR/seed<K>/) and write their mean and "
+                                "spread (DIR/ensemble.csv, .json, flow_function_ensemble.png)")
         s.add_argument("--sigma-ln", type=float, default=0.1, help="std of ln d (log-normal)")
         s.add_argument("--density", default="2700kg/m^3")
         s.add_argument("--inertial-number", type=float, default=1e-3)
@@ -97,7 +102,20 @@ def _parser():
     c.add_argument("--curves", default=None, help="also plot tau(gamma) of the first folder (PNG)")
     c.add_argument("--sigma1", choices=("mohr", "tensor"), default="mohr",
                    help="sigma_1 of the flow function: Mohr construction or the measured tensor")
+    c.add_argument("--ensemble", default=None, metavar="CSV",
+                   help="also treat the folders as one ensemble: write mean, std, min, max per "
+                        "sigma_pre to this CSV (and a .json beside it) and print them")
     return p
+
+
+def _seeds(text: str) -> list[int]:
+    try:
+        seeds = [int(x) for x in text.split(",") if x.strip() != ""]
+    except ValueError:
+        raise ParameterError("--seeds", text, "comma-separated integers >= 0, e.g. 1,2,3") from None
+    if not seeds or any(k < 0 for k in seeds) or len(set(seeds)) != len(seeds):
+        raise ParameterError("--seeds", text, "distinct comma-separated integers >= 0, e.g. 1,2,3")
+    return seeds
 
 
 def _computed_steps(st: dict) -> int:
@@ -123,7 +141,7 @@ def _run_compare(args) -> int:
     labels = args.labels.split(",") if args.labels else [Path(f).name for f in args.folders]
     if len(labels) != len(args.folders):
         raise ParameterError("--labels", args.labels, f"{len(args.folders)} comma-separated labels")
-    series, lines = {}, []
+    series, lines, all_loci = {}, [], {}
     for lab, f in zip(labels, args.folders):
         p = Path(f) / "results.json"
         if not p.exists():
@@ -133,6 +151,7 @@ def _run_compare(args) -> int:
         loci = evaluate_results(r, f)  # re-evaluated from the stored series
         key = "sigma_1_tensor" if args.sigma1 == "tensor" else "sigma_1"
         series[lab] = ([d[key] for d in loci], [d["sigma_c"] for d in loci])
+        all_loci[lab] = loci
         st = r["stages"]
         steps = _computed_steps(st)
         for d in loci:
@@ -157,6 +176,16 @@ def _run_compare(args) -> int:
                 "φi [°] | φe [°] | φst [°] | I max | steady |\n"
                 "|---|---|---|---|---|---|---|---|---|---|---|---|\n")
         Path(args.table).write_text(head + "\n".join(lines) + "\n")
+    if args.ensemble:
+        from . import ensemble
+
+        if len(labels) != len(set(labels)):
+            raise ParameterError("--labels", ",".join(labels), "distinct labels for --ensemble")
+        rows = ensemble.summarize(all_loci)
+        ensemble.write_csv(rows, args.ensemble)
+        ensemble.write_json(rows, Path(args.ensemble).with_suffix(".json"))
+        print(ensemble.format_table(rows))
+        print(f"wrote {args.ensemble}")
     print(f"wrote {args.out}")
     return 0
 
@@ -236,18 +265,46 @@ def _threads(args) -> int | None:
 
 
 def _run_shear(args) -> int:
-    from . import plots
-    from .shear import ShearProtocol, ShearTest
+    from .shear import ShearProtocol
 
     mat, d50, info = _material(args)
-    spec = _spec(args, d50)
     sp = _stresses(args.sigma_pre, "--sigma-pre")
     fr = _floats(args.fractions, "--fractions", 0.0, 1.0)
     proto = ShearProtocol(sigma_pre=tuple(sp), fractions=tuple(fr),
                           inertial_number=args.inertial_number, max_strain=args.max_strain)
+    seeds = _seeds(args.seeds) if args.seeds is not None else None
     out = Path(args.out or f"shear_{time.strftime('%Y%m%d_%H%M%S')}")
     if out.exists() and any(out.iterdir()) and not args.resume:
         raise ParameterError("--out", str(out), "a new or empty folder (or pass --resume)")
+    if seeds is None:
+        _shear_one(args, mat, info, _spec(args, d50), proto, out)
+        return 0
+    import dataclasses
+
+    from . import ensemble, plots
+
+    runs = {}
+    for k in seeds:
+        print(f"# seed {k} -> {out / f'seed{k}'}/", flush=True)
+        spec = dataclasses.replace(_spec(args, d50), seed=k)
+        runs[f"seed{k}"] = _shear_one(args, mat, info, spec, proto, out / f"seed{k}")
+    rows = ensemble.summarize(runs)
+    ensemble.write_csv(rows, out / "ensemble.csv")
+    ensemble.write_json(rows, out / "ensemble.json")
+    series = {lab: ([d["sigma_1"] for d in loci], [d["sigma_c"] for d in loci]) for lab, loci in runs.items()}
+    plots.plot_flow_function_ensemble(rows, series, out / "flow_function_ensemble.png",
+                                      title=f"{args.material}: flow function, seeds {args.seeds}")
+    print(f"ensemble of {len(seeds)} seeds in {out}/ (ensemble.csv, ensemble.json, "
+          "flow_function_ensemble.png)")
+    print(ensemble.format_table(rows))
+    return 0
+
+
+def _shear_one(args, mat, info, spec, proto, out) -> list:
+    """One shear test into ``out``: results, plots and the printed table; returns its loci."""
+    from . import plots
+    from .shear import ShearTest
+
     t0 = time.perf_counter()
     last = [0.0]
 
@@ -273,7 +330,7 @@ def _run_shear(args) -> int:
         print(f"{d['sigma_pre'] / 1e3:8.3g}kPa {d['sigma_1'] / 1e3:7.3g}kPa {d['sigma_c'] / 1e3:7.3g}kPa "
               f"{d['ff_c']:7.3g} {d['phi_e']:6.1f} {d['phi_st']:6.1f} {d['I_max']:8.2g} {d['I_flag']}"
               + ("" if d["steady"] else " (pre-shear not steady)"))
-    return 0
+    return loci
 
 
 def _run_compression(args) -> int:

@@ -4,6 +4,8 @@
   yield locus, the Mohr circles of sigma_1 and sigma_c, the effective yield locus (phi_e);
 * :func:`plot_flow_function` -- sigma_c over sigma_1 with the ff_c = 1, 2, 4, 10 lines
   (very cohesive / cohesive / easy-flowing / free-flowing, Jenike's classification);
+* :func:`plot_flow_function_ensemble` -- the same for a seed ensemble: each run faint, the
+  means with +- one standard deviation in both directions;
 * :func:`plot_shear_curves` -- tau(gamma) of every stage;
 * :func:`plot_compression` -- stress-strain, porosity-stress and K0.
 """
@@ -85,6 +87,44 @@ def plot_flow_function(series, path, title=""):
     ax.set_xlim(0, x[1] * 1.12)
     ax.set_ylim(0, None)
     ax.set_title(title or "flow function")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_flow_function_ensemble(rows, series, path, title="", key="sigma_1"):
+    """rows: :func:`adhesio.powder.ensemble.summarize`; series: {label: (sigma_1, sigma_c)} of
+    the single runs [Pa]; ``key``: "sigma_1" (Mohr) or "sigma_1_tensor"."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.0, 4.2))
+    top = 0.0
+    for k, (lab, (s1, sc)) in enumerate(series.items()):
+        s1, sc = np.asarray(s1, float), np.asarray(sc, float)
+        o = np.argsort(s1)
+        ax.plot(s1[o] * KPA, sc[o] * KPA, ".-", color="0.7", lw=0.7,
+                label="single runs" if k == 0 else None)
+        if len(s1):
+            top = max(top, float(np.max(s1)))
+    ok = [r for r in rows if r[f"{key}_mean"] is not None and r["sigma_c_mean"] is not None]
+    if ok:
+        x = np.array([r[f"{key}_mean"] for r in ok])
+        y = np.array([r["sigma_c_mean"] for r in ok])
+        xe = np.array([r[f"{key}_std"] or 0.0 for r in ok])
+        ye = np.array([r["sigma_c_std"] or 0.0 for r in ok])
+        ax.errorbar(x * KPA, y * KPA, xerr=xe * KPA, yerr=ye * KPA, fmt="o-", color="C0",
+                    capsize=3, label=f"mean ± std ({max(len(r['runs']) for r in ok)} runs)")
+        top = max(top, float(np.max(x + xe)))
+    xl = np.array([0, 1.1 * top]) * KPA
+    for ff in (1, 2, 4, 10):
+        ax.plot(xl, xl / ff, color="0.75", lw=0.8, ls="--")
+        ax.text(xl[1], xl[1] / ff, f" ff_c={ff}", fontsize=7, color="0.4", va="center")
+    ax.set_xlabel("consolidation stress σ1 [kPa]" + (" (tensor)" if key != "sigma_1" else ""))
+    ax.set_ylabel("unconfined yield strength σc [kPa]")
+    ax.set_xlim(0, xl[1] * 1.12)
+    ax.set_ylim(0, None)
+    ax.set_title(title or "flow function, seed ensemble")
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -1,0 +1,59 @@
+"""The seed-ensemble summary: grouping by pre-shear stress, statistics, undefined values."""
+import math
+
+import pytest
+
+from adhesio.powder import ensemble
+
+
+def _locus(target, s1, sc, ff=None, **kw):
+    d = {"sigma_pre_target": target, "sigma_1": s1, "sigma_1_tensor": 0.9 * s1, "sigma_c": sc,
+         "tau_c": 0.3 * sc, "ff_c": (s1 / sc if sc > 0 else math.inf) if ff is None else ff, "phi_e": 30.0, "phi_i": 25.0,
+         "phi_st": 22.0}
+    d["ff_c_tensor"] = d["sigma_1_tensor"] / sc if sc > 0 else math.inf
+    d.update(kw)
+    return d
+
+
+def test_statistics_per_target():
+    runs = {"a": [_locus(2e3, 4e3, 1e3), _locus(5e3, 10e3, 2e3)],
+            "b": [_locus(2e3, 6e3, 2e3), _locus(5e3, 12e3, 3e3)],
+            "c": [_locus(5e3, 14e3, 4e3)]}          # c lacks the 2 kPa locus
+    rows = ensemble.summarize(runs)
+    assert [r["sigma_pre"] for r in rows] == [2e3, 5e3]
+    r2, r5 = rows
+    assert r2["runs"] == ["a", "b"] and r5["runs"] == ["a", "b", "c"]
+    assert r5["sigma_1_n"] == 3 and r5["sigma_1_mean"] == pytest.approx(12e3)
+    assert r5["sigma_1_std"] == pytest.approx(2e3)          # sample standard deviation
+    assert (r5["sigma_1_min"], r5["sigma_1_max"]) == (10e3, 14e3)
+    assert r5["ff_c_mean"] == pytest.approx((5 + 4 + 3.5) / 3)
+    assert r5["ff_c_of_means"] == pytest.approx(12e3 / 3e3)
+    assert r2["sigma_c_std"] == pytest.approx(math.sqrt(0.5) * 1e3)
+
+
+def test_undefined_values_are_counted_not_averaged():
+    runs = {"a": [_locus(2e3, 4e3, 0.0)],                    # no cohesion: ff_c = inf
+            "b": [_locus(2e3, 6e3, 2e3)]}
+    (r,) = ensemble.summarize(runs)
+    assert r["ff_c_n"] == 1 and r["ff_c_mean"] == 3.0 and r["ff_c_std"] is None
+    assert r["sigma_c_n"] == 2 and r["sigma_c_mean"] == 1e3
+    text = ensemble.format_table([r])
+    assert "[1 of 2]" in text
+    (r0,) = ensemble.summarize({"a": [_locus(2e3, 4e3, 0.0)]})
+    assert r0["ff_c_mean"] is None and r0["ff_c_of_means"] is None and r0["sigma_1_std"] is None
+    assert "inf" in ensemble.format_table([r0])
+
+
+def test_files_hold_no_nan(tmp_path):
+    rows = ensemble.summarize({"a": [_locus(2e3, 4e3, 0.0)], "b": [_locus(2e3, 5e3, 1e3)]})
+    csv_text = ensemble.write_csv(rows, tmp_path / "e.csv").read_text()
+    json_text = ensemble.write_json(rows, tmp_path / "e.json").read_text()
+    assert "nan" not in csv_text.lower() and "nan" not in json_text.lower()
+    assert "Infinity" not in json_text
+    header, line = csv_text.strip().splitlines()
+    assert len(header.split(",")) == len(line.split(","))
+
+
+def test_no_runs_is_an_error():
+    with pytest.raises(ValueError, match="no runs"):
+        ensemble.summarize({})
