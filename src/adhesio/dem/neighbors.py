@@ -241,32 +241,33 @@ def index_j(n, istart, bstart, cj, jstart, jlist, wall_c):
     are listed in the order the contact pass visits them (particle by particle, its near rows
     then its far rows), so that the gather pass adds them in the order in which the one-thread
     pass adds them itself: the same bits."""
+    visit = np.empty(bstart[n], np.int64)   # all rows, in the contact pass's order
+    k = 0
+    for a in range(n):
+        for c in range(istart[a], istart[a + 1]):
+            visit[k] = c
+            k += 1
+        for c in range(bstart[a], bstart[a + 1]):
+            visit[k] = c
+            k += 1
     for b in range(n + 1):
         jstart[b] = 0
     nw = 0
-    for a in range(n):
-        for part in range(2):
-            lo = istart[a] if part == 0 else bstart[a]
-            hi = istart[a + 1] if part == 0 else bstart[a + 1]
-            for c in range(lo, hi):
-                b = cj[c]
-                if b >= 0:
-                    jstart[b + 1] += 1
-                else:
-                    wall_c[nw] = c
-                    nw += 1
+    for c in visit:
+        b = cj[c]
+        if b >= 0:
+            jstart[b + 1] += 1
+        else:
+            wall_c[nw] = c
+            nw += 1
     for b in range(n):
         jstart[b + 1] += jstart[b]
     fillp = jstart[:n].copy()
-    for a in range(n):
-        for part in range(2):
-            lo = istart[a] if part == 0 else bstart[a]
-            hi = istart[a + 1] if part == 0 else bstart[a + 1]
-            for c in range(lo, hi):
-                b = cj[c]
-                if b >= 0:
-                    jlist[fillp[b]] = c
-                    fillp[b] += 1
+    for c in visit:
+        b = cj[c]
+        if b >= 0:
+            jlist[fillp[b]] = c
+            fillp[b] += 1
     return nw
 
 

@@ -438,7 +438,8 @@ class Simulation:
             k, need = advance(nsteps - done, self._resume, self.dt, self.gravity, 0.5 * self.skin,
                               st.x, st.v, st.omega, st.force, st.torque, st.radius, st.mass,
                               st.inertia, st.material, self._x0, self.box_length, cl.i, cl.j, cl.img,
-                              cl.hist, cl.live, cl.fo, cl.istart, cl.bstart, cl.jstart, cl.jlist, cl.n_active,
+                              cl.hist, cl.live, cl.fo, cl.istart, cl.bstart, cl.jstart, cl.jlist,
+                              cl.n_active,
                               cl.wall_c, cl.n_wall, self._wp, self._wn, self._wv, self._wf,
                               self._wmat, self._wdisp, self._servo, self.model.model_id, self._ptab,
                               self._cut, self._sc_p, self.tally, cl.jsum, _direct())
