@@ -182,8 +182,7 @@ def _run_compare(args) -> int:
         if len(labels) != len(set(labels)):
             raise ParameterError("--labels", ",".join(labels), "distinct labels for --ensemble")
         rows = ensemble.summarize(all_loci)
-        ensemble.write_csv(rows, args.ensemble)
-        ensemble.write_json(rows, Path(args.ensemble).with_suffix(".json"))
+        ensemble.write_files(rows, args.ensemble)
         print(ensemble.format_table(rows))
         print(f"wrote {args.ensemble}")
     print(f"wrote {args.out}")
@@ -289,8 +288,7 @@ def _run_shear(args) -> int:
         spec = dataclasses.replace(_spec(args, d50), seed=k)
         runs[f"seed{k}"] = _shear_one(args, mat, info, spec, proto, out / f"seed{k}")
     rows = ensemble.summarize(runs)
-    ensemble.write_csv(rows, out / "ensemble.csv")
-    ensemble.write_json(rows, out / "ensemble.json")
+    ensemble.write_files(rows, out / "ensemble.csv")
     series = {lab: ([d["sigma_1"] for d in loci], [d["sigma_c"] for d in loci]) for lab, loci in runs.items()}
     plots.plot_flow_function_ensemble(rows, series, out / "flow_function_ensemble.png",
                                       title=f"{args.material}: flow function, seeds {args.seeds}")

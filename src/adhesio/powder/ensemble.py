@@ -83,6 +83,13 @@ def write_json(rows: list[dict], path) -> Path:
     return path
 
 
+def write_files(rows: list[dict], csv_path) -> Path:
+    """:func:`write_csv` to ``csv_path`` and :func:`write_json` beside it (``.json``)."""
+    csv_path = write_csv(rows, csv_path)
+    write_json(rows, csv_path.with_suffix(".json"))
+    return csv_path
+
+
 def format_table(rows: list[dict]) -> str:
     """The ensemble as plain text for the terminal (kPa): mean +- std [min, max]."""
     def cell(r, key, scale=1e-3):
@@ -102,4 +109,4 @@ def format_table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
-__all__ = ["summarize", "write_csv", "write_json", "format_table", "KEYS", "STATS"]
+__all__ = ["summarize", "write_csv", "write_json", "write_files", "format_table", "KEYS", "STATS"]

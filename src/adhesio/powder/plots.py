@@ -78,15 +78,21 @@ def plot_flow_function(series, path, title=""):
         ax.plot(s1[o] * KPA, sc[o] * KPA, "o-", label=lab)
         if len(s1):
             top = max(top, float(np.max(s1)))
+    return _finish_flow_function(plt, fig, ax, top, path, title or "flow function",
+                                 "consolidation stress σ1 [kPa]")
+
+
+def _finish_flow_function(plt, fig, ax, top, path, title, xlabel):
+    """The ff_c = 1, 2, 4, 10 lines up to 1.1 ``top`` [Pa], axes, legend; save and close."""
     x = np.array([0, 1.1 * top]) * KPA
     for ff in (1, 2, 4, 10):
         ax.plot(x, x / ff, color="0.75", lw=0.8, ls="--")
         ax.text(x[1], x[1] / ff, f" ff_c={ff}", fontsize=7, color="0.4", va="center")
-    ax.set_xlabel("consolidation stress σ1 [kPa]")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel("unconfined yield strength σc [kPa]")
     ax.set_xlim(0, x[1] * 1.12)
     ax.set_ylim(0, None)
-    ax.set_title(title or "flow function")
+    ax.set_title(title)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -116,20 +122,8 @@ def plot_flow_function_ensemble(rows, series, path, title="", key="sigma_1"):
         ax.errorbar(x * KPA, y * KPA, xerr=xe * KPA, yerr=ye * KPA, fmt="o-", color="C0",
                     capsize=3, label=f"mean ± std ({max(len(r['runs']) for r in ok)} runs)")
         top = max(top, float(np.max(x + xe)))
-    xl = np.array([0, 1.1 * top]) * KPA
-    for ff in (1, 2, 4, 10):
-        ax.plot(xl, xl / ff, color="0.75", lw=0.8, ls="--")
-        ax.text(xl[1], xl[1] / ff, f" ff_c={ff}", fontsize=7, color="0.4", va="center")
-    ax.set_xlabel("consolidation stress σ1 [kPa]" + (" (tensor)" if key != "sigma_1" else ""))
-    ax.set_ylabel("unconfined yield strength σc [kPa]")
-    ax.set_xlim(0, xl[1] * 1.12)
-    ax.set_ylim(0, None)
-    ax.set_title(title or "flow function, seed ensemble")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _finish_flow_function(plt, fig, ax, top, path, title or "flow function, seed ensemble",
+                                 "consolidation stress σ1 [kPa]" + (" (tensor)" if key != "sigma_1" else ""))
 
 
 def _read_csv(p):
