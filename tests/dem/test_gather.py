@@ -59,7 +59,7 @@ def _pass_one_thread(sim, direct):
     f, t = np.zeros_like(st.force), np.zeros_like(st.torque)
     v, om = st.v.copy(), st.omega.copy()
     contact_forces(cl.istart, cl.bstart, cl.i, cl.j, cl.img, hist, live, fo, f, t, st.x, v, om, st.radius,
-                   st.mass, st.material, sim.box_length, sim._wp, sim._wn, sim._wv, sim._wmat,
+                   st.mass, st.material, sim._pbc, sim._wp, sim._wn, sim._wv, sim._wmat,
                    sim.model.model_id, sim._ptab, sim._cut, sim.dt, sim._sc_p, np.zeros(NTALLY),
                    jsum, direct)
     jsum_after_pass = jsum.copy()

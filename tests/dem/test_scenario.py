@@ -124,6 +124,9 @@ def test_xyz_file_particles(tmp_path):
     ('count = 40', 'count = 4000', "particles.count"),                       # cannot pack
     ('dt = "auto"', 'dt = "-1 ns"', "simulation.dt"),
     ('periodic = ["x", "y"]', 'periodic = ["x", "w"]', "simulation.periodic"),
+    ('seed = 3', 'seed = 3\nshear_rate = "10 1/s"', "simulation.shear_rate"),   # z not periodic
+    ('seed = 3', 'seed = 3\nshear_rate = "10 m/s"', "simulation.shear_rate"),
+    ('seed = 3', 'seed = 3\nshear_rate = 10', "simulation.shear_rate"),         # missing unit
     ('vtk_every = 50', 'vtk_every = "often"', "output.vtk_every"),
     ('restitution = 0.5', 'restitution = 1.5', "materials.lime.restitution"),
     ('preset = "limestone"', 'preset = "chalk"', "materials.lime.preset"),
@@ -218,3 +221,14 @@ def test_hertz_mindlin_adhesion_keys():
         'model = "hertz-mindlin"')
     sim = sc.build_simulation(sc.loads(mixed), threads=1)
     assert sim.model.params[0, 1, HM_ADH] == 0.0 and sim.model.cutoff[0, 1] == 0.0
+
+
+def test_shear_rate_builds_lees_edwards_images():
+    text = BASE.replace('periodic = ["x", "y"]', 'periodic = ["x", "y", "z"]\nshear_rate = "5 1/ms"')
+    # no walls in a box periodic along z: one settle stage
+    text = text[:text.index("[[walls]]")] + '[[stages]]\nkind = "settle"\nsteps = 10\n'
+    s = sc.loads(text)
+    assert s.shear_rate == pytest.approx(5000.0)
+    sim = sc.build_simulation(s, threads=1)
+    assert sim.shear_rate == pytest.approx(5000.0)
+    assert sim.periodic == (True, True, True)

@@ -122,6 +122,9 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
     """Evaluate all rows, particle by particle (rows istart[a]:istart[a+1], then
     bstart[a]:bstart[a+1], have i = a: :mod:`contacts`).
 
+    ``L`` is the periodic frame (Lx, Ly, Lz, shift, U, ...) of ``Simulation._pbc``: the image
+    of j is at x_j + img L + img_z shift e_x and moves at v_j + img_z U e_x (Lees-Edwards).
+
     The i-side sums go straight into ``force[a]``, ``torque[a]`` (a belongs to one iteration);
     the j-side (force on j, torque on j) into ``fo[c]`` for the gather pass, and with ``direct``
     (one thread only: it is a race otherwise) also into ``jsum[j]``.  Adds the step's energy
@@ -165,7 +168,9 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
                 rj = rad[j]
                 mj = mat[j]
                 cut = cuttab[mi, mj]
-                dx = x[j, 0] + img[c, 0] * L[0] - x[i, 0]
+                # L = (Lx, Ly, Lz, shift, U): images across z also move along x (Lees-Edwards;
+                # shift = U = 0 without it, and the added terms are +-0: the same bits)
+                dx = x[j, 0] + img[c, 0] * L[0] + img[c, 2] * L[3] - x[i, 0]
                 dy = x[j, 1] + img[c, 1] * L[1] - x[i, 1]
                 dz = x[j, 2] + img[c, 2] * L[2] - x[i, 2]
                 d2 = dx * dx + dy * dy + dz * dz
@@ -184,7 +189,7 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
                 meff = mim * mjm * (ri + rj) * inv
                 ai = ri - 0.5 * h
                 aj = rj - 0.5 * h
-                vjx, vjy, vjz = v[j, 0], v[j, 1], v[j, 2]
+                vjx, vjy, vjz = v[j, 0] + img[c, 2] * L[4], v[j, 1], v[j, 2]
                 wjx, wjy, wjz = om[j, 0], om[j, 1], om[j, 2]
             else:
                 k = -1 - j

@@ -169,6 +169,30 @@ def _move_walls(wp, wv, wdisp, dt, half_skin):
 
 
 @njit(cache=True, error_model="numpy")
+def _shift_images(pbc, dt, half_skin):
+    """Lees-Edwards: the images across z move along x by U dt (``pbc`` = Simulation._pbc:
+    Lx, Ly, Lz, shift, U, shift at the last rebuild).  Returns the squared displacement limit
+    of this step for the Verlet list: a pair across z also moves apart by the shift's change
+    since the build, so each particle may move (skin - |that change|)/2; -1 when it is spent
+    (every particle then counts as far: rebuild).  Without shear: half_skin^2, as before."""
+    pbc[3] += pbc[4] * dt
+    lim = half_skin - 0.5 * abs(pbc[3] - pbc[5])
+    return lim * lim if lim > 0.0 else -1.0
+
+
+@njit(cache=True, error_model="numpy")
+def image_work(n_rows, cj, img, fo, pbc, dt):
+    """Work done on the particles by the moving images of one step [J]: the image of j in a
+    row across z moves at img_z U faster than j itself, so its force does -img_z U fo_x dt
+    more work than the particles' kinetic energy shows (Lees-Edwards)."""
+    w = 0.0
+    for c in range(n_rows):
+        if cj[c] >= 0 and img[c, 2] != 0:
+            w -= img[c, 2] * fo[c, 0]
+    return w * pbc[4] * dt
+
+
+@njit(cache=True, error_model="numpy")
 def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
     """Forces of the particles on the walls, work of the walls, servo velocities.
 
@@ -202,13 +226,17 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
             wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, cuttab, sc_p, tally, jsum, direct):
     """Run up to ``nsteps`` steps; returns (completed steps, True if a rebuild is needed).
 
+    ``L`` is the periodic frame ``Simulation._pbc`` (box lengths, then the Lees-Edwards
+    shift, its speed U and the shift at the last rebuild); the shift advances with the drift.
+
     When a rebuild is needed the returned step has been drifted but not yet evaluated: call
     again with ``resume=True`` after the rebuild."""
     hdt = 0.5 * dt
-    lim2 = half_skin * half_skin
+    shear = L[4] != 0.0
     drifted = False
     for s in range(nsteps):
         if not drifted and not (resume and s == 0):
+            lim2 = _shift_images(L, dt, half_skin)
             nfar, wg = kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2)
             tally[TL_GRAVITY] += wg
             far = _move_walls(wp, wv, wdisp, dt, half_skin)
@@ -218,9 +246,12 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
         contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat,
                        L, wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally, jsum, direct)
         wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally)
+        if shear:
+            tally[TL_WALLS] += image_work(n_rows, cj, img, fo, L, dt)
         if s == nsteps - 1:
             gather_kick(jstart, jlist, fo, force, torque, v, om, mass, inertia, g, hdt, jsum, direct)
         else:
+            lim2 = _shift_images(L, dt, half_skin)
             nfar, wg = gather_kick_drift(jstart, jlist, fo, force, torque, x, v, om, mass,
                                          inertia, x0, g, hdt, dt, lim2, jsum, direct)
             tally[TL_GRAVITY] += wg
@@ -231,6 +262,6 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
     return nsteps, False
 
 
-__all__ = ["kick_drift", "gather_kick", "wall_update", "advance", "gather_kick_drift", "TL_GRAVITY", "TL_WALLS",
+__all__ = ["kick_drift", "gather_kick", "wall_update", "advance", "image_work", "gather_kick_drift", "TL_GRAVITY", "TL_WALLS",
            "NTALLY_ALL"]
 _ = np

@@ -46,7 +46,7 @@ _SCRATCH = ("_sc_p",)
 # read before it only by analyses such as powder.analysis.love_weber: zeros from an old file;
 # ``bstart``, the start of each particle's far rows, is absent from files older than the
 # near/far split: they hold every row in the first part)
-_OPTIONAL = ("_servo_spec", "fo", "bstart")
+_OPTIONAL = ("_servo_spec", "fo", "bstart", "_pbc")
 
 
 # ----------------------------------------------------------------------------- engine views
@@ -117,17 +117,22 @@ def write_particles_vtk(path, state, coord=None, extra: dict | None = None) -> s
     return pointsToVTK(str(path), x, y, z, data=data)
 
 
-def write_contacts_vtk(path, state, i, j, fn, branch, overlap=None, box_length=None) -> str:
+def write_contacts_vtk(path, state, i, j, fn, branch, overlap=None, box_length=None,
+                       branch_vectors=None) -> str:
     """Write the contact network: one two-point polyline per contact, centre to centre (the
-    branch vector).  ``box_length`` (0 on non-periodic axes) draws a contact across a periodic
-    boundary from i to the nearest image of j instead of across the box."""
+    branch vector).  ``branch_vectors`` (m x 3, from i to the image of j that it touches, as
+    ``Simulation.contact_arrays`` gives them) draw each contact as the engine sees it, across
+    periodic and Lees-Edwards boundaries; without them ``box_length`` (0 on non-periodic axes)
+    draws a contact across a periodic boundary to the nearest image of j."""
     from pyevtk.hl import polyLinesToVTK
 
     m = len(i)
     pts = np.empty((2 * m, 3))
     pts[0::2] = state.x[i]
     pts[1::2] = state.x[j]
-    if box_length is not None and np.any(np.asarray(box_length) > 0):
+    if branch_vectors is not None:
+        pts[1::2] = state.x[i] + np.asarray(branch_vectors, dtype=float).reshape(m, 3)
+    elif box_length is not None and np.any(np.asarray(box_length) > 0):
         L = np.asarray(box_length, dtype=float)
         per = L > 0
         d = state.x[j] - state.x[i]

@@ -126,6 +126,14 @@ def _scan(a, fill, k, kb, x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, 
                 continue
             sz = -1 if z < 0 else 1
             z -= sz * nc[2]
+        # Lees-Edwards: the images across z are shifted by sz * shift along x, so their
+        # neighbours of a lie around x_a - sz * shift (wrapped: mx more periods along x)
+        cxq = cx
+        mx = 0
+        if sz != 0 and L[3] != 0.0:
+            q = xa0 - sz * L[3]
+            mx = int(math.floor((q - lo[0]) / L[0]))
+            cxq = _cell_coord(q - mx * L[0], lo[0], inv[0], nc[0])
         for dy in range(-1, 2):
             y = cy + dy
             sy = 0
@@ -135,19 +143,20 @@ def _scan(a, fill, k, kb, x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, 
                 sy = -1 if y < 0 else 1
                 y -= sy * nc[1]
             for dx in range(-1, 2):
-                xx = cx + dx
+                xx = cxq + dx
                 sx = 0
                 if xx < 0 or xx >= nc[0]:
                     if not periodic[0]:
                         continue
                     sx = -1 if xx < 0 else 1
                     xx -= sx * nc[0]
+                sx += mx
                 cell = (z * nc[1] + y) * nc[0] + xx
                 for q in range(cstart[cell], cstart[cell + 1]):
                     b = cpart[q]
                     if ids[b] <= ida:
                         continue
-                    d0 = x[b, 0] + sx * L[0] - xa0
+                    d0 = x[b, 0] + sx * L[0] + sz * L[3] - xa0
                     d1 = x[b, 1] + sy * L[1] - xa1
                     d2 = x[b, 2] + sz * L[2] - xa2
                     r0 = ra + rad[b] + cuttab[ma, mat[b]]
@@ -272,15 +281,20 @@ def index_j(n, istart, bstart, cj, jstart, jlist, wall_c):
 
 
 def brute_force_pairs(x, radius, ids, mat, cuttab, skin, box_lo=None, box_hi=None,
-                      periodic=(False, False, False)):
-    """Reference: the set of candidate pairs (id_low, id_high) by checking all pairs (tests)."""
+                      periodic=(False, False, False), shift=0.0):
+    """Reference: the set of candidate pairs (id_low, id_high) by checking all pairs (tests).
+    ``shift``: Lees-Edwards offset along x of the images across z."""
     x = np.asarray(x)
     n = len(x)
     L = np.zeros(3) if box_lo is None else np.asarray(box_hi) - np.asarray(box_lo)
     out = set()
     for a in range(n):
         d = x - x[a]
-        for ax in range(3):
+        if periodic[2]:
+            kz = np.round(d[:, 2] / L[2])
+            d[:, 2] -= L[2] * kz
+            d[:, 0] -= kz * shift
+        for ax in range(2):
             if periodic[ax]:
                 d[:, ax] -= L[ax] * np.round(d[:, ax] / L[ax])
         r = np.linalg.norm(d, axis=1)

@@ -85,8 +85,9 @@ class VTKWriter(Operation):
         self.series.add(f, st.time)
         self.files.append(f)
         if self.contacts:
+            bv = sim.contact_arrays()["branch_vector"] if hasattr(sim, "contact_arrays") else None
             g = io.write_contacts_vtk(self.folder / f"contacts_{step:010d}", st, i, j, fn, br, ov,
-                                      getattr(sim, "box_length", None))
+                                      getattr(sim, "box_length", None), branch_vectors=bv)
             self.contact_series.add(g, st.time)
             self.files.append(g)
 

@@ -10,7 +10,8 @@ naming the key (as a dotted path such as ``walls[1].normal``), the value and the
 Layout (see ``examples/settle_and_compress.toml`` for a complete file)::
 
     [simulation]   dt = "auto" | "<time>", dt_fraction (of the stable limit, default 0.5),
-                   force_dt, gravity, periodic, seed, threads
+                   force_dt, gravity, periodic, seed, threads, shear_rate ("1/s":
+                   Lees-Edwards images, x sheared along z; needs x and z periodic)
     [domain]       lo, hi                          box of the run (periodic axes wrap here)
     [materials.NAME]  preset = "limestone" and/or inline Tomas values (d, E, nu, C_H, a0, p_f,
                    mu_i, kappa_A, F_H0, kappa_p, ...), density, restitution, damping,
@@ -208,6 +209,7 @@ class Scenario:
     walls: list[WallSpec]
     stages: list[StageSpec]
     output: OutputSpec
+    shear_rate: float = 0.0              # Lees-Edwards [1/s] (x along z)
 
     @property
     def material_names(self) -> list[str]:
@@ -363,7 +365,7 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
     # -- simulation
     sim = _table("simulation", doc.get("simulation", {}))
     _check_keys("simulation", sim, {"dt", "dt_fraction", "force_dt", "gravity", "periodic", "seed",
-                                    "threads"})
+                                    "threads", "shear_rate"})
     dt = None
     if sim.get("dt", "auto") != "auto":
         dt = _positive("simulation.dt", sim["dt"], TIME)
@@ -376,6 +378,11 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
     if not isinstance(per, list) or any(a not in AXES for a in per) or len(set(per)) != len(per):
         raise ParameterError("simulation.periodic", per, "a list of distinct axes from x, y, z")
     periodic = tuple(sorted(AXES[a] for a in per))
+    shear_rate = quantity("simulation.shear_rate", sim.get("shear_rate", 0), "1/s")
+    if shear_rate != 0.0 and not {0, 2} <= set(periodic):
+        raise ParameterError("simulation.shear_rate", sim["shear_rate"],
+                             "0 unless x and z are periodic",
+                             f"periodic = {per}: Lees-Edwards images shear x along z")
     seed = _int("simulation.seed", sim.get("seed", 0))
     threads = _int("simulation.threads", sim.get("threads", 0))
 
@@ -561,7 +568,7 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
                     force_dt=force_dt, gravity=gravity, periodic=periodic, seed=seed, threads=threads,
                     lo=lo, hi=hi, materials=materials, x=x, radius=radius, material=material,
                     default_model=default_model, pair_models=pair_models, walls=walls, stages=stages,
-                    output=out)
+                    output=out, shear_rate=shear_rate)
 
 
 # ----------------------------------------------------------------------------- build
@@ -621,7 +628,8 @@ def build_simulation(scn: Scenario, threads: int | None = None):
     nthreads = threads if threads is not None else (scn.threads or None)
     try:
         return Simulation(state, cm, walls=walls, box=(scn.lo, scn.hi), periodic=periodic, dt=dt,
-                          gravity=scn.gravity, force=scn.force_dt, energy_every=0, threads=nthreads)
+                          gravity=scn.gravity, force=scn.force_dt, energy_every=0, threads=nthreads,
+                          shear_rate=scn.shear_rate)
     except ParameterError as exc:
         if exc.name != "dt":
             raise

@@ -62,6 +62,11 @@ class Simulation:
         Box corners [m]; required on periodic axes (the box length is the period).
     periodic : (bool, bool, bool)
         Periodic axes.
+    shear_rate : float
+        Lees-Edwards boundaries [1/s]: the periodic images across z move along x at
+        ``shear_rate * Lz`` (flow along x, gradient along z), so a homogeneous simple shear
+        needs no walls.  Needs x and z periodic; 0 (default): plain periodic images.  Change it
+        between runs with :meth:`set_shear_rate`.
     dt : float, optional
         Time step [s]; default: the recommended step of :func:`adhesio.dem.timestep.estimate`.
         A dt above the stable limit is refused (ParameterError, a ValueError) unless ``force``.
@@ -77,7 +82,8 @@ class Simulation:
     """
 
     def __init__(self, state: ParticleState, model: ContactModel, walls=(), box=None,
-                 periodic=(False, False, False), dt=None, gravity=(0.0, 0.0, -9.81), skin=None,
+                 periodic=(False, False, False), shear_rate: float = 0.0, dt=None,
+                 gravity=(0.0, 0.0, -9.81), skin=None,
                  force: bool = False, sort_every: int = 10, energy_every: int = 100,
                  capacity: int = 0, threads: int | None = None, max_overlap: float = 0.01,
                  max_normal_force: float | None = None):
@@ -115,6 +121,11 @@ class Simulation:
                 raise ParameterError("box", (self.box_lo.tolist(), self.box_hi.tolist()),
                                      "finite corners with hi > lo")
         self.box_length = np.where(self.periodic, self.box_hi - self.box_lo, 0.0)
+        # the periodic frame the kernels read: Lx, Ly, Lz, the Lees-Edwards shift of the
+        # images across z along x, its speed U = shear_rate Lz, and the shift at the last rebuild
+        self._pbc = np.zeros(6)
+        self._pbc[:3] = self.box_length
+        self.set_shear_rate(shear_rate)
         self.gravity = np.array(gravity, dtype=np.float64).reshape(3)
         if not np.all(np.isfinite(self.gravity)):
             raise ParameterError("gravity", gravity, "a finite 3-vector")
@@ -210,6 +221,38 @@ class Simulation:
                 numba.set_num_threads(old_threads)
         return self
 
+    # ------------------------------------------------------------------ Lees-Edwards
+    @property
+    def shear_rate(self) -> float:
+        """The Lees-Edwards shear rate [1/s] (0: plain periodic images)."""
+        L = self._pbc[2]
+        return float(self._pbc[4] / L) if L > 0 else 0.0
+
+    @property
+    def image_shift(self) -> float:
+        """Offset along x of the images across z [m], in [0, Lx) after each rebuild."""
+        return float(self._pbc[3])
+
+    def set_shear_rate(self, rate: float) -> None:
+        """Set the Lees-Edwards shear rate [1/s] for the next steps (the shift reached so far
+        is kept, so the images move on without a jump)."""
+        if isinstance(rate, bool) or not isinstance(rate, (int, float, np.floating)) \
+                or not math.isfinite(rate):
+            raise ParameterError("shear_rate", rate, "a finite number [1/s]")
+        if rate != 0.0 and not (self.periodic[0] and self.periodic[2]):
+            raise ParameterError("shear_rate", float(rate), "0 unless x and z are periodic",
+                                 f"periodic = {self.periodic}: Lees-Edwards images shear x "
+                                 "along z")
+        self._pbc[4] = float(rate) * self._pbc[2]
+
+    def image_offset(self, img) -> np.ndarray:
+        """Offsets of the periodic images ``img`` (n x 3 integers, as in the contact list):
+        ``x[j] + image_offset(img) - x[i]`` is the branch vector of a row [m]."""
+        img = np.asarray(img)
+        off = img * self.box_length
+        off[:, 0] += img[:, 2] * self._pbc[3]
+        return off
+
     def setup(self) -> None:
         """Build the contact list and evaluate the initial forces (done by the first run)."""
         if self._ready:
@@ -225,6 +268,23 @@ class Simulation:
         st = self.state
         cl = self.contacts
         n = st.n
+        pbc = self._pbc
+        if pbc[4] != 0.0 or pbc[3] != 0.0:
+            # Lees-Edwards: a particle that left through z by k periods comes back shifted by
+            # -k shift along x and slower by k U; the kinetic energy this changes is work of
+            # the moving images (energy balance, TL_WALLS)
+            k = np.floor((st.x[:, 2] - self.box_lo[2]) / pbc[2])
+            moved = np.flatnonzero(k)
+            if moved.size:
+                km = k[moved]
+                v0 = st.v[moved, 0]
+                v1 = v0 - km * pbc[4]
+                st.x[moved, 0] -= km * pbc[3]
+                st.v[moved, 0] = v1
+                self.tally[TL_WALLS] += float(np.sum(0.5 * st.mass[moved] * (v1 * v1 - v0 * v0)))
+            # the shift modulo Lx (the rows' x images are found again below)
+            pbc[3] -= math.floor(pbc[3] / pbc[0]) * pbc[0]
+        pbc[5] = pbc[3]
         for ax in range(3):  # wrap periodic positions into the box
             if self.periodic[ax]:
                 L = self.box_length[ax]
@@ -252,7 +312,7 @@ class Simulation:
         counts = np.zeros(n, np.int32)
         bcounts = np.zeros(n, np.int32)
         args = (st.x, st.radius, st.id, st.material, self._cut, self.skin, self._wp, self._wn,
-                self._wmat, cstart, cpart, grid.lo, grid.inv, grid.nc, grid.periodic, self.box_length)
+                self._wmat, cstart, cpart, grid.lo, grid.inv, grid.nc, grid.periodic, self._pbc)
         oi = cl.istart.copy()
         ob = cl.bstart.copy()
         olds = (cl.i, cl.j, cl.img, cl.hist, cl.live, oi, ob, cl.j, cl.hist, cl.live, old_of_new,
@@ -342,12 +402,13 @@ class Simulation:
         pp = live & (j >= 0)
         pw = live & (j < 0)
         st = self.state
-        d = st.x[j[pp]] + cl.img[:n][pp] * self.box_length - st.x[i[pp]]
+        d = st.x[j[pp]] + self.image_offset(cl.img[:n][pp]) - st.x[i[pp]]
         ov = st.radius[i[pp]] + st.radius[j[pp]] - np.linalg.norm(d, axis=1)
         k = -1 - j[pw]
         dist = np.einsum("ij,ij->i", st.x[i[pw]] - self._wp[k], self._wn[k])
         return {"i": i[pp].copy(), "j": j[pp].copy(), "fn": cl.hist[:n, H.N_F][pp].copy(),
                 "branch": cl.hist[:n, H.N_BR][pp].astype(np.int32), "overlap": ov,
+                "branch_vector": d,
                 "wall_i": i[pw].copy(), "wall_k": k.astype(np.int32),
                 "wall_fn": cl.hist[:n, H.N_F][pw].copy(),
                 "wall_branch": cl.hist[:n, H.N_BR][pw].astype(np.int32),
@@ -419,7 +480,7 @@ class Simulation:
         direct = _direct()  # the same for both passes
         contact_forces(cl.istart, cl.bstart, cl.i, cl.j, cl.img, cl.hist, cl.live, cl.fo, st.force,
                        st.torque,
-                       st.x, st.v, st.omega, st.radius, st.mass, st.material, self.box_length,
+                       st.x, st.v, st.omega, st.radius, st.mass, st.material, self._pbc,
                        self._wp, self._wn, self._wv, self._wmat, self.model.model_id, self._ptab,
                        self._cut, float(dt), self._sc_p, tl, cl.jsum, direct)
         self.tally[:NTALLY] += tl
@@ -437,7 +498,7 @@ class Simulation:
             cl = self.contacts
             k, need = advance(nsteps - done, self._resume, self.dt, self.gravity, 0.5 * self.skin,
                               st.x, st.v, st.omega, st.force, st.torque, st.radius, st.mass,
-                              st.inertia, st.material, self._x0, self.box_length, cl.i, cl.j, cl.img,
+                              st.inertia, st.material, self._x0, self._pbc, cl.i, cl.j, cl.img,
                               cl.hist, cl.live, cl.fo, cl.istart, cl.bstart, cl.jstart, cl.jlist,
                               cl.n_active,
                               cl.wall_c, cl.n_wall, self._wp, self._wn, self._wv, self._wf,

@@ -44,7 +44,7 @@ def love_weber(sim, volume: float, exclude=None, kinetic: bool = True,
     if exclude is not None:
         pp &= ~(exclude[i] & exclude[np.maximum(j, 0)])
     ii, jj = i[pp], j[pp]
-    l = st.x[jj] + cl.img[:n][pp] * sim.box_length - st.x[ii]
+    l = st.x[jj] + sim.image_offset(cl.img[:n][pp]) - st.x[ii]
     # einsum, not @: see dem/state.py kinetic_energy (a threaded BLAS would spin after it)
     s = np.einsum("ci,cj->ij", l, f[pp])
     pw = live & (j < 0)
@@ -75,7 +75,7 @@ def coordination_number(sim, exclude=None, rattler_min: int = 0) -> float:
     i, j = cl.i[:n], cl.j[:n]
     pp = live & (j >= 0)
     ii, jj = i[pp], j[pp]
-    d = st.x[jj] + cl.img[:n][pp] * sim.box_length - st.x[ii]
+    d = st.x[jj] + sim.image_offset(cl.img[:n][pp]) - st.x[ii]
     touch = st.radius[ii] + st.radius[jj] - np.linalg.norm(d, axis=1) >= 0.0
     z = np.bincount(ii[touch], minlength=st.n) + np.bincount(jj[touch], minlength=st.n)
     keep = np.ones(st.n, bool) if exclude is None else ~exclude
