@@ -360,3 +360,26 @@ def test_contact_across_periodic_boundary_is_drawn_to_the_nearest_image(tmp_path
     pts = read_vtu(f)[0]["points"]
     np.testing.assert_allclose(pts[1], [-0.3e-6, 5e-6, 5e-6], atol=1e-18)
     np.testing.assert_array_equal(pts[0], st.x[0])
+
+
+def test_vtk_draws_a_contact_to_its_sheared_lees_edwards_image(tmp_path):
+    from adhesio.dem import ContactModel, HertzMindlin, ParticleState, Simulation
+    from adhesio.dem.operations import VTKWriter
+
+    # A near the top of a periodic box; B near the bottom, touching A through the images
+    # above the box, which are shifted by 2.9 mm along x
+    x = np.array([[4.0e-3, 4e-3, 7.45e-3], [1.4e-3, 4e-3, 0.40e-3]])
+    sim = Simulation(ParticleState.spheres(x, 0.5e-3, 2500.0),
+                     ContactModel([HertzMindlin(E=1e7, nu=0.3, mu=0.5, restitution=0.5)]),
+                     box=(np.zeros(3), np.full(3, 8e-3)), periodic=(True, True, True),
+                     shear_rate=20.0, dt=2e-6, gravity=(0, 0, 0), energy_every=0)
+    sim._pbc[3] = sim._pbc[5] = 2.9e-3
+    sim.run(5)
+    d = sim.contact_arrays()
+    assert len(d["i"]) == 1
+    w = VTKWriter(tmp_path / "vtk", every=1, contacts=True)
+    w(sim)
+    pts = read_vtu(next(p for p in w.files if "contacts_" in p))[0]["points"]
+    i, j = d["i"][0], d["j"][0]
+    np.testing.assert_allclose(pts[1], sim.state.x[i] + d["branch_vector"][0], rtol=0, atol=1e-15)
+    assert abs(pts[1][0] - sim.state.x[i][0]) < 1e-3 < abs(pts[1][0] - sim.state.x[j][0])

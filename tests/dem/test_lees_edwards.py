@@ -168,3 +168,4 @@ def test_sheared_run_does_not_depend_on_threads_and_restarts_exactly(tmp_path):
     np.testing.assert_array_equal(a.state.x, c.state.x)
     np.testing.assert_array_equal(a.state.v, c.state.v)
     assert c.image_shift == a.image_shift
+

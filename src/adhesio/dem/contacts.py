@@ -4,7 +4,8 @@ Every pair closer than ``r_i + r_j + cutoff + skin`` at the last rebuild owns on
 ``0 <= c < n_active`` (rows beyond ``n_active`` are spare capacity):
 
 * ``i[c]`` the particle of lower ``id``; ``j[c]`` the other particle, or ``-1 - k`` for wall ``k``;
-* ``img[c]`` (int8, 3) the periodic image of j: the engine uses ``x[j] + img * box_length``;
+* ``img[c]`` (int8, 3) the periodic image of j: the engine uses ``x[j] + img * box_length``
+  (plus ``img_z`` times the Lees-Edwards shift along x: ``Simulation.image_offset``);
 * ``hist[c]`` the history row (layout :mod:`adhesio.contact.history`; width ``model.nhist`` =
   NHIST with Tomas pairs, else :data:`~adhesio.contact.hertz_mindlin.HM_NHIST`); a row of zeros
   is a fresh contact.  Column ``N_F`` holds the last normal force and ``N_BR`` the branch

@@ -5,7 +5,8 @@ i to j, centre approach h = r_i + r_j - |x_j - x_i| (wall: h = r_i - distance), 
 arms a_i = r_i - h/2, a_j = r_j - h/2 (wall: a_i = r_i - h) -- then the relative motion of j
 with respect to i:
 
-* v_rel = v_j - v_i - (a_i w_i + a_j w_j) x n   (velocity of j's contact point relative to i's),
+* v_rel = v_j - v_i - (a_i w_i + a_j w_j) x n   (velocity of j's contact point relative to i's;
+  x_j and v_j of the image: periodic, with the Lees-Edwards shift and speed across z),
 * approach speed v_n = -v_rel.n, tangential v_t = v_rel - (v_rel.n) n, dtan = v_t dt,
 * droll = (w_j - w_i)_in-plane dt, dtwist = (w_j - w_i).n dt,
 
