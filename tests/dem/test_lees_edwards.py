@@ -169,3 +169,123 @@ def test_sheared_run_does_not_depend_on_threads_and_restarts_exactly(tmp_path):
     np.testing.assert_array_equal(a.state.v, c.state.v)
     assert c.image_shift == a.image_shift
 
+
+
+# ----------------------------------------------------------------------------- a box deformed along z
+def test_prescribed_box_rate_sets_the_period():
+    st = ParticleState.spheres(np.array([[4e-3, 4e-3, 4e-3]]), R, RHO)
+    sim = Simulation(st, ContactModel([HM]), box=(np.zeros(3), np.full(3, 8e-3)),
+                     periodic=(False, False, True), dt=1e-5, gravity=(0, 0, 0), energy_every=0)
+    sim.set_box_rate(-20.0)
+    sim.run(1000)
+    assert sim.box_height == pytest.approx(8e-3 * (1 - 20.0 * 1e-5) ** 1000, rel=1e-12)
+    assert sim.box_rate == pytest.approx(-20.0)
+    sim.set_box_rate(0.0)
+    sim.run(10)
+    assert sim.box_height == pytest.approx(8e-3 * (1 - 20.0 * 1e-5) ** 1000, rel=1e-12)
+
+
+def test_an_image_moving_along_z_acts_like_a_real_sphere_moving_with_it():
+    """The images above the box come down at dLz/dt (a box compressed along z): A, touching
+    the image of B, follows the path it has next to a real sphere there moving at that speed."""
+    L = 8e-3
+    a = np.array([4.0e-3, 4e-3, L - 0.55e-3])
+    b = np.array([3.8e-3, 4e-3, 0.42e-3])
+    speed = -0.05
+    hm = HertzMindlin(E=1e7, nu=0.3, mu=0.5, restitution=0.5)
+    st = ParticleState.spheres(np.array([a, b]), R, RHO)
+    le = Simulation(st, ContactModel([hm]), box=(np.zeros(3), np.full(3, L)),
+                    periodic=(True, True, True), dt=2e-6, gravity=(0, 0, 0), energy_every=0)
+    le._pbc[6] = speed                  # a constant dLz/dt (PBC_LDOT; the box is not driven)
+    st2 = ParticleState.spheres(np.array([a, b + [0.0, 0.0, L]]), R, RHO)
+    st2.v[1, 2] = speed
+    ref = Simulation(st2, ContactModel([hm]), dt=2e-6, gravity=(0, 0, 0), energy_every=0)
+    le.run(300)
+    ref.run(300)
+    ia = int(np.flatnonzero(le.state.id == 0)[0])
+    ra = int(np.flatnonzero(ref.state.id == 0)[0])
+    np.testing.assert_allclose(le.state.x[ia], ref.state.x[ra], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(le.state.v[ia], ref.state.v[ra], rtol=1e-9, atol=1e-12)
+    assert le.state.v[ia, 2] < -1e-3    # pushed down by the image coming down
+    assert le.box_height == pytest.approx(L + speed * 300 * 2e-6, rel=1e-12)
+
+
+def test_compressed_and_sheared_elastic_gas_keeps_the_energy_balance():
+    sim = _sheared_gas(rate=300.0, mu=0.0, restitution=1.0)
+    sim.set_box_rate(-30.0)
+    sim.run(3000)                       # Lz: 8 -> 6.6 mm, strain 1.5
+    e = sim.energy
+    assert sim.box_height < 0.85 * 8e-3
+    w = e["work_walls"][-1]
+    assert w > 1e-3 * e["kinetic"][0]
+    err = np.abs(np.asarray(e["balance_error"]))
+    assert err[-1] < 1e-3 * w and np.max(err) < 1e-2 * w
+
+
+def _packing(threads=1):
+    """270 frictional spheres (d = 0.9-1.1 mm) in a periodic 6 x 6 x 12 mm box, solid fraction 0.34."""
+    from adhesio.dem.scenario import random_packing
+
+    lo, hi = np.zeros(3), np.array([6e-3, 6e-3, 12e-3])
+    x, r = random_packing(270, 0.45e-3, 0.55e-3, lo, hi, 1, periodic=(0, 1, 2))
+    hm = HertzMindlin(E=1e7, nu=0.3, mu=0.3, restitution=0.5)
+    return Simulation(ParticleState.spheres(x, r, RHO), ContactModel([hm]), box=(lo, hi),
+                      periodic=(True, True, True), dt=5e-6, gravity=(0, 0, 0), energy_every=1000,
+                      threads=threads)
+
+
+def test_box_servo_consolidates_and_holds_the_stress_under_lees_edwards_shear():
+    """A wall-free stress-controlled simple shear: the servo compresses the gas to
+    sigma_zz = 500 Pa (solid fraction ~0.58), then holds it while the images shear the cell."""
+    from adhesio.powder.analysis import love_weber
+
+    sim = _packing()
+    sim.set_box_servo(500.0, gain=0.02, max_rate=10.0)
+    sim.run(16000)
+    volume = 36e-6 * sim.box_height
+    assert sim.box_stress() == pytest.approx(500.0, rel=0.01)
+    # the compiled stress of the servo is the Love-Weber stress of the analysis module
+    assert sim.box_stress() == pytest.approx(love_weber(sim, volume)[2, 2], rel=1e-9)
+    phi = np.sum(4 / 3 * np.pi * sim.state.radius ** 3) / volume
+    assert 0.5 < phi < 0.65
+    rate = 5.0
+    sim.set_shear_rate(rate)
+    szz, ratio = [], []
+    for _ in range(8):
+        sim.run(2500)                   # strain 0.1 each
+        s = love_weber(sim, 36e-6 * sim.box_height)
+        szz.append(s[2, 2])
+        ratio.append(-s[0, 2] / s[2, 2])
+    assert np.mean(szz) == pytest.approx(500.0, rel=0.1)
+    assert 0.15 < np.mean(ratio[2:]) < 0.6          # the sample resists the shear
+    st = sim.state
+    assert 0.6 * rate < np.polyfit(st.x[:, 2], st.v[:, 0], 1)[0] < 1.4 * rate
+    e = sim.energy
+    assert abs(e["balance_error"][-1]) < 0.02 * e["work_walls"][-1]
+
+
+def test_box_servo_restarts_exactly_and_validates(tmp_path):
+    a = _packing()
+    a.set_box_servo(500.0, gain=0.02, max_rate=10.0)
+    a.set_shear_rate(5.0)
+    a.run(3000)
+    path = save_checkpoint(tmp_path / "checkpoint_box.h5", a)
+    a.run(1500)
+    b = _packing()
+    restore_checkpoint(b, path)         # the servo, the rate and the deformed box come back
+    b.run(1500)
+    np.testing.assert_array_equal(a.state.x, b.state.x)
+    assert a.box_height == b.box_height and a.box_rate == b.box_rate
+    for bad in ((float("nan"), 0.01, 1.0, "stress"), (500.0, 0.0, 1.0, "gain"),
+                (500.0, 0.01, -1.0, "max_rate")):
+        with pytest.raises(ParameterError, match=bad[3]):
+            a.set_box_servo(*bad[:3])
+    with pytest.raises(ParameterError, match="strain_rate"):
+        a.set_box_rate(float("inf"))
+    open_z = Simulation(ParticleState.spheres(np.array([[1e-3, 1e-3, 1e-3]]), R, RHO),
+                        ContactModel([HM]), box=(np.zeros(3), np.full(3, 8e-3)),
+                        periodic=(True, True, False), gravity=(0, 0, 0))
+    with pytest.raises(ParameterError, match="periodic along z"):
+        open_z.set_box_rate(-1.0)
+    with pytest.raises(ParameterError, match="x, y and z"):
+        open_z.set_box_servo(500.0, gain=0.01, max_rate=1.0)

@@ -42,6 +42,17 @@ from ..contact.kernels import contact_stored_energy, tomas_step
 from .models import MODEL_HERTZ_MINDLIN, MODEL_TOMAS, T_R12REF, T_ZETA_N, T_ZETA_T
 
 NTALLY = 9
+
+# ---- the periodic frame (Simulation._pbc, argument L of the passes): entries 0-2 are the box
+# lengths Lx, Ly, Lz (0 on open axes); the image of j in a row is at x_j + img L + img_z
+# shift e_x and moves at v_j + img_z (U, 0, dLz/dt)
+PBC_SHIFT = 3        # Lees-Edwards offset along x of the images across z [m]
+PBC_U = 4            # their speed along x, shear rate * Lz [m/s]
+PBC_SHIFT_BUILD = 5  # the offset at the last rebuild
+PBC_LDOT = 6         # dLz/dt: the box deformed along z [m/s]
+PBC_LZ_BUILD = 7     # Lz at the last rebuild
+PBC_RATE = 8         # the Lees-Edwards shear rate [1/s]
+NPBC = 9
 TALLY_NAMES = ("dissipated_damping", "dissipated_friction", "dissipated_rolling", "elastic_hm",
                "contact_work_normal", "contact_work_tangential", "contact_work_rolling",
                "contact_work_twisting", "n_touching")
@@ -123,8 +134,9 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
     """Evaluate all rows, particle by particle (rows istart[a]:istart[a+1], then
     bstart[a]:bstart[a+1], have i = a: :mod:`contacts`).
 
-    ``L`` is the periodic frame (Lx, Ly, Lz, shift, U, ...) of ``Simulation._pbc``: the image
-    of j is at x_j + img L + img_z shift e_x and moves at v_j + img_z U e_x (Lees-Edwards).
+    ``L`` is the periodic frame ``Simulation._pbc`` (``PBC_*``): the image of j is at
+    x_j + img L + img_z shift e_x and moves at v_j + img_z (U, 0, dLz/dt) (Lees-Edwards, and a
+    box deformed along z).
 
     The i-side sums go straight into ``force[a]``, ``torque[a]`` (a belongs to one iteration);
     the j-side (force on j, torque on j) into ``fo[c]`` for the gather pass, and with ``direct``
@@ -169,9 +181,9 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
                 rj = rad[j]
                 mj = mat[j]
                 cut = cuttab[mi, mj]
-                # L = (Lx, Ly, Lz, shift, U): images across z also move along x (Lees-Edwards;
-                # shift = U = 0 without it, and the added terms are +-0: the same bits)
-                dx = x[j, 0] + img[c, 0] * L[0] + img[c, 2] * L[3] - x[i, 0]
+                # the image of j (PBC_*): without moving images the shift and speeds are 0
+                # and the added terms are +-0, the same bits as plain periodic images
+                dx = x[j, 0] + img[c, 0] * L[0] + img[c, 2] * L[PBC_SHIFT] - x[i, 0]
                 dy = x[j, 1] + img[c, 1] * L[1] - x[i, 1]
                 dz = x[j, 2] + img[c, 2] * L[2] - x[i, 2]
                 d2 = dx * dx + dy * dy + dz * dz
@@ -190,7 +202,9 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
                 meff = mim * mjm * (ri + rj) * inv
                 ai = ri - 0.5 * h
                 aj = rj - 0.5 * h
-                vjx, vjy, vjz = v[j, 0] + img[c, 2] * L[4], v[j, 1], v[j, 2]
+                vjx = v[j, 0] + img[c, 2] * L[PBC_U]
+                vjy = v[j, 1]
+                vjz = v[j, 2] + img[c, 2] * L[PBC_LDOT]
                 wjx, wjy, wjz = om[j, 0], om[j, 1], om[j, 2]
             else:
                 k = -1 - j
@@ -345,4 +359,5 @@ def tomas_stored_energy(nrows, ci, cj, live, hist, mat, rad, wmat, model_id, pta
             out[m] += e[m]
 
 
-__all__ = ["contact_forces", "tomas_stored_energy", "scale_tomas", "NTALLY", "TALLY_NAMES"]
+__all__ = ["contact_forces", "tomas_stored_energy", "scale_tomas", "NTALLY", "TALLY_NAMES",
+           "PBC_SHIFT", "PBC_U", "PBC_SHIFT_BUILD", "PBC_LDOT", "PBC_LZ_BUILD", "PBC_RATE", "NPBC"]

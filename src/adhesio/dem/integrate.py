@@ -21,12 +21,14 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .forces import contact_forces
+from .forces import (NPBC, PBC_LDOT, PBC_LZ_BUILD, PBC_RATE, PBC_SHIFT, PBC_SHIFT_BUILD, PBC_U,
+                     contact_forces)
 
 # ---- slots of the scalar tally array (besides forces.NTALLY contact tallies)
 TL_GRAVITY = 9      # work done by gravity [J]
-TL_WALLS = 10       # work done by the walls on the particles [J]
+TL_WALLS = 10       # work done by the walls (and moving periodic images) on the particles [J]
 NTALLY_ALL = 11
+
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -170,26 +172,72 @@ def _move_walls(wp, wv, wdisp, dt, half_skin):
 
 @njit(cache=True, error_model="numpy")
 def _shift_images(pbc, dt, half_skin):
-    """Lees-Edwards: the images across z move along x by U dt (``pbc`` = Simulation._pbc:
-    Lx, Ly, Lz, shift, U, shift at the last rebuild).  Returns the squared displacement limit
-    of this step for the Verlet list: a pair across z also moves apart by the shift's change
-    since the build, so each particle may move (skin - |that change|)/2; -1 when it is spent
-    (every particle then counts as far: rebuild).  Without shear: half_skin^2, as before."""
-    pbc[3] += pbc[4] * dt
-    lim = half_skin - 0.5 * abs(pbc[3] - pbc[5])
+    """Move the periodic images by one step: the Lees-Edwards offset by U dt, the period along
+    z by dLz/dt dt (then U = shear rate * Lz).  Returns the squared displacement limit of this
+    step for the Verlet list: a pair across z also moves apart by the change of the offset and
+    of Lz since the build, so each particle may move (skin - those changes)/2; -1 when that is
+    spent (every particle then counts as far: rebuild).  Still images: half_skin^2, as before."""
+    pbc[PBC_SHIFT] += pbc[PBC_U] * dt
+    if pbc[PBC_LDOT] != 0.0:
+        pbc[2] += pbc[PBC_LDOT] * dt
+        pbc[PBC_U] = pbc[PBC_RATE] * pbc[2]
+    lim = half_skin - 0.5 * (abs(pbc[PBC_SHIFT] - pbc[PBC_SHIFT_BUILD]) + abs(pbc[2] - pbc[PBC_LZ_BUILD]))
     return lim * lim if lim > 0.0 else -1.0
 
 
 @njit(cache=True, error_model="numpy")
 def image_work(n_rows, cj, img, fo, pbc, dt):
-    """Work done on the particles by the moving images of one step [J]: the image of j in a
-    row across z moves at img_z U faster than j itself, so its force does -img_z U fo_x dt
-    more work than the particles' kinetic energy shows (Lees-Edwards)."""
-    w = 0.0
+    """Work done on the particles by the moving images in one step [J]: the image of j in a
+    row across z moves at img_z (U, 0, dLz/dt) faster than j itself, so its force does
+    -img_z (U fo_x + dLz/dt fo_z) dt more work than the particles' kinetic energy shows."""
+    wx = 0.0
+    wz = 0.0
     for c in range(n_rows):
         if cj[c] >= 0 and img[c, 2] != 0:
-            w -= img[c, 2] * fo[c, 0]
-    return w * pbc[4] * dt
+            wx -= img[c, 2] * fo[c, 0]
+            wz -= img[c, 2] * fo[c, 2]
+    return (wx * pbc[PBC_U] + wz * pbc[PBC_LDOT]) * dt
+
+
+@njit(cache=True, error_model="numpy")
+def box_stress_zz(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc):
+    """sigma_zz of a fully periodic cell [Pa], compression positive (Love-Weber): the sum over
+    interacting rows of l_z f_z (l from i to the image of j, or from the particle to its wall
+    contact point; f = fo, the force on j or on the wall) minus sum m v_z^2, over Lx Ly Lz."""
+    s = 0.0
+    for c in range(n_rows):
+        if not live[c]:
+            continue
+        i = ci[c]
+        j = cj[c]
+        if j >= 0:
+            lz = x[j, 2] + img[c, 2] * pbc[2] - x[i, 2]
+        else:
+            k = -1 - j
+            dist = ((x[i, 0] - wp[k, 0]) * wn[k, 0] + (x[i, 1] - wp[k, 1]) * wn[k, 1]
+                    + (x[i, 2] - wp[k, 2]) * wn[k, 2])
+            lz = -dist * wn[k, 2]
+        s += lz * fo[c, 2]
+    for a in range(x.shape[0]):
+        s -= mass[a] * v[a, 2] * v[a, 2]
+    return s / (pbc[0] * pbc[1] * pbc[2])
+
+
+BOX_FREE = 0     # bservo[0]: the box keeps its dLz/dt (0 unless set)
+BOX_SERVO = 1    # dLz/dt = Lz clip(gain (sigma_zz - target), +-max rate); bservo[1:4] = target, gain, max
+BOX_RATE = 2     # dLz/dt = Lz * bservo[1]: a prescribed strain rate
+
+
+@njit(cache=True, error_model="numpy")
+def _box_update(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc, bservo):
+    """The speed of the period along z for the next step (``bservo``: BOX_* mode and values)."""
+    if bservo[0] == BOX_RATE:
+        pbc[PBC_LDOT] = bservo[1] * pbc[2]
+    elif bservo[0] == BOX_SERVO:
+        sig = box_stress_zz(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc)
+        rate = bservo[2] * (sig - bservo[1])
+        rate = min(max(rate, -bservo[3]), bservo[3])
+        pbc[PBC_LDOT] = rate * pbc[2]
 
 
 @njit(cache=True, error_model="numpy")
@@ -223,16 +271,18 @@ def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
 @njit(cache=True, error_model="numpy")
 def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass, inertia, mat,
             x0, L, ci, cj, img, hist, live, fo, istart, bstart, jstart, jlist, n_rows, wall_c, n_wall,
-            wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, cuttab, sc_p, tally, jsum, direct):
+            wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, cuttab, sc_p, tally, jsum, direct,
+            bservo):
     """Run up to ``nsteps`` steps; returns (completed steps, True if a rebuild is needed).
 
-    ``L`` is the periodic frame ``Simulation._pbc`` (box lengths, then the Lees-Edwards
-    shift, its speed U and the shift at the last rebuild); the shift advances with the drift.
+    ``L`` is the periodic frame ``Simulation._pbc`` (``PBC_*``): the Lees-Edwards shift and
+    the period along z advance with the drift; ``bservo`` drives the period along z to a
+    normal stress or at a strain rate (:func:`_box_update`).
 
     When a rebuild is needed the returned step has been drifted but not yet evaluated: call
     again with ``resume=True`` after the rebuild."""
     hdt = 0.5 * dt
-    shear = L[4] != 0.0
+    box_driven = bservo[0] != BOX_FREE
     drifted = False
     for s in range(nsteps):
         if not drifted and not (resume and s == 0):
@@ -246,8 +296,11 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
         contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat,
                        L, wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally, jsum, direct)
         wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally)
-        if shear:
+        if L[PBC_U] != 0.0 or L[PBC_LDOT] != 0.0:
             tally[TL_WALLS] += image_work(n_rows, cj, img, fo, L, dt)
+        if box_driven:
+            # (the fo of this step with the x of this step: the stress the servo sees)
+            _box_update(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, L, bservo)
         if s == nsteps - 1:
             gather_kick(jstart, jlist, fo, force, torque, v, om, mass, inertia, g, hdt, jsum, direct)
         else:
@@ -262,6 +315,8 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
     return nsteps, False
 
 
-__all__ = ["kick_drift", "gather_kick", "wall_update", "advance", "image_work", "gather_kick_drift", "TL_GRAVITY", "TL_WALLS",
+__all__ = ["kick_drift", "gather_kick", "wall_update", "advance", "image_work", "box_stress_zz",
+           "PBC_SHIFT", "PBC_U", "PBC_SHIFT_BUILD", "PBC_LDOT", "PBC_LZ_BUILD", "PBC_RATE", "NPBC",
+           "BOX_FREE", "BOX_SERVO", "BOX_RATE", "gather_kick_drift", "TL_GRAVITY", "TL_WALLS",
            "NTALLY_ALL"]
 _ = np

@@ -4,7 +4,7 @@ A pair (a, b) is a candidate when |x_b - x_a| < r_a + r_b + cutoff_ab + skin (cu
 pair law's interaction range beyond contact, 0 for Hertz-Mindlin); particle-wall pairs when the
 distance to the plane is < r_a + cutoff + skin.  The list stays valid until some particle has
 moved more than skin/2 (or a wall more than skin/2) since the build; with Lees-Edwards images
-(shifted along x by ``L[3]`` across z) the particles' limit is (skin - the shift's change)/2.  Candidates within their
+(shifted along x by ``L[PBC_SHIFT]`` = ``L[3]`` across z, :mod:`forces`) the particles' limit is (skin - the shift's change)/2.  Candidates within their
 interaction range at the build (the contact pass's own test, without the skin) are written
 to the near part of the list, the others to the far part (:mod:`contacts`).
 

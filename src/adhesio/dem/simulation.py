@@ -27,7 +27,9 @@ from ..errors import ParameterError
 from . import timestep as _ts
 from .contacts import ContactList
 from .forces import NTALLY, contact_forces, tomas_stored_energy
-from .integrate import NTALLY_ALL, TL_GRAVITY, TL_WALLS, advance, gather_kick, wall_update
+from .integrate import (BOX_RATE, BOX_SERVO, NPBC, NTALLY_ALL, PBC_LDOT, PBC_LZ_BUILD, PBC_RATE, PBC_SHIFT,
+                        PBC_SHIFT_BUILD, PBC_U, TL_GRAVITY, TL_WALLS, advance, box_stress_zz,
+                        gather_kick, wall_update)
 from .models import MODEL_TOMAS, ContactModel
 from .neighbors import cell_sort, count_candidates, fill_candidates, index_j, make_grid
 from .state import ParticleState
@@ -120,11 +122,17 @@ class Simulation:
                     and np.all(self.box_hi > self.box_lo)):
                 raise ParameterError("box", (self.box_lo.tolist(), self.box_hi.tolist()),
                                      "finite corners with hi > lo")
-        self.box_length = np.where(self.periodic, self.box_hi - self.box_lo, 0.0)
-        # the periodic frame the kernels read: Lx, Ly, Lz, the Lees-Edwards shift of the
-        # images across z along x, its speed U = shear_rate Lz, and the shift at the last rebuild
-        self._pbc = np.zeros(6)
-        self._pbc[:3] = self.box_length
+        # the periodic frame the kernels read (integrate.PBC_*): the box lengths Lx, Ly, Lz,
+        # the Lees-Edwards shift of the images across z along x and its speed U = shear_rate
+        # Lz, the rate of change of Lz (a box deformed along z), the shift and Lz at the last
+        # rebuild, the shear rate.  box_length is a view of its first three entries.
+        self._pbc = np.zeros(NPBC)
+        self._pbc[:3] = np.where(self.periodic, self.box_hi - self.box_lo, 0.0)
+        self._pbc[PBC_LZ_BUILD] = self._pbc[2]
+        self.box_length = self._pbc[:3]
+        # how the period along z is driven (integrate.BOX_*): (mode, target sigma_zz [Pa] or
+        # strain rate [1/s], gain [1/(Pa s)], max |strain rate| [1/s])
+        self._box_servo = np.zeros(4)
         self.set_shear_rate(shear_rate)
         self.gravity = np.array(gravity, dtype=np.float64).reshape(3)
         if not np.all(np.isfinite(self.gravity)):
@@ -225,13 +233,12 @@ class Simulation:
     @property
     def shear_rate(self) -> float:
         """The Lees-Edwards shear rate [1/s] (0: plain periodic images)."""
-        L = self._pbc[2]
-        return float(self._pbc[4] / L) if L > 0 else 0.0
+        return float(self._pbc[PBC_RATE])
 
     @property
     def image_shift(self) -> float:
         """Offset along x of the images across z [m], in [0, Lx) after each rebuild."""
-        return float(self._pbc[3])
+        return float(self._pbc[PBC_SHIFT])
 
     def set_shear_rate(self, rate: float) -> None:
         """Set the Lees-Edwards shear rate [1/s] for the next steps (the shift reached so far
@@ -243,14 +250,75 @@ class Simulation:
             raise ParameterError("shear_rate", float(rate), "0 unless x and z are periodic",
                                  f"periodic = {self.periodic}: Lees-Edwards images shear x "
                                  "along z")
-        self._pbc[4] = float(rate) * self._pbc[2]
+        self._pbc[PBC_RATE] = float(rate)
+        self._pbc[PBC_U] = float(rate) * self._pbc[2]
+
+    # ------------------------------------------------------------------ box deformed along z
+    @property
+    def box_height(self) -> float:
+        """The period along z, L_z [m] (it changes under :meth:`set_box_rate` or a box servo)."""
+        return float(self._pbc[2])
+
+    @property
+    def box_rate(self) -> float:
+        """The current strain rate of the box along z, dL_z/dt / L_z [1/s] (< 0: compression)."""
+        return float(self._pbc[PBC_LDOT] / self._pbc[2]) if self._pbc[2] > 0 else 0.0
+
+    def _need_periodic_z(self, name, value, all_axes=False):
+        need = self.periodic if all_axes else (self.periodic[2],)
+        if not all(need):
+            raise ParameterError(name, value, "a box periodic along " + ("x, y and z" if all_axes else "z"),
+                                 f"periodic = {self.periodic}")
+
+    def set_box_rate(self, strain_rate: float) -> None:
+        """Deform the periodic box along z at a prescribed strain rate dL_z/dt / L_z [1/s]
+        (< 0 compresses; 0 stops it).  Switches a box servo off.  The images across z move at
+        dL_z/dt: the particles feel the deformation through the contacts with them (boundary
+        driven, as a wall would), not by an affine remap."""
+        if isinstance(strain_rate, bool) or not isinstance(strain_rate, (int, float, np.floating)) \
+                or not math.isfinite(strain_rate):
+            raise ParameterError("strain_rate", strain_rate, "a finite number [1/s]")
+        if strain_rate != 0.0:
+            self._need_periodic_z("strain_rate", float(strain_rate))
+        self._box_servo[:] = (BOX_RATE, float(strain_rate), 0.0, 0.0) if strain_rate else 0.0
+        self._pbc[PBC_LDOT] = float(strain_rate) * self._pbc[2]
+
+    def set_box_servo(self, stress: float | None, gain: float = 0.0, max_rate: float = 0.0) -> None:
+        """Servo-control the period along z to the normal stress sigma_zz = ``stress`` [Pa]
+        (compression positive; ``None`` switches it off and stops the box).
+
+        At every step the box's strain rate is gain (sigma_zz - stress), limited to +-max_rate
+        [1/s] (``gain`` in 1/(Pa s)); sigma_zz is the Love-Weber stress of the whole cell
+        (contacts minus the kinetic part, over Lx Ly Lz: :meth:`box_stress`).  Needs a box
+        periodic along x, y and z (the cell volume is the box)."""
+        if stress is None:
+            self._box_servo[:] = 0.0
+            self._pbc[PBC_LDOT] = 0.0
+            return
+        for name, val, lo in (("stress", stress, None), ("gain", gain, 0.0), ("max_rate", max_rate, 0.0)):
+            if isinstance(val, bool) or not isinstance(val, (int, float, np.floating)) or not math.isfinite(val) \
+                    or (lo is not None and not val > lo):
+                raise ParameterError(name, val, "a finite number [Pa]" if lo is None else "(0, inf)")
+        self._need_periodic_z("stress", float(stress), all_axes=True)
+        self._box_servo[:] = (BOX_SERVO, float(stress), float(gain), float(max_rate))
+
+    def box_stress(self) -> float:
+        """sigma_zz of the periodic cell [Pa], compression positive: (sum over interacting rows
+        of l_z f_z - sum of m v_z^2) / (Lx Ly Lz), with the branch vector l from i to the image
+        of j (walls: from the particle to its contact point) and f the force on j -- what the
+        box servo controls (forces of the last contact pass)."""
+        self._need_periodic_z("box_stress", None, all_axes=True)
+        self.setup()
+        cl, st = self.contacts, self.state
+        return float(box_stress_zz(cl.n_active, cl.i, cl.j, cl.img, cl.live, cl.fo, st.x, st.v,
+                                   st.mass, self._wp, self._wn, self._pbc))
 
     def image_offset(self, img) -> np.ndarray:
         """Offsets of the periodic images ``img`` (n x 3 integers, as in the contact list):
         ``x[j] + image_offset(img) - x[i]`` is the branch vector of a row [m]."""
         img = np.asarray(img)
         off = img * self.box_length
-        off[:, 0] += img[:, 2] * self._pbc[3]
+        off[:, 0] += img[:, 2] * self._pbc[PBC_SHIFT]
         return off
 
     def setup(self) -> None:
@@ -269,22 +337,28 @@ class Simulation:
         cl = self.contacts
         n = st.n
         pbc = self._pbc
-        if pbc[4] != 0.0 or pbc[3] != 0.0:
-            # Lees-Edwards: a particle that left through z by k periods comes back shifted by
-            # -k shift along x and slower by k U; the kinetic energy this changes is work of
-            # the moving images (energy balance, TL_WALLS)
+        if self.periodic[2]:
+            self.box_hi[2] = self.box_lo[2] + pbc[2]   # (the box may deform along z)
+        if pbc[PBC_U] != 0.0 or pbc[PBC_SHIFT] != 0.0 or pbc[PBC_LDOT] != 0.0:
+            # moving images: a particle that left through z by k periods comes back shifted by
+            # -k shift along x, slower by k U along x and by k dLz/dt along z; the kinetic
+            # energy this changes is work of the moving images (energy balance, TL_WALLS)
             k = np.floor((st.x[:, 2] - self.box_lo[2]) / pbc[2])
             moved = np.flatnonzero(k)
             if moved.size:
                 km = k[moved]
-                v0 = st.v[moved, 0]
-                v1 = v0 - km * pbc[4]
-                st.x[moved, 0] -= km * pbc[3]
-                st.v[moved, 0] = v1
-                self.tally[TL_WALLS] += float(np.sum(0.5 * st.mass[moved] * (v1 * v1 - v0 * v0)))
-            # the shift modulo Lx (the rows' x images are found again below)
-            pbc[3] -= math.floor(pbc[3] / pbc[0]) * pbc[0]
-        pbc[5] = pbc[3]
+                v0 = st.v[moved].copy()
+                st.x[moved, 0] -= km * pbc[PBC_SHIFT]
+                st.v[moved, 0] -= km * pbc[PBC_U]
+                st.v[moved, 2] -= km * pbc[PBC_LDOT]
+                v1 = st.v[moved]
+                self.tally[TL_WALLS] += float(np.sum(0.5 * st.mass[moved]
+                                                     * (np.sum(v1 * v1, axis=1) - np.sum(v0 * v0, axis=1))))
+            if pbc[0] > 0:
+                # the shift modulo Lx (the rows' x images are found again below)
+                pbc[PBC_SHIFT] -= math.floor(pbc[PBC_SHIFT] / pbc[0]) * pbc[0]
+        pbc[PBC_SHIFT_BUILD] = pbc[PBC_SHIFT]
+        pbc[PBC_LZ_BUILD] = pbc[2]
         for ax in range(3):  # wrap periodic positions into the box
             if self.periodic[ax]:
                 L = self.box_length[ax]
@@ -503,7 +577,8 @@ class Simulation:
                               cl.n_active,
                               cl.wall_c, cl.n_wall, self._wp, self._wn, self._wv, self._wf,
                               self._wmat, self._wdisp, self._servo, self.model.model_id, self._ptab,
-                              self._cut, self._sc_p, self.tally, cl.jsum, _direct())
+                              self._cut, self._sc_p, self.tally, cl.jsum, _direct(),
+                              self._box_servo)
             done += k
             st.step += k
             st.time += k * self.dt
