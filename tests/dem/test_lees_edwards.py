@@ -245,7 +245,7 @@ def test_box_servo_consolidates_and_holds_the_stress_under_lees_edwards_shear():
     volume = 36e-6 * sim.box_height
     assert sim.box_stress() == pytest.approx(500.0, rel=0.01)
     # the compiled stress of the servo is the Love-Weber stress of the analysis module
-    assert sim.box_stress() == pytest.approx(love_weber(sim, volume)[2, 2], rel=1e-9)
+    np.testing.assert_allclose(sim.cell_stress(), love_weber(sim, volume), rtol=0, atol=1e-9 * 500)
     phi = np.sum(4 / 3 * np.pi * sim.state.radius ** 3) / volume
     assert 0.5 < phi < 0.65
     rate = 5.0
@@ -256,6 +256,16 @@ def test_box_servo_consolidates_and_holds_the_stress_under_lees_edwards_shear():
         s = love_weber(sim, 36e-6 * sim.box_height)
         szz.append(s[2, 2])
         ratio.append(-s[0, 2] / s[2, 2])
+    # the compiled tensor under shear: the streaming profile out of the kinetic part
+    z0 = 0.5 * sim.box_height
+
+    def stream(z):
+        u = np.zeros((len(z), 3))
+        u[:, 0] = rate * (z - z0)
+        return u
+
+    lw = love_weber(sim, 36e-6 * sim.box_height, velocity_field=stream)
+    np.testing.assert_allclose(sim.cell_stress(z0), lw, rtol=0, atol=1e-9 * 500)
     assert np.mean(szz) == pytest.approx(500.0, rel=0.1)
     assert 0.15 < np.mean(ratio[2:]) < 0.6          # the sample resists the shear
     st = sim.state

@@ -200,27 +200,55 @@ def image_work(n_rows, cj, img, fo, pbc, dt):
 
 
 @njit(cache=True, error_model="numpy")
-def box_stress_zz(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc):
-    """sigma_zz of a fully periodic cell [Pa], compression positive (Love-Weber): the sum over
-    interacting rows of l_z f_z (l from i to the image of j, or from the particle to its wall
-    contact point; f = fo, the force on j or on the wall) minus sum m v_z^2, over Lx Ly Lz."""
-    s = 0.0
+def cell_stress(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc, z0, out):
+    """Love-Weber stress of a fully periodic cell into ``out`` (3 x 3) [Pa], compression
+    positive: (sum over interacting rows of l (x) f - sum of m u (x) u) / (Lx Ly Lz), with l from
+    i to the image of j (or from the particle to its wall contact point), f = fo (the force on
+    j or on the wall), and u the velocity less the Lees-Edwards streaming profile
+    shear rate (z - z0) e_x."""
+    for p in range(3):
+        for q in range(3):
+            out[p, q] = 0.0
     for c in range(n_rows):
         if not live[c]:
             continue
         i = ci[c]
         j = cj[c]
         if j >= 0:
-            lz = x[j, 2] + img[c, 2] * pbc[2] - x[i, 2]
+            l0 = x[j, 0] + img[c, 0] * pbc[0] + img[c, 2] * pbc[PBC_SHIFT] - x[i, 0]
+            l1 = x[j, 1] + img[c, 1] * pbc[1] - x[i, 1]
+            l2 = x[j, 2] + img[c, 2] * pbc[2] - x[i, 2]
         else:
             k = -1 - j
             dist = ((x[i, 0] - wp[k, 0]) * wn[k, 0] + (x[i, 1] - wp[k, 1]) * wn[k, 1]
                     + (x[i, 2] - wp[k, 2]) * wn[k, 2])
-            lz = -dist * wn[k, 2]
-        s += lz * fo[c, 2]
+            l0, l1, l2 = -dist * wn[k, 0], -dist * wn[k, 1], -dist * wn[k, 2]
+        for q in range(3):
+            f = fo[c, q]
+            out[0, q] += l0 * f
+            out[1, q] += l1 * f
+            out[2, q] += l2 * f
+    rate = pbc[PBC_RATE]
     for a in range(x.shape[0]):
-        s -= mass[a] * v[a, 2] * v[a, 2]
-    return s / (pbc[0] * pbc[1] * pbc[2])
+        u0 = v[a, 0] - rate * (x[a, 2] - z0)
+        u1 = v[a, 1]
+        u2 = v[a, 2]
+        m = mass[a]
+        out[0, 0] -= m * u0 * u0
+        out[1, 1] -= m * u1 * u1
+        out[2, 2] -= m * u2 * u2
+        out[0, 1] -= m * u0 * u1
+        out[1, 0] -= m * u0 * u1
+        out[0, 2] -= m * u0 * u2
+        out[2, 0] -= m * u0 * u2
+        out[1, 2] -= m * u1 * u2
+        out[2, 1] -= m * u1 * u2
+    vol = pbc[0] * pbc[1] * pbc[2]
+    for p in range(3):
+        for q in range(p, 3):
+            s = 0.5 * (out[p, q] + out[q, p]) / vol
+            out[p, q] = s
+            out[q, p] = s
 
 
 BOX_FREE = 0     # bservo[0]: the box keeps its dLz/dt (0 unless set)
@@ -229,12 +257,14 @@ BOX_RATE = 2     # dLz/dt = Lz * bservo[1]: a prescribed strain rate
 
 
 @njit(cache=True, error_model="numpy")
-def _box_update(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc, bservo):
-    """The speed of the period along z for the next step (``bservo``: BOX_* mode and values)."""
+def _box_update(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc, bservo, sbuf):
+    """The speed of the period along z for the next step (``bservo``: BOX_* mode and values;
+    ``sbuf``: 3 x 3 scratch for the stress)."""
     if bservo[0] == BOX_RATE:
         pbc[PBC_LDOT] = bservo[1] * pbc[2]
     elif bservo[0] == BOX_SERVO:
-        sig = box_stress_zz(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc)
+        cell_stress(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc, 0.0, sbuf)
+        sig = sbuf[2, 2]
         rate = bservo[2] * (sig - bservo[1])
         rate = min(max(rate, -bservo[3]), bservo[3])
         pbc[PBC_LDOT] = rate * pbc[2]
@@ -283,6 +313,7 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
     again with ``resume=True`` after the rebuild."""
     hdt = 0.5 * dt
     box_driven = bservo[0] != BOX_FREE
+    sbuf = np.zeros((3, 3))
     drifted = False
     for s in range(nsteps):
         if not drifted and not (resume and s == 0):
@@ -300,7 +331,7 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
             tally[TL_WALLS] += image_work(n_rows, cj, img, fo, L, dt)
         if box_driven:
             # (the fo of this step with the x of this step: the stress the servo sees)
-            _box_update(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, L, bservo)
+            _box_update(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, L, bservo, sbuf)
         if s == nsteps - 1:
             gather_kick(jstart, jlist, fo, force, torque, v, om, mass, inertia, g, hdt, jsum, direct)
         else:
@@ -315,7 +346,7 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
     return nsteps, False
 
 
-__all__ = ["kick_drift", "gather_kick", "wall_update", "advance", "image_work", "box_stress_zz",
+__all__ = ["kick_drift", "gather_kick", "wall_update", "advance", "image_work", "cell_stress",
            "PBC_SHIFT", "PBC_U", "PBC_SHIFT_BUILD", "PBC_LDOT", "PBC_LZ_BUILD", "PBC_RATE", "NPBC",
            "BOX_FREE", "BOX_SERVO", "BOX_RATE", "gather_kick_drift", "TL_GRAVITY", "TL_WALLS",
            "NTALLY_ALL"]

@@ -28,7 +28,7 @@ from . import timestep as _ts
 from .contacts import ContactList
 from .forces import NTALLY, contact_forces, tomas_stored_energy
 from .integrate import (BOX_RATE, BOX_SERVO, NPBC, NTALLY_ALL, PBC_LDOT, PBC_LZ_BUILD, PBC_RATE, PBC_SHIFT,
-                        PBC_SHIFT_BUILD, PBC_U, TL_GRAVITY, TL_WALLS, advance, box_stress_zz,
+                        PBC_SHIFT_BUILD, PBC_U, TL_GRAVITY, TL_WALLS, advance, cell_stress,
                         gather_kick, wall_update)
 from .models import MODEL_TOMAS, ContactModel
 from .neighbors import cell_sort, count_candidates, fill_candidates, index_j, make_grid
@@ -302,16 +302,26 @@ class Simulation:
         self._need_periodic_z("stress", float(stress), all_axes=True)
         self._box_servo[:] = (BOX_SERVO, float(stress), float(gain), float(max_rate))
 
-    def box_stress(self) -> float:
-        """sigma_zz of the periodic cell [Pa], compression positive: (sum over interacting rows
-        of l_z f_z - sum of m v_z^2) / (Lx Ly Lz), with the branch vector l from i to the image
-        of j (walls: from the particle to its contact point) and f the force on j -- what the
-        box servo controls (forces of the last contact pass)."""
-        self._need_periodic_z("box_stress", None, all_axes=True)
+    def cell_stress(self, z0: float | None = None) -> np.ndarray:
+        """Love-Weber stress tensor of the fully periodic cell [Pa] (3 x 3, compression
+        positive): (sum over interacting rows of l (x) f - sum of m u (x) u) / (Lx Ly Lz), with
+        the branch vector l from i to the image of j (walls: from the particle to its contact
+        point), f the force on j of the last contact pass, and u the velocity less the
+        Lees-Edwards streaming profile shear_rate (z - z0) e_x (z0: default the box centre)."""
+        self._need_periodic_z("cell_stress", None, all_axes=True)
         self.setup()
         cl, st = self.contacts, self.state
-        return float(box_stress_zz(cl.n_active, cl.i, cl.j, cl.img, cl.live, cl.fo, st.x, st.v,
-                                   st.mass, self._wp, self._wn, self._pbc))
+        if z0 is None:
+            z0 = float(self.box_lo[2] + 0.5 * self._pbc[2])
+        out = np.zeros((3, 3))
+        cell_stress(cl.n_active, cl.i, cl.j, cl.img, cl.live, cl.fo, st.x, st.v, st.mass,
+                    self._wp, self._wn, self._pbc, float(z0), out)
+        return out
+
+    def box_stress(self) -> float:
+        """sigma_zz of the periodic cell [Pa], compression positive (:meth:`cell_stress`):
+        what the box servo controls."""
+        return float(self.cell_stress()[2, 2])
 
     def image_offset(self, img) -> np.ndarray:
         """Offsets of the periodic images ``img`` (n x 3 integers, as in the contact list):
