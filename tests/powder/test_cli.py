@@ -25,6 +25,8 @@ from adhesio.powder.cli import main
     (["shear", "--seeds", "1,x"], "--seeds"),
     (["shear", "--seeds", "2,2"], "--seeds"),
     (["shear", "--seeds", "-1"], "--seeds"),
+    (["shear", "--cell", "walls"], "--cell"),
+    (["shear", "--cell", "periodic", "--n", "120"], "periodic cell"),   # too few for its period
     (["bogus"], "invalid choice"),
 ])
 def test_bad_input_is_one_line_exit_2(argv, word, capsys, tmp_path):

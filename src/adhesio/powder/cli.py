@@ -90,6 +90,10 @@ def _parser():
             s.add_argument("--fractions", default="0.3,0.6",
                            help="sigma_sh / sigma_pre of the shear-to-failure points")
             s.add_argument("--max-strain", type=float, default=0.5, help="pre-shear strain limit")
+            s.add_argument("--cell", choices=("layers", "periodic"), default="layers",
+                           help="layers: the bulk between rough boundary layers (default); periodic: "
+                                "the bulk alone in a periodic box sheared by Lees-Edwards images, its "
+                                "height servo-controlled (docs/powder.md)")
         else:
             s.add_argument("--path", default="1kPa,2kPa,5kPa,10kPa,5kPa,2kPa,20kPa")
     c = sub.add_parser("compare", prog="adhesio test compare",
@@ -314,7 +318,7 @@ def _shear_one(args, mat, info, spec, proto, out) -> list:
               f"sigma_meas={sig / 1e3:7.3g} kPa  [{time.perf_counter() - t0:6.0f} s]", file=sys.stderr)
 
     test = ShearTest(mat, spec, proto, out, threads=_threads(args), label=args.material,
-                     progress=progress, vtk=not args.no_vtk, model=info)
+                     progress=progress, vtk=not args.no_vtk, model=info, cell=args.cell)
     res = test.run(resume=args.resume)
     loci = res["loci"]
     if loci:

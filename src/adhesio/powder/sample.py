@@ -96,8 +96,35 @@ def _diameters(rng, n, d50, s):
     return d50 * np.exp(s * z)
 
 
+def _bulk(rng, spec: CellSpec, d50: float):
+    """The bulk's diameters and initial sites: a jittered FCC lattice with nearest-neighbour
+    distance a for solid fraction phi0 (of d50 spheres) -- a dense start avoids a granular gas,
+    whose impacts would pre-load Tomas contacts.  Returns (diameters, sites (n x 3, z from
+    0.25 c), width W = nx c, a, c (the conventional cube), nz (lattice cubes along z))."""
+    diam = _diameters(rng, spec.n, d50, spec.sigma_ln)
+    vs = float(np.sum(np.pi / 6 * diam ** 3))
+    dmax = float(diam.max())
+    a = d50 * (0.7405 / spec.phi0) ** (1 / 3)
+    a = max(a, 1.02 * dmax)
+    c = a * math.sqrt(2)  # conventional cube
+    W0 = (vs / (0.6 * spec.aspect)) ** (1 / 3)
+    nx = max(3, int(round(W0 / c)))  # the engine needs >= 3 interaction ranges per period
+    W = nx * c
+    nz = int(math.ceil(spec.n / (4 * nx * nx)))
+    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    cells = np.stack(np.meshgrid(np.arange(nx), np.arange(nx), np.arange(nz), indexing="ij"),
+                     -1).reshape(-1, 3)
+    sites = ((cells[:, None, :] + basis[None]).reshape(-1, 3) + 0.25) * c
+    sites = sites[np.argsort(sites[:, 2], kind="stable")][:spec.n]
+    jitter = 0.45 * (a - dmax)
+    sites += rng.uniform(-jitter, jitter, sites.shape) / math.sqrt(3)
+    return diam, sites, W, a, c, nz
+
+
 class Cell:
     """A bulk sample between two rough boundary layers in a periodic (x, y) cell."""
+
+    kind = "layers"
 
     def __init__(self, material, spec: CellSpec = CellSpec(), sigma_max: float = 1e4,
                  threads: int | None = None):
@@ -113,26 +140,9 @@ class Cell:
         else:
             raise ParameterError("d50", None, "a diameter (required with hertz-mindlin)")
         self.d50 = d50
-        diam = _diameters(rng, spec.n, d50, spec.sigma_ln)
+        diam, sites, W, a, c, _ = _bulk(rng, spec, d50)
         vs = float(np.sum(np.pi / 6 * diam ** 3))
-        # jittered FCC: nearest-neighbour distance a for solid fraction phi0 (of d50 spheres);
-        # a dense start avoids a granular gas, whose impacts would pre-load Tomas contacts
         dmax = float(diam.max())
-        a = d50 * (0.7405 / spec.phi0) ** (1 / 3)
-        a = max(a, 1.02 * dmax)
-        c = a * math.sqrt(2)  # conventional cube
-        W0 = (vs / (0.6 * spec.aspect)) ** (1 / 3)
-        nx = max(3, int(round(W0 / c)))  # the engine needs >= 3 interaction ranges per period
-        W = nx * c
-        nz = int(math.ceil(spec.n / (4 * nx * nx)))
-        basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
-        cells = np.stack(np.meshgrid(np.arange(nx), np.arange(nx), np.arange(nz), indexing="ij"),
-                         -1).reshape(-1, 3)
-        sites = ((cells[:, None, :] + basis[None]).reshape(-1, 3) + 0.25) * c
-        sites = sites[np.argsort(sites[:, 2], kind="stable")][:spec.n]
-        jitter = 0.45 * (a - dmax)
-        sites += rng.uniform(-jitter, jitter, sites.shape) / math.sqrt(3)
-        H0 = float(sites[:, 2].max()) + 0.25 * c
         nl = max(3, int(round(W / (spec.layer_spacing * d50))))
         hole = math.sqrt(2) * (0.5 + 0.5 * float(diam.min()) / d50)
         while W / nl > 0.98 * hole * d50:
@@ -270,6 +280,12 @@ class Cell:
     def coordination(self) -> float:
         from .analysis import coordination_number
         return coordination_number(self.sim, exclude=self.boundary_mask())
+
+    def compression_rate(self) -> float:
+        """|v_z of the top layer| / height [1/s]."""
+        _, b, t = self.rows()
+        st = self.sim.state
+        return float(abs(st.v[t, 2].mean()) / max(self.height(), 1e-30))
 
     def inertial_number(self, gamma_dot: float, p: float) -> float:
         return qs.inertial_number(gamma_dot, self.d50, self.spec.rho, p)
@@ -433,15 +449,9 @@ def record_row(cell: Cell, avg: dict, gamma_dot: float, contact: bool = True) ->
         row.update(sxx=s[0, 0], syy=s[1, 1], szz=s[2, 2], sxz=s[0, 2],
                    p=float(np.trace(s) / 3), Z=cell.coordination())
     p = max(avg["sigma"], 1e-30)
-    rate = gamma_dot if gamma_dot else _compression_rate(cell)
+    rate = gamma_dot if gamma_dot else cell.compression_rate()
     row["I"] = cell.inertial_number(rate, p)
     return row
-
-
-def _compression_rate(cell: Cell) -> float:
-    _, b, t = cell.rows()
-    st = cell.sim.state
-    return float(abs(st.v[t, 2].mean()) / max(cell.height(), 1e-30))
 
 
 def consolidate(cell: Cell, sigma: float, tol: float = 0.02, chunk: int = 500,
@@ -484,13 +494,15 @@ def consolidate(cell: Cell, sigma: float, tol: float = 0.02, chunk: int = 500,
 
 
 def prepare(material, spec: CellSpec, sigma: float, sigma_max: float | None = None,
-            threads: int | None = None, record: StageRecord | None = None) -> tuple[Cell, dict]:
-    """Build a cell and bring it to the uniaxial stress ``sigma`` [Pa]: affine compaction, then
-    the servo on the top layer (isotropic preparation is not offered: the periodic box of the
-    engine cannot deform).
+            threads: int | None = None, record: StageRecord | None = None,
+            cell_type=Cell) -> tuple[Cell, dict]:
+    """Build a cell (``cell_type``: :class:`Cell`, or ``periodic.PeriodicCell``) and bring it
+    to the uniaxial stress ``sigma`` [Pa]: affine compaction, then the servo on the top layer
+    or on the period along z (isotropic preparation is not offered: only the period along z
+    of the engine's box can deform).
 
     Returns the cell and a summary (porosity, coordination number, height, steps, converged)."""
-    cell = Cell(material, spec, sigma_max=sigma_max or sigma, threads=threads)
+    cell = cell_type(material, spec, sigma_max=sigma_max or sigma, threads=threads)
     avg = consolidate(cell, sigma, record=record, i_target=1e-2, max_steps=250000)
     out = {"sigma": avg["sigma"], "porosity": cell.porosity(), "Z": cell.coordination(),
            "height": cell.height(), "width": cell.width, "steps": avg["steps"],

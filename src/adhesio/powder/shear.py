@@ -168,17 +168,29 @@ class ShearTest:
     """
 
     def __init__(self, material, spec: CellSpec, proto: ShearProtocol, out, threads=None,
-                 label: str = "", progress=None, vtk: bool = True, model: dict | None = None):
+                 label: str = "", progress=None, vtk: bool = True, model: dict | None = None,
+                 cell: str = "layers"):
+        from .periodic import cell_class
+
         self.material, self.spec, self.proto = material, spec, proto
+        self.cell_type = cell_class(cell)   # "layers" (rough boundary layers) or "periodic"
         self.out = Path(out)
         self.threads = threads
         self.label = label
         self.progress = progress
         self.vtk = vtk
         self.cell: Cell | None = None
-        self.results = {"label": label, "spec": spec.as_dict(), "protocol": proto.as_dict(),
+        self.results = {"label": label, "spec": self._spec_record(), "protocol": proto.as_dict(),
                         "model": _model_info(material) if model is None else dict(model),
                         "threads": threads, "stages": {}, "loci": [], "wall_time": 0.0}
+
+    def _spec_record(self) -> dict:
+        """The sample's record in results.json (the cell kind only when not the default, so
+        folders of the layered cell written before the periodic one existed still resume)."""
+        d = self.spec.as_dict()
+        if self.cell_type.kind != "layers":
+            d["cell"] = self.cell_type.kind
+        return d
 
     # ------------------------------------------------------------------ files
     def _ckpt(self, name):
@@ -233,7 +245,7 @@ class ShearTest:
             old = json.loads((self.out / "results.json").read_text())
             same_model = "model" not in old or \
                 old["model"] == json.loads(json.dumps(self.results["model"], default=float))
-            if old.get("spec") != json.loads(json.dumps(self.spec.as_dict())) or \
+            if old.get("spec") != json.loads(json.dumps(self._spec_record())) or \
                     old.get("protocol") != json.loads(json.dumps(self.proto.as_dict())) or not same_model:
                 raise ParameterError("--resume", str(self.out), "a results folder of the same test",
                                      "its sample or protocol differ")
@@ -244,13 +256,13 @@ class ShearTest:
         smax = max(sp)
         last = None
         if "prep" in done:
-            self.cell = Cell(self.material, self.spec, sigma_max=smax, threads=self.threads)
+            self.cell = self.cell_type(self.material, self.spec, sigma_max=smax, threads=self.threads)
             last = "prep"
         else:
             rec = StageRecord("prep")
             self.cell, summ = prepare(self.material, self.spec, sp[0],
                                       sigma_max=sp[0] if self.proto.dt_per_level else smax,
-                                      threads=self.threads, record=rec)
+                                      threads=self.threads, record=rec, cell_type=self.cell_type)
             summ["I_flag"] = ""
             self._finish("prep", summ, rec)
             last = None
