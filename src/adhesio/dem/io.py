@@ -45,8 +45,10 @@ _SCRATCH = ("_sc_p",)
 # contact list's ``fo``, the last pass's force on j per row, is rewritten by the next step and
 # read before it only by analyses such as powder.analysis.love_weber: zeros from an old file;
 # ``bstart``, the start of each particle's far rows, is absent from files older than the
-# near/far split: they hold every row in the first part)
-_OPTIONAL = ("_servo_spec", "fo", "bstart", "_pbc")
+# near/far split: they hold every row in the first part; ``_pbc`` and ``_box_servo``, the
+# periodic frame with its Lees-Edwards shift and the box drive, are absent from files older
+# than them: still images, a box that does not move)
+_OPTIONAL = ("_servo_spec", "fo", "bstart", "_pbc", "_box_servo")
 
 
 # ----------------------------------------------------------------------------- engine views
