@@ -141,3 +141,28 @@ def test_time_step_above_limit_is_refused_before_the_run(tmp_path, capsys):
     line = _err(capsys)
     assert "simulation.dt" in line and "force_dt" in line
     assert not (tmp_path / "o").exists()
+
+
+def test_periodic_shear_example_compacts_and_shears_at_the_servo_stress(tmp_path):
+    """examples/periodic_shear.toml (shortened to 12000 + 6000 steps, ~2 s): the box servo
+    brings the whole cell to 2 kPa, and the Lees-Edwards stage shears it at that stress."""
+    from adhesio.dem import scenario as sc
+
+    text = (Path(__file__).parents[2] / "examples" / "periodic_shear.toml").read_text()
+    text = text.replace("steps = 20000\n\n[[stages]]", "steps = 12000\n\n[[stages]]", 1)
+    text = text.replace("steps = 20000\n\n[output]", "steps = 6000\n\n[output]", 1)
+    text = text.replace("vtk_every = 4000", "vtk_every = 0").replace("checkpoint_every = 10000", "checkpoint_every = 6000")
+    (tmp_path / "p.toml").write_text(text)
+    assert main([str(tmp_path / "p.toml"), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    scn = sc.load(tmp_path / "p.toml")
+    for step, rate in ((12000, 0.0), (18000, 20.0)):
+        sim = sc.build_simulation(scn, threads=1)
+        io.restore_checkpoint(sim, tmp_path / "out" / f"checkpoint_{step:012d}.h5")
+        s = sim.cell_stress()
+        assert s[2, 2] == pytest.approx(2e3, rel=0.1), step
+        assert sim.shear_rate == rate
+        phi = np.sum(4 / 3 * np.pi * sim.state.radius ** 3) / (1.44e-6 * sim.box_height)
+        assert phi > 0.45                  # from 0.3: compacted by the period along z
+    assert 0.2 < -s[0, 2] / s[2, 2] < 1.2  # sheared: a cohesive sample resists
+    e = read_energy_csv(tmp_path / "out" / "energy.csv")
+    assert e["work_walls"][-1] > 0 and abs(e["balance_error"][-1]) < 0.02 * e["work_walls"][-1]

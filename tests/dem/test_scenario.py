@@ -232,3 +232,44 @@ def test_shear_rate_builds_lees_edwards_images():
     sim = sc.build_simulation(s, threads=1)
     assert sim.shear_rate == pytest.approx(5000.0)
     assert sim.periodic == (True, True, True)
+
+
+BOX = ('periodic = ["x", "y"]', 'periodic = ["x", "y", "z"]')
+
+
+def _box_scenario(stages):
+    text = BASE.replace(*BOX)
+    return text[:text.index("[[walls]]")] + stages
+
+
+def test_box_stages_parse():
+    s = sc.loads(_box_scenario('[[stages]]\nkind = "box_servo"\nstress = "2 kPa"\nmax_rate = "40 1/s"\n'
+                               'steps = 10\n[[stages]]\nkind = "box_rate"\nstrain_rate = "-5 1/s"\n'
+                               'shear_rate = "3 1/ms"\nsteps = 10\n'))
+    a, b = s.stages
+    assert (a.stress, a.max_rate, a.box_gain, a.shear_rate) == (2e3, 40.0, None, None)
+    assert b.strain_rate == -5.0 and b.shear_rate == pytest.approx(3e3)
+
+
+@pytest.mark.parametrize("stages, key", [
+    ('kind = "box_servo"\nstress = "2 kPa"\nsteps = 10\n', "stages[0].max_rate"),
+    ('kind = "box_servo"\nstress = "2 kPa"\nmax_rate = "4 m/s"\nsteps = 10\n', "stages[0].max_rate"),
+    ('kind = "box_rate"\nstrain_rate = "nan 1/s"\nsteps = 10\n', "stages[0].strain_rate"),
+    ('kind = "box_rate"\nstrain_rate = "1 1/s"\nstress = "1 kPa"\nsteps = 10\n', "stages[0].stress"),
+])
+def test_bad_box_stage_is_refused_naming_the_key(stages, key):
+    with pytest.raises(ParameterError) as exc:
+        sc.loads(_box_scenario("[[stages]]\n" + stages))
+    assert exc.value.name == key, str(exc.value)
+
+
+def test_box_stage_needs_a_periodic_box():
+    # x, y periodic only (the base scenario): no period along z to move, no Lees-Edwards shear
+    text = BASE.replace('kind = "settle"\nsteps = 100', 'kind = "box_rate"\nstrain_rate = "1 1/s"\nsteps = 100')
+    with pytest.raises(ParameterError) as exc:
+        sc.loads(text)
+    assert exc.value.name == "stages[0].kind"
+    text = BASE.replace('kind = "settle"\nsteps = 100', 'kind = "settle"\nshear_rate = "1 1/s"\nsteps = 100')
+    with pytest.raises(ParameterError) as exc:
+        sc.loads(text)
+    assert exc.value.name == "stages[0].shear_rate"

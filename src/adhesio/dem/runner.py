@@ -66,12 +66,23 @@ def stage_bounds(scn) -> list[tuple[int, int]]:
 
 def apply_stage(sim, scn, k: int) -> None:
     """Set the walls for stage k: every wall back to its ``[[walls]]`` velocity and no servo,
-    then the stage's own wall motion (a prescribed velocity, or the servo)."""
+    then the stage's own wall motion (a prescribed velocity, or the servo); and the periodic
+    box: the stage's shear rate, the period along z servoed, moving or still."""
     from .walls import Servo
 
     stage = scn.stages[k]
     for kw, spec in enumerate(scn.walls):
         sim.set_wall_velocity(kw, spec.velocity)  # also switches any servo off
+    # the periodic box: the stage's Lees-Edwards rate, and the period along z still unless
+    # the stage drives it
+    sim.set_shear_rate(stage.shear_rate if stage.shear_rate is not None else scn.shear_rate)
+    if stage.kind == "box_servo":
+        gain = stage.box_gain if stage.box_gain is not None else stage.max_rate / (0.5 * stage.stress)
+        sim.set_box_servo(stage.stress, gain=gain, max_rate=stage.max_rate)
+    elif stage.kind == "box_rate":
+        sim.set_box_rate(stage.strain_rate)
+    elif sim.periodic[2]:
+        sim.set_box_rate(0.0)
     if stage.wall is None:
         return
     kw = sim.wall_index(stage.wall)

@@ -22,7 +22,9 @@ Layout (see ``examples/settle_and_compress.toml`` for a complete file)::
     [contacts]     model = "tomas2007" | "hertz-mindlin" for all pairs, and
                    [[contacts.pair]] materials = ["a", "b"], model = ... per pair
     [[walls]]      name, point, normal, material, velocity
-    [[stages]]     kind = "settle" | "move_wall" | "servo"; steps; wall, velocity, stress, ...
+    [[stages]]     kind = "settle" | "move_wall" | "servo" | "box_servo" | "box_rate"; steps;
+                   wall, velocity, stress, max_speed, ...; box_servo: stress, max_rate ("1/s"),
+                   gain ("1/(Pa*s)"); box_rate: strain_rate ("1/s"); any stage: shear_rate
     [output]       vtk_every, contacts_vtk, trajectory_every, energy_every, checkpoint_every,
                    checkpoint_keep, guard_every, progress
 """
@@ -40,7 +42,7 @@ from ..errors import ParameterError
 from ..material import TomasMaterial, preset, preset_names
 
 MODELS = ("hertz-mindlin", "tomas2007")
-STAGE_KINDS = ("settle", "move_wall", "servo")
+STAGE_KINDS = ("settle", "move_wall", "servo", "box_servo", "box_rate")
 AXES = {"x": 0, "y": 1, "z": 2}
 
 # dimension of every dimensional key, as a unit it must be convertible to (SI result)
@@ -171,6 +173,10 @@ class StageSpec:
     max_speed: float | None = None       # [m/s] servo speed limit
     gain: float | None = None            # [m/(N s)] servo gain (default: max_speed / target force)
     area: float | None = None            # [m^2] servo wall area (default: domain cross-section)
+    shear_rate: float | None = None      # [1/s] Lees-Edwards rate of the stage (default: simulation's)
+    max_rate: float | None = None        # [1/s] box_servo: largest |strain rate| of the period along z
+    strain_rate: float | None = None     # [1/s] box_rate: prescribed strain rate of the period along z
+    box_gain: float | None = None        # [1/(Pa s)] box_servo gain (default: max_rate / (stress/2))
 
 
 @dataclass
@@ -534,10 +540,13 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
         where = f"stages[{k}]"
         s = _table(where, s)
         kind = _str(f"{where}.kind", s.get("kind"), STAGE_KINDS)
-        allowed = {"name", "kind", "steps"} | {"settle": set(), "move_wall": {"wall", "velocity"},
-                                               "servo": {"wall", "stress", "max_speed", "gain",
-                                                         "area"}}[kind]
-        req = ["steps"] + {"settle": [], "move_wall": ["wall", "velocity"], "servo": ["wall", "stress", "max_speed"]}[kind]
+        allowed = {"name", "kind", "steps", "shear_rate"} | {
+            "settle": set(), "move_wall": {"wall", "velocity"},
+            "servo": {"wall", "stress", "max_speed", "gain", "area"},
+            "box_servo": {"stress", "max_rate", "gain"}, "box_rate": {"strain_rate"}}[kind]
+        req = ["steps"] + {"settle": [], "move_wall": ["wall", "velocity"],
+                           "servo": ["wall", "stress", "max_speed"],
+                           "box_servo": ["stress", "max_rate"], "box_rate": ["strain_rate"]}[kind]
         _check_keys(where, s, allowed, req)
         spec = StageSpec(name=_str(f"{where}.name", s.get("name", f"{kind}{k}")), kind=kind,
                          steps=_int(f"{where}.steps", s["steps"], 1))
@@ -552,6 +561,26 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
                 spec.gain = _positive(f"{where}.gain", s["gain"], "m/(N*s)")
             if "area" in s:
                 spec.area = _positive(f"{where}.area", s["area"], "m^2")
+        if kind in ("box_servo", "box_rate"):
+            # the period along z moves: z periodic (and for the stress of the whole cell, all)
+            need = {0, 1, 2} if kind == "box_servo" else {2}
+            if not need <= set(periodic):
+                raise ParameterError(f"{where}.kind", kind,
+                                     "a stage of a box periodic along " + ("x, y and z" if kind == "box_servo" else "z"),
+                                     f"simulation.periodic = {per}")
+        if kind == "box_servo":
+            spec.stress = _positive(f"{where}.stress", s["stress"], PRESSURE)
+            spec.max_rate = _positive(f"{where}.max_rate", s["max_rate"], "1/s")
+            if "gain" in s:
+                spec.box_gain = _positive(f"{where}.gain", s["gain"], "1/(Pa*s)")
+        if kind == "box_rate":
+            spec.strain_rate = quantity(f"{where}.strain_rate", s["strain_rate"], "1/s")
+        if "shear_rate" in s:
+            spec.shear_rate = quantity(f"{where}.shear_rate", s["shear_rate"], "1/s")
+            if spec.shear_rate != 0.0 and not {0, 2} <= set(periodic):
+                raise ParameterError(f"{where}.shear_rate", s["shear_rate"],
+                                     "0 unless x and z are periodic",
+                                     f"simulation.periodic = {per}: Lees-Edwards images shear x along z")
         stages.append(spec)
 
     # -- output
