@@ -78,3 +78,19 @@ def test_resume_refuses_a_folder_of_the_other_cell(periodic, hm_glass):
         H.ShearTest(hm_glass, SPEC, PROTO, out, threads=1, vtk=False).run(resume=True)
     again = H.ShearTest(hm_glass, SPEC, PROTO, out, threads=1, vtk=False, cell="periodic").run(resume=True)
     assert [d["sigma_1"] for d in again["loci"]] == [d["sigma_1"] for d in periodic[0]["loci"]]
+
+
+def test_confined_compression_on_the_periodic_cell(hm_glass, tmp_path):
+    from adhesio.powder.compression import run_compression
+
+    res = run_compression(hm_glass, SPEC, (2e3, 5e3, 2e3), out=tmp_path, threads=1, vtk=False,
+                          i_target=1e-2, cell="periodic")
+    steps = res["steps"]
+    for r in steps:
+        assert r["szz"] == pytest.approx(r["sigma_target"], rel=0.05)
+        assert 0.2 < r["K0"] < 1.0                     # a frictional packing's lateral stress
+    assert steps[1]["strain_axial"] > steps[0]["strain_axial"]   # loading compresses
+    assert steps[2]["strain_axial"] < steps[1]["strain_axial"]   # unloading springs back
+    assert json.loads((tmp_path / "results.json").read_text())["spec"]["cell"] == "periodic"
+    with pytest.raises(ParameterError, match="resume"):
+        run_compression(hm_glass, SPEC, (2e3, 5e3, 2e3), out=tmp_path, threads=1, resume=True)

@@ -85,15 +85,16 @@ def _parser():
         s.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
         s.add_argument("--no-vtk", action="store_true")
         s.add_argument("--quiet", action="store_true")
+        s.add_argument("--cell", choices=("layers", "periodic"), default="layers",
+                       help="layers: the bulk between rough boundary layers (default); periodic: "
+                            "the bulk alone in a periodic box, its height servo-controlled (and "
+                            "sheared by Lees-Edwards images) (docs/powder.md)")
         if name == "shear":
             s.add_argument("--sigma-pre", default="2kPa,5kPa,10kPa")
             s.add_argument("--fractions", default="0.3,0.6",
                            help="sigma_sh / sigma_pre of the shear-to-failure points")
             s.add_argument("--max-strain", type=float, default=0.5, help="pre-shear strain limit")
-            s.add_argument("--cell", choices=("layers", "periodic"), default="layers",
-                           help="layers: the bulk between rough boundary layers (default); periodic: "
-                                "the bulk alone in a periodic box sheared by Lees-Edwards images, its "
-                                "height servo-controlled (docs/powder.md)")
+
         else:
             s.add_argument("--path", default="1kPa,2kPa,5kPa,10kPa,5kPa,2kPa,20kPa")
     c = sub.add_parser("compare", prog="adhesio test compare",
@@ -354,7 +355,7 @@ def _run_compression(args) -> int:
 
     res = run_compression(mat, spec, path, out=out, threads=_threads(args), resume=args.resume,
                           vtk=not args.no_vtk, progress=progress,
-                          i_target=max(args.inertial_number, 1e-4))
+                          i_target=max(args.inertial_number, 1e-4), cell=args.cell)
     plots.plot_compression(res, out / "compression.png", title=f"{args.material}: confined compression")
     print(f"results in {out}/ (results.json, table.csv, compression.png)")
     return 0

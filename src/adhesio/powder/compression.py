@@ -24,30 +24,38 @@ DEFAULT_PATH = (1e3, 2e3, 5e3, 10e3, 5e3, 2e3, 20e3)
 
 def run_compression(material, spec: CellSpec, path=DEFAULT_PATH, out=None, threads=None,
                     resume: bool = False, vtk: bool = True, progress=None,
-                    i_target: float = 5e-3) -> dict:
-    """Run the load path; returns {'steps': [...], 'prep': {...}} (also written to out)."""
+                    i_target: float = 5e-3, cell: str = "layers") -> dict:
+    """Run the load path; returns {'steps': [...], 'prep': {...}} (also written to out).
+    ``cell``: "layers" (the bulk between rough boundary layers) or "periodic" (the bulk alone,
+    the period along z servo-controlled: :mod:`periodic`)."""
+    from .periodic import cell_class
+
+    cell_type = cell_class(cell)
     path = [float(s) for s in path]
     if len(path) < 2 or any(not (s > 0) for s in path):
         raise ParameterError("path", path, "two or more positive stresses [Pa]")
     out = Path(out) if out is not None else None
-    res = {"spec": spec.as_dict(), "path": path, "steps": [], "wall_time": 0.0}
+    spec_record = spec.as_dict()
+    if cell_type.kind != "layers":   # (folders of the layered cell keep their old record)
+        spec_record["cell"] = cell_type.kind
+    res = {"spec": spec_record, "path": path, "steps": [], "wall_time": 0.0}
     done = 0
     t0 = time.perf_counter()
     ck = (lambda k: out / "checkpoints" / f"step{k}.h5") if out else None
     if resume and out and (out / "results.json").exists():
         old = json.loads((out / "results.json").read_text())
-        if old["spec"] != json.loads(json.dumps(spec.as_dict())) or old["path"][:len(old["steps"])] != path[:len(old["steps"])]:
+        if old["spec"] != json.loads(json.dumps(spec_record)) or old["path"][:len(old["steps"])] != path[:len(old["steps"])]:
             raise ParameterError("--resume", str(out), "a results folder of the same test")
         res = old
         done = len(old["steps"])
-    from .sample import Cell
     if done:
-        cell = Cell(material, spec, sigma_max=max(path), threads=threads)
+        cell = cell_type(material, spec, sigma_max=max(path), threads=threads)
         meta = io.restore_checkpoint(cell.sim, ck(done - 1))
         h0 = float(meta["h0"])
     else:
         rec = StageRecord("step0")
-        cell, prep = prepare(material, spec, path[0], sigma_max=max(path), threads=threads, record=rec)
+        cell, prep = prepare(material, spec, path[0], sigma_max=max(path), threads=threads, record=rec,
+                             cell_type=cell_type)
         res["prep"] = prep
         h0 = cell.height()
     for k in range(done, len(path)):
