@@ -19,9 +19,8 @@ import numpy as np
 
 from .. import dem
 from ..errors import ParameterError
-from ..material import TomasMaterial
 from . import quasistatic as qs
-from .sample import Cell, CellSpec, _bulk, make_law
+from .sample import Cell, CellSpec, StageAverages, _bulk, make_law
 
 
 class PeriodicCell(Cell):
@@ -32,19 +31,8 @@ class PeriodicCell(Cell):
 
     def __init__(self, material, spec: CellSpec = CellSpec(), sigma_max: float = 1e4,
                  threads: int | None = None):
-        if not (math.isfinite(sigma_max) and sigma_max > 0):
-            raise ParameterError("sigma_max", sigma_max, "(0, inf) Pa")
-        self.spec = spec
-        self.material = material
-        rng = np.random.default_rng(spec.seed)
-        if spec.d50 is not None:
-            d50 = spec.d50
-        elif isinstance(material, TomasMaterial):
-            d50 = material.r1 + material.r2
-        else:
-            raise ParameterError("d50", None, "a diameter (required with hertz-mindlin)")
-        self.d50 = d50
-        diam, sites, W, a, c, nz = _bulk(rng, spec, d50)
+        rng = self._start(material, spec, sigma_max)
+        diam, sites, W, a, c, nz = _bulk(rng, spec, self.d50)
         rng.shuffle(diam)
         # the lattice's own period along z: the first layers of the next period would sit
         # 0.25 c above the last full ones (a partly filled top layer leaves holes: compaction
@@ -126,7 +114,7 @@ class PeriodicCell(Cell):
         return drv.averages()
 
 
-class PeriodicDriver:
+class PeriodicDriver(StageAverages):
     """Operation (trigger ``every``): sets the engine's Lees-Edwards rate and box servo (or a
     prescribed box speed ``v_z``), samples the cell stress, and for compaction (``affine``)
     resets the z velocities to the affine field of the box's strain rate.
@@ -233,17 +221,6 @@ class PeriodicDriver:
             c.strain += self.gamma_dot * self.trigger * sim.dt
             self.acc += (s[2, 2], -s[0, 2], c.height(), c.strain)
             self.n += 1
-
-    def __call__(self, sim):
-        self._apply()
-
-    def averages(self) -> dict:
-        if self.n == 0:
-            s, t = self.cell.boundary_stress()
-            return {"sigma": s, "tau": t, "height": self.cell.height(), "strain": self.cell.strain}
-        a = self.acc / self.n
-        return {"sigma": float(a[0]), "tau": float(a[1]), "height": float(a[2]),
-                "strain": float(self.cell.strain)}
 
 
 CELLS = {"layers": Cell, "periodic": PeriodicCell}

@@ -126,20 +126,24 @@ class Cell:
 
     kind = "layers"
 
-    def __init__(self, material, spec: CellSpec = CellSpec(), sigma_max: float = 1e4,
-                 threads: int | None = None):
+    def _start(self, material, spec: CellSpec, sigma_max: float):
+        """Checks and the seeded generator of a cell; sets spec, material and d50."""
         if not (math.isfinite(sigma_max) and sigma_max > 0):
             raise ParameterError("sigma_max", sigma_max, "(0, inf) Pa")
         self.spec = spec
         self.material = material
-        rng = np.random.default_rng(spec.seed)
         if spec.d50 is not None:
-            d50 = spec.d50
+            self.d50 = spec.d50
         elif isinstance(material, TomasMaterial):
-            d50 = material.r1 + material.r2  # equal spheres of the pair
+            self.d50 = material.r1 + material.r2  # equal spheres of the pair
         else:
             raise ParameterError("d50", None, "a diameter (required with hertz-mindlin)")
-        self.d50 = d50
+        return np.random.default_rng(spec.seed)
+
+    def __init__(self, material, spec: CellSpec = CellSpec(), sigma_max: float = 1e4,
+                 threads: int | None = None):
+        rng = self._start(material, spec, sigma_max)
+        d50 = self.d50
         diam, sites, W, a, c, _ = _bulk(rng, spec, d50)
         vs = float(np.sum(np.pi / 6 * diam ** 3))
         dmax = float(diam.max())
@@ -302,7 +306,23 @@ class Cell:
         return drv.averages()
 
 
-class BoundaryDriver:
+class StageAverages:
+    """What the cell drivers share: an operation that calls ``_apply()`` at its trigger, which
+    adds (sigma, tau, height, strain) samples to ``acc`` (``n`` of them), and their means."""
+
+    def __call__(self, sim):
+        self._apply()
+
+    def averages(self) -> dict:
+        if self.n == 0:
+            s, t = self.cell.boundary_stress()
+            return {"sigma": s, "tau": t, "height": self.cell.height(), "strain": self.cell.strain}
+        a = self.acc / self.n
+        return {"sigma": float(a[0]), "tau": float(a[1]), "height": float(a[2]),
+                "strain": float(self.cell.strain)}
+
+
+class BoundaryDriver(StageAverages):
     """Operation (trigger ``every``): prescribe the boundary layers' motion, servo on the top.
 
     Bottom layer at rest.  Top layer: v_x = gamma_dot H and v_z = -clip(g (e + int e), v_max),
@@ -410,17 +430,6 @@ class BoundaryDriver:
             c.strain += self.gamma_dot * self.trigger * c.sim.dt
             self.acc += (0.5 * (ft[2] - fb[2]) / A, 0.5 * (fb[0] - ft[0]) / A, H, c.strain)
             self.n += 1
-
-    def __call__(self, sim):
-        self._apply()
-
-    def averages(self) -> dict:
-        if self.n == 0:
-            s, t = self.cell.boundary_stress()
-            return {"sigma": s, "tau": t, "height": self.cell.height(), "strain": self.cell.strain}
-        a = self.acc / self.n
-        return {"sigma": float(a[0]), "tau": float(a[1]), "height": float(a[2]),
-                "strain": float(self.cell.strain)}
 
 
 # --------------------------------------------------------------------------- preparation
