@@ -4,9 +4,11 @@ One step (state holds v, omega at integer times and the forces F(t)):
 
 1. kick + drift (:func:`kick_drift`): v += F/m dt/2, w += T/I dt/2, x += v dt; count particles
    that moved more than skin/2 since the last neighbour build; tally the work of gravity;
-2. walls move (x_w += v_w dt);
+2. walls move (x_w += v_w dt), and the periodic images (the Lees-Edwards shift, the period
+   along z: :func:`_shift_images`, before the drift);
 3. if the Verlet list may be stale, return to Python for a rebuild (the step resumes at 4);
 4. contact pass (:func:`adhesio.dem.forces.contact_forces`); wall forces, wall work, servo update;
+   the work of moving images, the box's drive (:func:`_box_update`);
 5. gather + kick (:func:`gather_kick`): F = sum of rows + m g, v += F/m dt/2, w += T/I dt/2
    (on one thread the contact pass has already summed the j-side rows per particle: ``direct``).
 
@@ -28,7 +30,6 @@ from .forces import (NPBC, PBC_LDOT, PBC_LZ_BUILD, PBC_RATE, PBC_SHIFT, PBC_SHIF
 TL_GRAVITY = 9      # work done by gravity [J]
 TL_WALLS = 10       # work done by the walls (and moving periodic images) on the particles [J]
 NTALLY_ALL = 11
-
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -3,10 +3,12 @@
 A pair (a, b) is a candidate when |x_b - x_a| < r_a + r_b + cutoff_ab + skin (cutoff_ab: the
 pair law's interaction range beyond contact, 0 for Hertz-Mindlin); particle-wall pairs when the
 distance to the plane is < r_a + cutoff + skin.  The list stays valid until some particle has
-moved more than skin/2 (or a wall more than skin/2) since the build; with Lees-Edwards images
-(shifted along x by ``L[PBC_SHIFT]`` = ``L[3]`` across z, :mod:`forces`) the particles' limit is (skin - the shift's change)/2.  Candidates within their
-interaction range at the build (the contact pass's own test, without the skin) are written
-to the near part of the list, the others to the far part (:mod:`contacts`).
+moved more than skin/2 (or a wall more than skin/2) since the build; with moving periodic
+images (the Lees-Edwards shift along x of the images across z, ``L[PBC_SHIFT]``, and a period
+along z that changes: :mod:`forces`) the particles' limit is (skin - those changes)/2.
+Candidates within their interaction range at the build (the contact pass's own test, without
+the skin) are written to the near part of the list, the others to the far part
+(:mod:`contacts`).
 
 Cells are at least one interaction range wide; 27 neighbouring cells are scanned and a pair is
 emitted once, by its particle of lower id (so the pair orientation never depends on the row
@@ -20,6 +22,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..errors import ParameterError
+from .forces import PBC_SHIFT
 
 
 # ----------------------------------------------------------------------------- grid
@@ -131,8 +134,8 @@ def _scan(a, fill, k, kb, x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, 
         # neighbours of a lie around x_a - sz * shift (wrapped: mx more periods along x)
         cxq = cx
         mx = 0
-        if sz != 0 and L[3] != 0.0:
-            q = xa0 - sz * L[3]
+        if sz != 0 and L[PBC_SHIFT] != 0.0:
+            q = xa0 - sz * L[PBC_SHIFT]
             mx = int(math.floor((q - lo[0]) / L[0]))
             cxq = _cell_coord(q - mx * L[0], lo[0], inv[0], nc[0])
         for dy in range(-1, 2):
@@ -157,7 +160,7 @@ def _scan(a, fill, k, kb, x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, 
                     b = cpart[q]
                     if ids[b] <= ida:
                         continue
-                    d0 = x[b, 0] + sx * L[0] + sz * L[3] - xa0
+                    d0 = x[b, 0] + sx * L[0] + sz * L[PBC_SHIFT] - xa0
                     d1 = x[b, 1] + sy * L[1] - xa1
                     d2 = x[b, 2] + sz * L[2] - xa2
                     r0 = ra + rad[b] + cuttab[ma, mat[b]]

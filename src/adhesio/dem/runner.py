@@ -77,8 +77,7 @@ def apply_stage(sim, scn, k: int) -> None:
     # the stage drives it
     sim.set_shear_rate(stage.shear_rate if stage.shear_rate is not None else scn.shear_rate)
     if stage.kind == "box_servo":
-        gain = stage.box_gain if stage.box_gain is not None else stage.max_rate / (0.5 * stage.stress)
-        sim.set_box_servo(stage.stress, gain=gain, max_rate=stage.max_rate)
+        sim.set_box_servo(stage.stress, gain=stage.box_gain, max_rate=stage.max_rate)
     elif stage.kind == "box_rate":
         sim.set_box_rate(stage.strain_rate)
     elif sim.periodic[2]:

@@ -176,7 +176,7 @@ class StageSpec:
     shear_rate: float | None = None      # [1/s] Lees-Edwards rate of the stage (default: simulation's)
     max_rate: float | None = None        # [1/s] box_servo: largest |strain rate| of the period along z
     strain_rate: float | None = None     # [1/s] box_rate: prescribed strain rate of the period along z
-    box_gain: float | None = None        # [1/(Pa s)] box_servo gain (default: max_rate / (stress/2))
+    box_gain: float | None = None        # [1/(Pa s)] box_servo gain (None: the engine's default)
 
 
 @dataclass

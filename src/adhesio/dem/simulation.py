@@ -47,6 +47,14 @@ ENERGY_KEYS = ("step", "time", "kinetic_translational", "kinetic_rotational", "k
                "contact_work_twisting", "dissipated_contacts", "balance_error")
 
 
+def _finite(name: str, value, what: str) -> float:
+    """``value`` as a float, or ParameterError naming ``name`` if it is not a finite number."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
+            or not math.isfinite(value):
+        raise ParameterError(name, value, what)
+    return float(value)
+
+
 def _padded(n_floats: int) -> int:
     """Row length (float64) covering n_floats, rounded up to 64-byte lines, plus one line."""
     return (n_floats + 7) // 8 * 8 + 8
@@ -243,15 +251,13 @@ class Simulation:
     def set_shear_rate(self, rate: float) -> None:
         """Set the Lees-Edwards shear rate [1/s] for the next steps (the shift reached so far
         is kept, so the images move on without a jump)."""
-        if isinstance(rate, bool) or not isinstance(rate, (int, float, np.floating)) \
-                or not math.isfinite(rate):
-            raise ParameterError("shear_rate", rate, "a finite number [1/s]")
+        rate = _finite("shear_rate", rate, "a finite number [1/s]")
         if rate != 0.0 and not (self.periodic[0] and self.periodic[2]):
-            raise ParameterError("shear_rate", float(rate), "0 unless x and z are periodic",
+            raise ParameterError("shear_rate", rate, "0 unless x and z are periodic",
                                  f"periodic = {self.periodic}: Lees-Edwards images shear x "
                                  "along z")
-        self._pbc[PBC_RATE] = float(rate)
-        self._pbc[PBC_U] = float(rate) * self._pbc[2]
+        self._pbc[PBC_RATE] = rate
+        self._pbc[PBC_U] = rate * self._pbc[2]
 
     # ------------------------------------------------------------------ box deformed along z
     @property
@@ -275,32 +281,37 @@ class Simulation:
         (< 0 compresses; 0 stops it).  Switches a box servo off.  The images across z move at
         dL_z/dt: the particles feel the deformation through the contacts with them (boundary
         driven, as a wall would), not by an affine remap."""
-        if isinstance(strain_rate, bool) or not isinstance(strain_rate, (int, float, np.floating)) \
-                or not math.isfinite(strain_rate):
-            raise ParameterError("strain_rate", strain_rate, "a finite number [1/s]")
+        strain_rate = _finite("strain_rate", strain_rate, "a finite number [1/s]")
         if strain_rate != 0.0:
-            self._need_periodic_z("strain_rate", float(strain_rate))
-        self._box_servo[:] = (BOX_RATE, float(strain_rate), 0.0, 0.0) if strain_rate else 0.0
-        self._pbc[PBC_LDOT] = float(strain_rate) * self._pbc[2]
+            self._need_periodic_z("strain_rate", strain_rate)
+        self._box_servo[:] = (BOX_RATE, strain_rate, 0.0, 0.0) if strain_rate else 0.0
+        self._pbc[PBC_LDOT] = strain_rate * self._pbc[2]
 
-    def set_box_servo(self, stress: float | None, gain: float = 0.0, max_rate: float = 0.0) -> None:
+    def set_box_servo(self, stress: float | None, gain: float | None = None,
+                      max_rate: float = 0.0) -> None:
         """Servo-control the period along z to the normal stress sigma_zz = ``stress`` [Pa]
         (compression positive; ``None`` switches it off and stops the box).
 
         At every step the box's strain rate is gain (sigma_zz - stress), limited to +-max_rate
-        [1/s] (``gain`` in 1/(Pa s)); sigma_zz is the Love-Weber stress of the whole cell
-        (contacts minus the kinetic part, over Lx Ly Lz: :meth:`box_stress`).  Needs a box
-        periodic along x, y and z (the cell volume is the box)."""
+        [1/s] (``gain`` in 1/(Pa s); default max_rate / (stress/2): the full rate at an error
+        of half the target); sigma_zz is the Love-Weber stress of the whole cell (contacts
+        minus the kinetic part, over Lx Ly Lz: :meth:`box_stress`).  Needs a box periodic along
+        x, y and z (the cell volume is the box)."""
         if stress is None:
             self._box_servo[:] = 0.0
             self._pbc[PBC_LDOT] = 0.0
             return
-        for name, val, lo in (("stress", stress, None), ("gain", gain, 0.0), ("max_rate", max_rate, 0.0)):
-            if isinstance(val, bool) or not isinstance(val, (int, float, np.floating)) or not math.isfinite(val) \
-                    or (lo is not None and not val > lo):
-                raise ParameterError(name, val, "a finite number [Pa]" if lo is None else "(0, inf)")
-        self._need_periodic_z("stress", float(stress), all_axes=True)
-        self._box_servo[:] = (BOX_SERVO, float(stress), float(gain), float(max_rate))
+        stress = _finite("stress", stress, "a finite number [Pa]")
+        if not _finite("max_rate", max_rate, "(0, inf)") > 0.0:
+            raise ParameterError("max_rate", max_rate, "(0, inf)")
+        if gain is None:
+            if not stress > 0.0:
+                raise ParameterError("gain", None, "(0, inf), given for a target stress <= 0")
+            gain = max_rate / (0.5 * stress)
+        if not _finite("gain", gain, "(0, inf)") > 0.0:
+            raise ParameterError("gain", gain, "(0, inf)")
+        self._need_periodic_z("stress", stress, all_axes=True)
+        self._box_servo[:] = (BOX_SERVO, stress, float(gain), float(max_rate))
 
     def cell_stress(self, z0: float | None = None) -> np.ndarray:
         """Love-Weber stress tensor of the fully periodic cell [Pa] (3 x 3, compression

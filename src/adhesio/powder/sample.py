@@ -11,6 +11,9 @@ without shear, a periodic oedometer -- on the public API of adhesio.dem only.
 
 The forces on a layer are the sums of ``state.force`` over its particles (pairs within a layer
 cancel; the layers do not touch each other's particles: spacing > d_max).
+
+The wall-free alternative, the same seeded bulk alone in a fully periodic box (Lees-Edwards
+shear, the period along z servo-controlled), is :class:`adhesio.powder.periodic.PeriodicCell`.
 """
 from __future__ import annotations
 
