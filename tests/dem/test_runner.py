@@ -143,7 +143,7 @@ def test_time_step_above_limit_is_refused_before_the_run(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
-def test_periodic_shear_example_compacts_and_shears_at_the_servo_stress(tmp_path):
+def test_periodic_shear_example_compacts_and_shears_at_the_servo_stress(tmp_path, capsys):
     """examples/periodic_shear.toml (shortened to 12000 + 6000 steps, ~2 s): the box servo
     brings the whole cell to 2 kPa, and the Lees-Edwards stage shears it at that stress."""
     from adhesio.dem import scenario as sc
@@ -153,7 +153,9 @@ def test_periodic_shear_example_compacts_and_shears_at_the_servo_stress(tmp_path
     text = text.replace("steps = 20000\n\n[output]", "steps = 6000\n\n[output]", 1)
     text = text.replace("vtk_every = 4000", "vtk_every = 0").replace("checkpoint_every = 10000", "checkpoint_every = 6000")
     (tmp_path / "p.toml").write_text(text)
-    assert main([str(tmp_path / "p.toml"), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    assert main([str(tmp_path / "p.toml"), "--out", str(tmp_path / "out")]) == 0
+    summary = capsys.readouterr().out
+    assert "periodic cell: sigma_zz" in summary and "shear rate 20 1/s" in summary
     scn = sc.load(tmp_path / "p.toml")
     for step, rate in ((12000, 0.0), (18000, 20.0)):
         sim = sc.build_simulation(scn, threads=1)

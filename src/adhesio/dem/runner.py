@@ -224,7 +224,14 @@ def _summary(scn, sim, out, wall, steps, final, vtk) -> dict:
     for w in sim.walls:
         fnorm = float(np.dot(w.force, w.normal))
         walls.append({"name": w.name, "point": w.point.tolist(), "normal_force": fnorm})
-    return {"scenario": str(scn.path or ""), "out": str(out), "particles": st.n, "steps": int(st.step),
+    cell = None
+    if all(sim.periodic):
+        # a fully periodic cell: its stress (what a box servo controls), height and shear
+        sig = sim.cell_stress()
+        cell = {"sigma_zz": float(sig[2, 2]), "tau_xz": float(-sig[0, 2]),
+                "height": sim.box_height, "shear_rate": sim.shear_rate,
+                "image_shift": sim.image_shift}
+    return {"cell": cell, "scenario": str(scn.path or ""), "out": str(out), "particles": st.n, "steps": int(st.step),
             "steps_this_run": steps, "time": float(st.time), "dt": sim.dt, "wall_s": wall,
             "steps_per_s": steps / wall if wall > 0 else float("nan"),
             "particle_steps_per_s": steps * st.n / wall if wall > 0 else float("nan"),
@@ -250,6 +257,10 @@ def _print_summary(s: dict, f):
     for w in s["walls"]:
         pt = ", ".join(f"{c:.6g}" for c in w["point"])
         print(f"  wall {w['name']}: point ({pt}) m, normal force {w['normal_force']:.4g} N", file=f)
+    c = s.get("cell")
+    if c:
+        print(f"  periodic cell: sigma_zz {c['sigma_zz']:.4g} Pa, tau_xz {c['tau_xz']:.4g} Pa, "
+              f"height {c['height']:.6g} m, shear rate {c['shear_rate']:.4g} 1/s", file=f)
     files = [f"checkpoint {s['checkpoint']}"]
     if s["vtk_frames"]:
         files.insert(0, f"{s['out']}/vtk/particles.pvd ({s['vtk_frames']} frames)")
