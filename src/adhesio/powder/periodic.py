@@ -28,6 +28,7 @@ class PeriodicCell(Cell):
     servo-controlled."""
 
     kind = "periodic"
+    periodic = (True, True, True)
 
     def __init__(self, material, spec: CellSpec = CellSpec(), sigma_max: float = 1e4,
                  threads: int | None = None):
@@ -58,21 +59,8 @@ class PeriodicCell(Cell):
         self.bulk_ids = np.arange(spec.n)
         self.bottom_ids = self.top_ids = np.zeros(0, np.int64)
         self.solid_volume = vs
-        self.state, self.model, self._law = state, model, law
-        self._rmin = float(diam.min()) / 2
-        dt = self.time_step(sigma_max)
-        self._box, self._threads = ((0.0, 0.0, 0.0), (W, W, H)), threads
-        self.servo_gain = None      # box servo gain [1/(Pa s)] (PeriodicDriver; in the test's meta)
-        self.servo_sigma = None
-        self.servo_ierr = 0.0
-        self.sim = self._simulation(model, dt)
-        self.strain = 0.0
-        self.steps_total = 0
-
-    def _simulation(self, model, dt):
-        return dem.Simulation(self.state, model, box=self._box, periodic=(True, True, True),
-                              dt=dt, gravity=(0.0, 0.0, 0.0), force=True, threads=self._threads,
-                              energy_every=0)
+        self._build(state, model, law, float(diam.min()) / 2, sigma_max,
+                    ((0.0, 0.0, 0.0), (W, W, H)), threads)
 
     # ------------------------------------------------------------------ queries
     def boundary_mask(self) -> np.ndarray:
@@ -100,18 +88,9 @@ class PeriodicCell(Cell):
     def compression_rate(self) -> float:
         return abs(self.sim.box_rate)
 
-    # ------------------------------------------------------------------ driving
-    def run(self, nsteps: int, sigma: float, gamma_dot: float = 0.0, every: int = 10,
-            max_strain_rate: float | None = None, bulk_damping: float = 0.0,
-            v_z: float | None = None, affine: bool = False) -> dict:
-        """Advance ``nsteps`` with the period along z servo-controlled to ``sigma`` [Pa] (or
-        moving at ``v_z`` [m/s]) and the images sheared at ``gamma_dot``.  Returns averages
-        over the interval (sigma, tau, height, strain), as :meth:`Cell.run`."""
-        drv = PeriodicDriver(self, sigma, gamma_dot, every, max_strain_rate, bulk_damping, v_z,
-                             affine)
-        self.sim.run(int(nsteps), operations=[drv])
-        self.steps_total += int(nsteps)
-        return drv.averages()
+    def _driver(self, *args):
+        # the period along z on the engine's servo, Lees-Edwards images (Cell.run)
+        return PeriodicDriver(self, *args)
 
 
 class PeriodicDriver(StageAverages):

@@ -128,6 +128,7 @@ class Cell:
     """A bulk sample between two rough boundary layers in a periodic (x, y) cell."""
 
     kind = "layers"
+    periodic = (True, True, False)
 
     def _start(self, material, spec: CellSpec, sigma_max: float):
         """Checks and the seeded generator of a cell; sets spec, material and d50."""
@@ -182,16 +183,22 @@ class Cell:
         self.bottom_ids = np.arange(spec.n, spec.n + nb)
         self.top_ids = np.arange(spec.n + nb, spec.n + 2 * nb)
         self.solid_volume = vs + 0.5 * float(np.sum(np.pi / 6 * (2 * rad[spec.n:]) ** 3))
-        self.state, self.model, self._law = state, model, law
-        self._rmin = float(diam.min()) / 2
-        dt = self.time_step(sigma_max)
         # top of the box: room for the top layer to rise when the sample dilates
         box = ((0.0, 0.0, -10 * d50), (W, W, zt.max() + 20 * d50))
-        self._box, self._threads, self.model = box, threads, model
-        self.servo_gain = None  # servo gain [m/(N s)] (adapted by BoundaryDriver)
+        self._build(state, model, law, float(diam.min()) / 2, sigma_max, box, threads)
+
+    def _build(self, state, model, law, rmin, sigma_max, box, threads):
+        """The simulation of a cell, at the time step of ``sigma_max``, and its run state."""
+        self.state, self.model, self._law = state, model, law
+        self._rmin = rmin
+        dt = self.time_step(sigma_max)
+        self._box, self._threads = box, threads
+        self.servo_gain = None  # servo gain (adapted by the cell's driver; in the test's meta)
         self.servo_sigma = None
         self.servo_ierr = 0.0
-        self.sim = self._simulation(model, dt)
+        self.sim = dem.Simulation(self.state, model, box=self._box, periodic=self.periodic, dt=dt,
+                                  gravity=(0.0, 0.0, 0.0), force=True, threads=self._threads,
+                                  energy_every=0)
         self.strain = 0.0          # accumulated engineering shear strain of the cell
         self.steps_total = 0
 
@@ -221,11 +228,6 @@ class Cell:
         """Use the time step of stresses up to ``sigma`` from now on; returns it [s]."""
         self.sim.dt = self.time_step(sigma)
         return self.sim.dt
-
-    def _simulation(self, model, dt):
-        return dem.Simulation(self.state, model, box=self._box, periodic=(True, True, False),
-                              dt=dt, gravity=(0.0, 0.0, 0.0), force=True, threads=self._threads,
-                              energy_every=0)
 
     # ------------------------------------------------------------------ queries
     def _inv(self):
@@ -302,11 +304,16 @@ class Cell:
             max_strain_rate: float | None = None, bulk_damping: float = 0.0,
             v_z: float | None = None, affine: bool = False) -> dict:
         """Advance ``nsteps`` with the top layer servo-controlled to ``sigma`` [Pa] and moved in x
-        at gamma_dot H.  Returns averages over the interval (boundary sigma, tau; height; strain)."""
-        drv = BoundaryDriver(self, sigma, gamma_dot, every, max_strain_rate, bulk_damping, v_z, affine)
+        at gamma_dot H (the periodic cell: its period along z, and Lees-Edwards images).
+        Returns averages over the interval (boundary sigma, tau; height; strain)."""
+        drv = self._driver(sigma, gamma_dot, every, max_strain_rate, bulk_damping, v_z, affine)
         self.sim.run(int(nsteps), operations=[drv])
         self.steps_total += int(nsteps)
         return drv.averages()
+
+
+    def _driver(self, *args):
+        return BoundaryDriver(self, *args)
 
 
 class StageAverages:
