@@ -59,20 +59,40 @@ def ureg():
     return pint.UnitRegistry()
 
 
-def parse_quantity(name: str, value, dimension: str, require_unit: bool = False) -> float:
-    """``value`` as a finite SI float of ``dimension`` (a key of :data:`DIMENSIONS`).
-
-    ``value`` is a number (already SI) or a string such as ``"20nN"``, ``"1.2 um"``,
-    ``"150 kN/mm^2"``.  With ``require_unit`` a bare number for a dimensional quantity is
-    refused.  Errors name ``name``, the value and what was expected."""
+@lru_cache(maxsize=64)
+def _expected(dimension: str | None) -> tuple[str, str, str]:
+    """(SI unit for pint, what a value must be, an example) of ``dimension``: a key of
+    :data:`DIMENSIONS`, a pint unit expression (``"kg/m^3"``, ``"1/s"``; the SI unit of one of
+    :data:`DIMENSIONS` is named by its dimension) or None (a pure number)."""
+    if dimension is None:
+        dimension = "dimensionless"
     if dimension not in DIMENSIONS:
-        raise ValueError(f"unknown dimension {dimension!r}")
+        named = [k for k, (unit, _) in DIMENSIONS.items() if unit == dimension]
+        if not named:
+            return dimension, f"a quantity convertible to {dimension}", f"1 {dimension}"
+        dimension = named[0]
     unit, example = DIMENSIONS[dimension]
-    want = f"a {dimension} such as {example!r}" if dimension != "dimensionless" else "a pure number"
+    if dimension == "dimensionless":
+        return unit, "a pure number", example
+    return unit, f"a {dimension} such as {example!r}", example
+
+
+def parse_quantity(name: str, value, dimension: str | None, require_unit: bool = False) -> float:
+    """``value`` as a finite SI float of ``dimension``: the one unit parser of adhesio.
+
+    ``dimension`` is a key of :data:`DIMENSIONS` (``"force"``), a pint unit expression that
+    fixes the dimension and the SI unit of the result (``"kg/m^3"``, ``"m/s^2"``, ``"1/s"``) or
+    None (a pure number).  ``value`` is a number (SI) or a string such as ``"20nN"``,
+    ``"1.2 um"``, ``"150 kN/mm^2"``, ``"50 %"``.  With ``require_unit`` a bare number, typed
+    or written, is refused for a dimensional quantity unless it is zero (the command line and
+    the DEM scenario files: ``150`` could be Pa or GPa).  Every error is one
+    :class:`ParameterError` line naming ``name``, the value and what was expected."""
+    unit, want, example = _expected(dimension)
+    dimensional = unit != "dimensionless"
     if isinstance(value, bool):
         raise ParameterError(name, value, want)
     if isinstance(value, (int, float)):
-        v = float(value)
+        number = float(value)
     elif isinstance(value, str):
         text = value.strip()
         if not text:
@@ -81,26 +101,27 @@ def parse_quantity(name: str, value, dimension: str, require_unit: bool = False)
             number = float(text)
         except ValueError:
             number = None
-        if number is not None:
-            if require_unit and dimension != "dimensionless" and number != 0.0:
-                raise ParameterError(name, value, want, f"give a unit, e.g. {example!r}")
-            v = number
-        else:
-            import pint
-
-            try:
-                q = ureg().Quantity(text)
-            except (pint.errors.PintError, ValueError, TypeError, SyntaxError, AttributeError,
-                    AssertionError, KeyError) as exc:
-                raise ParameterError(name, value, want, f"cannot read it: {exc}") from None
-            if not hasattr(q, "is_compatible_with"):          # pint returned a bare number
-                v = float(q)
-            elif not q.is_compatible_with(unit):
-                raise ParameterError(name, value, want, f"its dimension is {q.dimensionality}")
-            else:
-                v = float(q.to(unit).magnitude)
     else:
         raise ParameterError(name, value, want)
+    if number is not None:
+        if require_unit and dimensional and number != 0.0:
+            raise ParameterError(name, value, want, f"give a unit, e.g. {example!r}")
+        v = number
+    else:
+        import pint
+
+        try:
+            q = ureg().Quantity(text)
+        except Exception as exc:  # noqa: BLE001 - pint's parser raises many kinds (an
+            # AssertionError on "1 s^", tokenize's TokenError on "("): all mean "cannot read it"
+            raise ParameterError(name, value, want, f"cannot read it: {exc}") from None
+        if not q.is_compatible_with(unit):
+            raise ParameterError(name, value, want, f"its dimension is {q.dimensionality}")
+        try:
+            v = float(q.to(unit).magnitude)
+        except (OverflowError, ZeroDivisionError, TypeError, ValueError,
+                pint.errors.PintError) as exc:
+            raise ParameterError(name, value, want, f"cannot convert it: {exc}") from None
     if not math.isfinite(v):
         raise ParameterError(name, value, want + " (finite: NaN and infinity are refused)")
     return v

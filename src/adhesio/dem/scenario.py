@@ -41,13 +41,13 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass, field
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ParameterError
 from ..material import TomasMaterial, preset, preset_names
+from ..units import parse_quantity
 
 MODELS = ("hertz-mindlin", "tomas2007")
 STAGE_KINDS = ("settle", "move_wall", "servo", "box_servo", "box_rate")
@@ -204,47 +204,11 @@ LENGTH, TIME, ACCEL, PRESSURE, DENSITY, VELOCITY, ENERGY, FORCE = (
     "m", "s", "m/s^2", "Pa", "kg/m^3", "m/s", "J", "N")
 
 
-@lru_cache(maxsize=1)
-def _ureg():
-    import pint
-
-    return pint.UnitRegistry()
-
-
 # ----------------------------------------------------------------------------- value parsing
 def quantity(key: str, value, unit: str | None) -> float:
-    """``value`` (a string with a unit, or a number) as a finite SI float in ``unit``'s
-    dimension; ``unit=None`` means dimensionless."""
-    if isinstance(value, bool):
-        raise ParameterError(key, value, "a number" if unit is None else f"a quantity in {unit}")
-    if isinstance(value, (int, float)):
-        if unit is not None and value != 0:
-            raise ParameterError(key, value, f"a quantity with a unit convertible to {unit}",
-                                 f"write e.g. \"{value} {unit}\"")
-        v = float(value)
-    elif isinstance(value, str):
-        import pint
-
-        try:
-            q = _ureg().Quantity(value)
-        except Exception as exc:  # noqa: BLE001 - pint's parser raises many kinds (an
-            # AssertionError on "^", tokenize's TokenError on "("): all mean "cannot parse"
-            raise ParameterError(key, value, f"a quantity convertible to {unit or 'a pure number'}",
-                                 f"cannot parse: {exc}") from None
-        target = unit or "dimensionless"
-        if not q.is_compatible_with(target):
-            raise ParameterError(key, value, f"a quantity convertible to {target}",
-                                 f"its unit is {q.units}")
-        try:
-            v = float(q.to(target).magnitude)
-        except (OverflowError, ZeroDivisionError, TypeError, ValueError) as exc:
-            raise ParameterError(key, value, f"a quantity convertible to {target}",
-                                 f"cannot convert: {exc}") from None
-    else:
-        raise ParameterError(key, value, f"a quantity in {unit}" if unit else "a number")
-    if not math.isfinite(v):
-        raise ParameterError(key, value, "a finite value (NaN and infinity are refused)")
-    return v
+    """``value`` (a string with a unit, or zero) as a finite SI float in ``unit``'s dimension;
+    ``unit=None`` means a pure number (:func:`adhesio.units.parse_quantity`, a unit required)."""
+    return parse_quantity(key, value, unit, require_unit=True)
 
 
 def vector(key, value, unit) -> np.ndarray:
