@@ -44,8 +44,12 @@ is the J1 below).
         dU/d delta = F_e along (J1, J2);  U/(pi w a_s^2) = 8/15 x^10 - 4 sqrt(2)/3 x^7 + x^4.
 
   The snap-in releases -U(delta = 0) = (3/5) 2^(2/3) pi w a_s^2 and the break
-  U(delta_c) = (1/10) pi w a_s^2: both are dissipated (W_damp), at their exact JKR values, the
-  step the neck forms or breaks.  A closed approach-contact-pull-off cycle thus dissipates
+  U(delta_c) = (1/10) pi w a_s^2, both dissipated (W_damp) in the step the neck forms or breaks.
+  They are booked so that the energy ledger closes over that step: the stored energy before
+  minus after plus the work of the normal force over the step (trapezoid between the last
+  force, zero apart, and the new one), which is the JKR value to first order in the step (a
+  fresh row that already overlaps -- placed so, or arrived from out of range in one step -- gets
+  the analytic -U(0)).  A closed approach-contact-pull-off cycle thus dissipates
 
   (J7)  Delta W = (1/10 + (3/5) 2^(2/3)) pi^(5/3) w^(5/3) R*^(4/3) / E^(2/3) = 7.092 w^(5/3) R*^(4/3) E^(-2/3)
 
@@ -212,6 +216,13 @@ def jkr_root(d):
 
 
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
+def _energy(x, w, a_s):
+    """(J6) U = pi w a_s^2 (8/15 x^10 - 4 sqrt(2)/3 x^7 + x^4), a = a_s x^2 [J]."""
+    x3 = x * x * x
+    return math.pi * w * a_s * a_s * x * x3 * (8.0 / 15.0 * x3 * x3 - 4.0 / 3.0 * _SQRT2 * x3 + 1.0)
+
+
+@njit(cache=True, error_model="numpy", fastmath=True, inline="always")
 def _rotate_into_plane(hist, k, nx, ny, nz):
     """The 3-vector hist[k:k+3] projected into the plane normal to n, its length kept."""
     sx, sy, sz = hist[k], hist[k + 1], hist[k + 2]
@@ -273,6 +284,7 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
     if w > 0.0:
         a_s = np.cbrt(math.pi * w * reff * reff / E)
         d_s = a_s * a_s / reff
+    snap = False
     if state != CONTACT:
         if h <= 0.0:
             # apart without a neck: no force (the pair touches at delta = 0)
@@ -280,25 +292,30 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
             hist[row + JH_FORCE] = 0.0
             hist[row + JH_STATE] = APART
             return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        w_hyst = SNAP_IN_LOSS * math.pi * w * a_s * a_s  # the snap-in (0 without adhesion)
+        snap = True  # the neck forms (J4); its loss is booked below
+        h_prev = hist[row + JH_OVERLAP]
         for m in range(JH_A, JKR_NHIST):
             hist[row + m] = 0.0
-    else:
-        w_hyst = 0.0
-        if w > 0.0 and h <= -0.75 * d_s or w <= 0.0 and h <= 0.0:
-            # the neck breaks (J5): the stored energy is lost, U(delta_c) at its exact value
-            a0 = hist[row + JH_A]
-            kt0 = 8.0 * tab[q, J_G] * a0
-            s2 = hist[row + JH_S] ** 2 + hist[row + JH_S + 1] ** 2 + hist[row + JH_S + 2] ** 2
-            x2 = hist[row + JH_XI] ** 2 + hist[row + JH_XI + 1] ** 2 + hist[row + JH_XI + 2] ** 2
-            phi = hist[row + JH_PHI]
-            w_b = BREAK_LOSS * math.pi * w * a_s * a_s
-            w_f = 0.5 * kt0 * s2
-            w_r = 0.5 * tab[q, J_KR] * x2 + 0.25 * kt0 * a0 * a0 * phi * phi
-            for m in range(JKR_NHIST):
-                hist[row + m] = 0.0
-            hist[row + JH_OVERLAP] = h
-            return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, w_b, w_f, w_r, 0.0, 0.0, 0.0, 0.0, 0.0)
+    elif w > 0.0 and h <= -0.75 * d_s or w <= 0.0 and h <= 0.0:
+        # the neck breaks (J5): the energy stored at the last step is lost, plus the work of
+        # the last force over this step (trapezoid, down to zero force)
+        a0 = hist[row + JH_A]
+        if w > 0.0:
+            x0 = math.sqrt(a0 / a_s)
+            u0 = _energy(x0, w, a_s)
+        else:
+            u0 = 8.0 * E * a0 ** 5 / (15.0 * reff * reff)
+        w_b = u0 + 0.5 * hist[row + JH_FORCE] * (h - hist[row + JH_OVERLAP])
+        kt0 = 8.0 * tab[q, J_G] * a0
+        s2 = hist[row + JH_S] ** 2 + hist[row + JH_S + 1] ** 2 + hist[row + JH_S + 2] ** 2
+        r2 = hist[row + JH_XI] ** 2 + hist[row + JH_XI + 1] ** 2 + hist[row + JH_XI + 2] ** 2
+        phi = hist[row + JH_PHI]
+        w_f = 0.5 * kt0 * s2
+        w_r = 0.5 * tab[q, J_KR] * r2 + 0.25 * kt0 * a0 * a0 * phi * phi
+        for m in range(JKR_NHIST):
+            hist[row + m] = 0.0
+        hist[row + JH_OVERLAP] = h
+        return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, w_b, w_f, w_r, 0.0, 0.0, 0.0, 0.0, 0.0)
     # ---- normal: contact radius (J1 inverted), force (J2), energy (J6)
     if w > 0.0:
         x = jkr_root(h / d_s)
@@ -307,7 +324,7 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
         a = a_s * x2
         fs = math.pi * w * reff
         Fe = fs * x3 * (4.0 / 3.0 * x3 - 2.0 * _SQRT2)
-        u = math.pi * w * a_s * a_s * x2 * x2 * (8.0 / 15.0 * x3 * x3 - 4.0 / 3.0 * _SQRT2 * x3 + 1.0)
+        u = _energy(x, w, a_s)
         Fadh = 2.0 * fs * 1.5  # 2 |F_c|: the friction load's adhesion part (J8)
     else:
         a = math.sqrt(reff * h)
@@ -321,7 +338,17 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
     gt = gn * tab[q, J_GTR]
     Fn = Fe + gn * vn
     Fl = max(Fn + Fadh, 0.0)  # the friction load (J8)
-    w_damp = w_hyst + gn * vn * vn * dt
+    if snap and w > 0.0 and live and h_prev <= 0.0:
+        # the snap-in: from the pair apart (no energy stored) to U(a) in this step; the loss is
+        # what the force's work over the step (trapezoid from zero force) does not account for:
+        # -U(0) = (3/5) 2^(2/3) pi w a_s^2 to first order in the step
+        w_damp = 0.5 * Fn * (h - h_prev) - u
+    elif snap and w > 0.0:
+        # a fresh row already touching (placed overlapping, or from out of range in one step):
+        # the analytic snap-in loss
+        w_damp = SNAP_IN_LOSS * math.pi * w * a_s * a_s + gn * vn * vn * dt
+    else:
+        w_damp = gn * vn * vn * dt
     # ---- tangential: Mindlin spring in the current plane, Coulomb's limit on the total
     sx, sy, sz = _rotate_into_plane(hist, row + JH_S, nx, ny, nz)
     sx += vtx * dt
