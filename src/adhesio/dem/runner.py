@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._argparse import Parser, UsageError
 from ..errors import AdhesioError, ParameterError
 from . import io
 from . import scenario as sc
@@ -47,17 +48,8 @@ from .operations import (Checkpointer, DeferredSignals, EnergyLogger, Guard, Pro
 EXIT_USAGE, EXIT_FAILED, EXIT_SIGINT, EXIT_SIGTERM = 2, 3, 130, 143
 
 
-class _Usage(Exception):
-    pass
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit 2, no usage dump
-        raise _Usage(message)
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="adhesio run", description="Run a DEM scenario file (TOML).")
+    p = Parser(prog="adhesio run", description="Run a DEM scenario file (TOML).")
     p.add_argument("scenario", type=Path, help="scenario file (TOML)")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: <scenario>_out)")
     p.add_argument("--resume", action="store_true", help="continue from the newest intact checkpoint in --out")
@@ -461,8 +453,8 @@ def main(argv: list[str] | None = None) -> int:
         run_scenario(scn, out, resume=a.resume, threads=a.threads, progress=not a.quiet,
                      overwrite=a.overwrite)
         return 0
-    except _Usage as exc:
-        print(f"adhesio run: error: {exc}", file=sys.stderr)
+    except UsageError as exc:
+        print(str(exc), file=sys.stderr)
         return EXIT_USAGE
     except _Interrupted as exc:
         print(f"adhesio run: {_one_line(exc)}", file=sys.stderr)

@@ -19,19 +19,9 @@ import time
 import warnings
 from pathlib import Path
 
+from .._argparse import EXIT_USAGE, Parser, UsageError
 from ..cli import join_negative_values
 from ..errors import AdhesioError, ParameterError
-
-EXIT_USAGE = 2
-
-
-class _Usage(Exception):
-    pass
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise _Usage(f"{self.prog}: error: {message}")
 
 
 class Progress:
@@ -181,7 +171,7 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter):
 
 
 def _parser():
-    p = _Parser(prog="adhesio test", description="powder tests in DEM (docs/powder.md)")
+    p = Parser(prog="adhesio test", description="powder tests in DEM (docs/powder.md)")
     sub = p.add_subparsers(dest="test")
     runtime = {"shear": "The default test (n = 3000, 3 levels, each a pre-shear and 4 shear points) "
                         "takes roughly half an hour on 2 cores (17-19 min measured with 2 shear "
@@ -537,7 +527,7 @@ def main(argv=None) -> int:
         if not (0 < args.inertial_number <= 0.1):
             raise ParameterError("--inertial-number", args.inertial_number, "(0, 0.1]")
         return _run_shear(args) if args.test == "shear" else _run_compression(args)
-    except _Usage as exc:
+    except UsageError as exc:
         print(str(exc), file=sys.stderr)
         return EXIT_USAGE
     except AdhesioError as exc:

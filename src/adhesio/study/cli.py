@@ -11,31 +11,20 @@ some failed (the others' results are aggregated; rerun to retry), 130 when inter
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import re
 import sys
 from pathlib import Path
 
+from .._argparse import EXIT_USAGE, Parser, UsageError
 from ..errors import AdhesioError, ParameterError
-
-EXIT_USAGE = 2
-
-
-class _Usage(Exception):
-    pass
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise _Usage(f"{self.prog}: error: {message} (see {self.prog} --help)")
 
 
 def _parser():
-    p = _Parser(prog="adhesio study",
-                description="Run a study (variants x seeds of a powder test) on Dask distributed: "
-                            "an embedded LocalCluster, or an existing scheduler.  docs/study.md.")
+    p = Parser(prog="adhesio study", see_help=True,
+               description="Run a study (variants x seeds of a powder test) on Dask distributed: "
+                           "an embedded LocalCluster, or an existing scheduler.  docs/study.md.")
     p.add_argument("study", help="the study file (TOML)")
     p.add_argument("--out", required=True, metavar="DIR",
                    help="results folder (a rerun into it resumes; DIR/study.json records the study)")
@@ -188,7 +177,7 @@ def main(argv=None) -> int:
             _parser().print_help()
             return 0 if argv else EXIT_USAGE
         return run(_parser().parse_args(argv))
-    except _Usage as exc:
+    except UsageError as exc:
         print(str(exc), file=sys.stderr)
         return EXIT_USAGE
     except AdhesioError as exc:
