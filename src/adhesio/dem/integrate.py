@@ -25,6 +25,7 @@ from numba import njit, prange
 
 from .forces import (NPBC, PBC_LDOT, PBC_LZ_BUILD, PBC_RATE, PBC_SHIFT, PBC_SHIFT_BUILD, PBC_U,
                      contact_forces)
+from .stress import cell_stress
 
 # ---- slots of the scalar tally array (besides forces.NTALLY contact tallies)
 TL_GRAVITY = 9      # work done by gravity [J]
@@ -204,58 +205,6 @@ def image_work(n_rows, cj, img, fo, pbc, dt):
             wx -= img[c, 2] * fo[c, 0]
             wz -= img[c, 2] * fo[c, 2]
     return (wx * pbc[PBC_U] + wz * pbc[PBC_LDOT]) * dt
-
-
-@njit(cache=True, error_model="numpy")
-def cell_stress(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc, z0, out):
-    """Love-Weber stress of a fully periodic cell into ``out`` (3 x 3) [Pa], compression
-    positive: (sum over interacting rows of l (x) f - sum of m u (x) u) / (Lx Ly Lz), with l from
-    i to the image of j (or from the particle to its wall contact point), f = fo (the force on
-    j or on the wall), and u the velocity less the Lees-Edwards streaming profile
-    shear rate (z - z0) e_x."""
-    for p in range(3):
-        for q in range(3):
-            out[p, q] = 0.0
-    for c in range(n_rows):
-        if not live[c]:
-            continue
-        i = ci[c]
-        j = cj[c]
-        if j >= 0:
-            l0 = x[j, 0] + img[c, 0] * pbc[0] + img[c, 2] * pbc[PBC_SHIFT] - x[i, 0]
-            l1 = x[j, 1] + img[c, 1] * pbc[1] - x[i, 1]
-            l2 = x[j, 2] + img[c, 2] * pbc[2] - x[i, 2]
-        else:
-            k = -1 - j
-            dist = ((x[i, 0] - wp[k, 0]) * wn[k, 0] + (x[i, 1] - wp[k, 1]) * wn[k, 1]
-                    + (x[i, 2] - wp[k, 2]) * wn[k, 2])
-            l0, l1, l2 = -dist * wn[k, 0], -dist * wn[k, 1], -dist * wn[k, 2]
-        for q in range(3):
-            f = fo[c, q]
-            out[0, q] += l0 * f
-            out[1, q] += l1 * f
-            out[2, q] += l2 * f
-    rate = pbc[PBC_RATE]
-    for a in range(x.shape[0]):
-        u0 = v[a, 0] - rate * (x[a, 2] - z0)
-        u1 = v[a, 1]
-        u2 = v[a, 2]
-        m = mass[a]
-        out[0, 0] -= m * u0 * u0
-        out[1, 1] -= m * u1 * u1
-        out[2, 2] -= m * u2 * u2
-        out[0, 1] -= m * u0 * u1
-        out[1, 0] -= m * u0 * u1
-        out[0, 2] -= m * u0 * u2
-        out[2, 0] -= m * u0 * u2
-        out[1, 2] -= m * u1 * u2
-        out[2, 1] -= m * u1 * u2
-    vol = pbc[0] * pbc[1] * pbc[2]
-    for p in range(3):
-        for q in range(p, 3):
-            s = 0.5 * (out[p, q] + out[q, p]) / vol
-            out[p, q] = s
-            out[q, p] = s
 
 
 BOX_FREE = 0     # bservo[0]: the box keeps its dLz/dt (0 unless set)

@@ -2,10 +2,9 @@
 
 Sign convention: compressive stress positive (soil and powder mechanics).
 
-* :func:`love_weber` -- sigma_ij = (1/V) [sum_c l_i f_j  - sum_walls dist n_i f_j] + kinetic part,
-  f the force on the second body of the contact, l the branch vector from the first to the
-  second (periodic image included).  Rows of the engine's contact list are used directly:
-  ``fo[c, 0:3]`` is the force on j (see adhesio.dem.forces).
+* :func:`love_weber` -- the Love-Weber stress tensor of a sample (with exclusions, a kinetic
+  part, a velocity field and walls): :func:`adhesio.dem.stress.love_weber`, where the equation
+  and its conventions are written, re-exported here;
 * :func:`fit_yield_locus` -- linear yield locus tau = tan(phi_i) sigma + tau_c, least squares
   through the shear-to-failure points (the Jenike/Schulze evaluation).
 * :func:`evaluate_locus` -- Mohr circles of the consolidation stress sigma_1 (through the
@@ -36,48 +35,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..dem.stress import love_weber
 from ..errors import ParameterError
-
-
-def love_weber(sim, volume: float, exclude=None, kinetic: bool = True,
-               velocity_field=None) -> np.ndarray:
-    """Average stress tensor (3, 3) [Pa] of the contacts of ``sim`` in ``volume`` [m^3].
-
-    exclude : optional boolean mask over the current particle rows; a pair with *both* ends
-        excluded is skipped (e.g. contacts inside a rigid boundary layer).
-    kinetic : add -(1/V) sum m v'v' over non-excluded particles (v' = v - velocity_field(z)).
-    velocity_field : callable z -> (N, 3) mean velocity, subtracted from v (shear profile).
-    """
-    if not (math.isfinite(volume) and volume > 0):
-        raise ParameterError("volume", volume, "(0, inf) m^3")
-    cl, st = sim.contacts, sim.state
-    n = int(cl.n_active)
-    live = cl.live[:n].astype(bool)
-    i, j = cl.i[:n], cl.j[:n]
-    f = cl.fo[:n, 0:3]
-    pp = live & (j >= 0)
-    if exclude is not None:
-        pp &= ~(exclude[i] & exclude[np.maximum(j, 0)])
-    ii, jj = i[pp], j[pp]
-    l = st.x[jj] + sim.image_offset(cl.img[:n][pp]) - st.x[ii]
-    # einsum, not @: see dem/state.py kinetic_energy (a threaded BLAS would spin after it)
-    s = np.einsum("ci,cj->ij", l, f[pp])
-    pw = live & (j < 0)
-    if np.any(pw):
-        k = -1 - j[pw]
-        kw = np.unique(k)
-        wp = np.array([sim.wall_position(int(w)) for w in kw])[np.searchsorted(kw, k)]
-        wn = np.array([sim.wall_normal(int(w)) for w in kw])[np.searchsorted(kw, k)]
-        dist = np.einsum("ij,ij->i", st.x[i[pw]] - wp, wn)
-        s -= np.einsum("c,ci,cj->ij", dist, wn, f[pw])
-    if kinetic:
-        keep = np.ones(st.n, bool) if exclude is None else ~exclude
-        v = st.v[keep]
-        if velocity_field is not None:
-            v = v - velocity_field(st.x[keep, 2])
-        s -= np.einsum("c,ci,cj->ij", st.mass[keep], v, v)
-    s = 0.5 * (s + s.T) / volume
-    return s
 
 
 def coordination_number(sim, exclude=None, rattler_min: int = 0) -> float:
