@@ -20,12 +20,20 @@ is the J1 below).
   (J1)  delta(a) = a^2/R* - sqrt(2 pi w a / E)
   (J2)  F_e(a)   = 4 E a^3 / (3 R*) - sqrt(8 pi w E a^3)
 
-  In the scales a_s = (pi w R*^2 / E)^(1/3), delta_s = a_s^2/R*, F_s = pi w R*, a = a_s x^2:
-  delta/delta_s = x^4 - sqrt(2) x and F_e/F_s = 4/3 x^6 - 2 sqrt(2) x^3.  The stable branch
-  x >= x_c = 2^(-1/2) (d delta/da = 0 there) is inverted by Newton's method on the convex
-  quartic g(x) = x^4 - sqrt(2) x - delta/delta_s from x_0 = max(d, 0)^(1/4) + 2^(1/6) >= the
-  root (g(x_0) >= 0), which converges monotonically from above to rounding (a is a pure
-  function of delta: continuous, the same bits whatever the path).  Characteristic points:
+  With y = sqrt(a), J1 is the depressed quartic y^4 - 2 sqrt(pi w/E) R* y - R* delta = 0; its
+  stable root (d delta/da > 0) is taken in closed form (Ferrari): with P = R* delta,
+  Q = pi w R*^2/(4E) and the resolvent cubic m^3 + P m - Q = 0 solved by Cardano in the
+  cancellation-free form D = Q^2/4 + (P/3)^3, u = cbrt(Q/2 + sqrt D), v = -P/(3u),
+  m = Q/(u^2 + P/3 + v^2) (= u + v),
+
+        y = ( sqrt(2m) + sqrt(2 sqrt(pi w/E) R*/sqrt(m) - 2m) ) / 2,
+
+  one cube root and three square roots, no iteration: a is a pure function of delta, continuous,
+  to a few ulps (1e-12 next to the break, where a - a_c ~ sqrt(delta - delta_c) makes the
+  inversion ill-conditioned).  The real root exists while D > 0, i.e. delta > delta_c (J5): the
+  break test is D <= 0.  In the scales a_s = (pi w R*^2/E)^(1/3), delta_s = a_s^2/R*,
+  F_s = pi w R*, a = a_s x^2: delta/delta_s = x^4 - sqrt(2) x, F_e/F_s = 4/3 x^6 - 2 sqrt(2) x^3
+  (:func:`jkr_root`).  Characteristic points:
 
   (J3)  pull-off (force-controlled), the minimum of F_e:  F_c = -(3/2) pi w R*, a^3 = 9 pi w R*^2/(8E)
   (J4)  snap-in at delta = 0: a^3 = 2 pi w R*^2 / E, F_e = -(4/3) pi w R*
@@ -105,7 +113,9 @@ J_KR = 6         # rolling stiffness k_r [N/m]
 J_GR = 7         # rolling damping gamma_r [N s/m]
 J_MUR = 8        # rolling friction coefficient mu_r [-] (0: no rolling resistance)
 J_MUW = 9        # twisting friction coefficient mu_w [-] (0: no twisting resistance)
-J_NPARAM = 10
+J_C = 10         # sqrt(pi w / E) [m^-1/2]
+J_K = 11         # sqrt(8 pi w E) [N m^-3/2]
+J_NPARAM = 12
 
 # ---- history columns (offsets in the contact's row)
 JH_OVERLAP = 0   # overlap at the last step [m]
@@ -122,7 +132,6 @@ CONTACT = 1
 
 _SQRT2 = math.sqrt(2.0)
 _X_BREAK = 1.0 / _SQRT2           # x = sqrt(a/a_s) at the break (J5)
-_X_START = 2.0 ** (1.0 / 6.0)     # (sqrt 2)^(1/3): x_0 = d^(1/4) + this bounds the root
 #: -U(0) / (pi w a_s^2): the snap-in loss (J6 at delta = 0)
 SNAP_IN_LOSS = 0.6 * 2.0 ** (2.0 / 3.0)
 #: U(delta_c) / (pi w a_s^2): the break loss (J6 at delta_c)
@@ -147,6 +156,8 @@ def jkr_parameters(E1, nu1, E2, nu2, mu, restitution=1.0, adhesion_work=0.0, rol
     p[J_GR] = rolling_damping
     p[J_MUR] = rolling_friction
     p[J_MUW] = twisting_friction
+    p[J_C] = math.sqrt(math.pi * adhesion_work / p[J_E])
+    p[J_K] = math.sqrt(8.0 * math.pi * adhesion_work * p[J_E])
     return p
 
 
@@ -194,32 +205,27 @@ def hysteresis_loss(E, w, r_eff):
 
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
 def jkr_root(d):
-    """x >= 2^(-1/2) with x^4 - sqrt(2) x = d, d >= -3/4 (the stable branch of J1 in the scales
-    of the module docstring; a = a_s x^2).  Newton's method from above on the convex quartic:
-    monotone, stopped when a step no longer decreases x (rounding); at most 100 steps (the double
-    root at d = -3/4 converges linearly)."""
-    x = math.sqrt(math.sqrt(max(d, 0.0))) + _X_START
-    for _ in range(100):
-        x3 = x * x * x
-        g = x3 * x - _SQRT2 * x - d
-        gp = 4.0 * x3 - _SQRT2
-        if gp <= 0.0:
-            break
-        xn = x - g / gp
-        if not (xn < x):
-            break
-        x = xn
-        if x <= _X_BREAK:
-            x = _X_BREAK
-            break
-    return x
+    """x >= 2^(-1/2) with x^4 - sqrt(2) x = d, d >= -3/4: the stable branch of J1 in the scales
+    of the module docstring (a = a_s x^2, d = delta/delta_s), by the closed form (P = d,
+    Q = 1/4); 2^(-1/2) (the break) for d <= -3/4."""
+    pt = d * (1.0 / 3.0)
+    D = 0.015625 + pt * pt * pt
+    if D <= 0.0:
+        return _X_BREAK
+    u = np.cbrt(0.125 + math.sqrt(D))
+    v = -pt / u
+    m = 0.25 / (u * u + pt + v * v)
+    sm = math.sqrt(m)
+    return 0.5 * (_SQRT2 * sm + math.sqrt(max(2.0 / sm - 2.0 * m, 0.0)))
 
 
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
-def _energy(x, w, a_s):
-    """(J6) U = pi w a_s^2 (8/15 x^10 - 4 sqrt(2)/3 x^7 + x^4), a = a_s x^2 [J]."""
-    x3 = x * x * x
-    return math.pi * w * a_s * a_s * x * x3 * (8.0 / 15.0 * x3 * x3 - 4.0 / 3.0 * _SQRT2 * x3 + 1.0)
+def _energy(a, y, E, w, K, reff):
+    """(J6) U(a) [J], y = sqrt(a), K = sqrt(8 pi w E) (w = 0: Hertz' 8 E a^5/(15 R*^2))."""
+    a2 = a * a
+    if w > 0.0:
+        return a2 * (8.0 * E * a2 * a / (15.0 * reff * reff) - 2.0 / 3.0 * K * a * y / reff + math.pi * w)
+    return 8.0 * E * a2 * a2 * a / (15.0 * reff * reff)
 
 
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
@@ -279,11 +285,11 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
     E = tab[q, J_E]
     w = tab[q, J_W]
     state = hist[row + JH_STATE]
-    a_s = 0.0
-    d_s = 0.0
-    if w > 0.0:
-        a_s = np.cbrt(math.pi * w * reff * reff / E)
-        d_s = a_s * a_s / reff
+    # the resolvent cubic of J1 (module docstring): its discriminant D > 0 while a neck can exist
+    P = reff * h
+    Q = 0.25 * tab[q, J_C] * tab[q, J_C] * reff * reff
+    pt = P * (1.0 / 3.0)
+    D = 0.25 * Q * Q + pt * pt * pt
     snap = False
     if state != CONTACT:
         if h <= 0.0:
@@ -296,15 +302,11 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
         h_prev = hist[row + JH_OVERLAP]
         for m in range(JH_A, JKR_NHIST):
             hist[row + m] = 0.0
-    elif w > 0.0 and h <= -0.75 * d_s or w <= 0.0 and h <= 0.0:
+    elif h <= 0.0 and (w <= 0.0 or D <= 0.0):
         # the neck breaks (J5): the energy stored at the last step is lost, plus the work of
         # the last force over this step (trapezoid, down to zero force)
         a0 = hist[row + JH_A]
-        if w > 0.0:
-            x0 = math.sqrt(a0 / a_s)
-            u0 = _energy(x0, w, a_s)
-        else:
-            u0 = 8.0 * E * a0 ** 5 / (15.0 * reff * reff)
+        u0 = _energy(a0, math.sqrt(a0), E, w, tab[q, J_K], reff)
         w_b = u0 + 0.5 * hist[row + JH_FORCE] * (h - hist[row + JH_OVERLAP])
         kt0 = 8.0 * tab[q, J_G] * a0
         s2 = hist[row + JH_S] ** 2 + hist[row + JH_S + 1] ** 2 + hist[row + JH_S + 2] ** 2
@@ -318,19 +320,20 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
         return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, w_b, w_f, w_r, 0.0, 0.0, 0.0, 0.0, 0.0)
     # ---- normal: contact radius (J1 inverted), force (J2), energy (J6)
     if w > 0.0:
-        x = jkr_root(h / d_s)
-        x2 = x * x
-        x3 = x2 * x
-        a = a_s * x2
-        fs = math.pi * w * reff
-        Fe = fs * x3 * (4.0 / 3.0 * x3 - 2.0 * _SQRT2)
-        u = _energy(x, w, a_s)
-        Fadh = 2.0 * fs * 1.5  # 2 |F_c|: the friction load's adhesion part (J8)
+        u_ = np.cbrt(0.5 * Q + math.sqrt(max(D, 0.0)))
+        v_ = -pt / u_
+        m = Q / (u_ * u_ + pt + v_ * v_)
+        sm = math.sqrt(m)
+        y = 0.5 * (_SQRT2 * sm + math.sqrt(max(2.0 * tab[q, J_C] * reff / sm - 2.0 * m, 0.0)))
+        a = y * y
+        Fe = 4.0 * E * a * a * a / (3.0 * reff) - tab[q, J_K] * a * y
+        Fadh = 3.0 * math.pi * w * reff  # 2 |F_c|: the friction load's adhesion part (J8)
     else:
         a = math.sqrt(reff * h)
+        y = 0.0
         Fe = 4.0 / 3.0 * E * a * h
-        u = 0.4 * Fe * h
         Fadh = 0.0
+    u = _energy(a, y, E, w, tab[q, J_K], reff)
     kt = 8.0 * tab[q, J_G] * a
     gn = 0.0
     if tab[q, J_DAMP] > 0.0:
@@ -346,7 +349,8 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
     elif snap and w > 0.0:
         # a fresh row already touching (placed overlapping, or from out of range in one step):
         # the analytic snap-in loss
-        w_damp = SNAP_IN_LOSS * math.pi * w * a_s * a_s + gn * vn * vn * dt
+        a_s2 = np.cbrt(math.pi * w * reff * reff / E) ** 2
+        w_damp = SNAP_IN_LOSS * math.pi * w * a_s2 + gn * vn * vn * dt
     else:
         w_damp = gn * vn * vn * dt
     # ---- tangential: Mindlin spring in the current plane, Coulomb's limit on the total
@@ -409,4 +413,4 @@ __all__ = ["jkr_step", "jkr_root", "jkr_parameters", "scales", "overlap_of_radiu
            "energy_of_radius", "pull_off_force", "critical_overlap", "hysteresis_loss", "SNAP_IN_LOSS",
            "BREAK_LOSS", "J_E", "J_G", "J_MU", "J_DAMP", "J_GTR", "J_W", "J_KR", "J_GR", "J_MUR", "J_MUW",
            "J_NPARAM", "JH_OVERLAP", "JH_FORCE", "JH_STATE", "JH_A", "JH_S", "JH_XI", "JH_PHI",
-           "JKR_NHIST", "APART", "CONTACT"]
+           "JKR_NHIST", "APART", "CONTACT", "J_C", "J_K"]
