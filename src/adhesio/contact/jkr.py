@@ -326,14 +326,17 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
         sm = math.sqrt(m)
         y = 0.5 * (_SQRT2 * sm + math.sqrt(max(2.0 * tab[q, J_C] * reff / sm - 2.0 * m, 0.0)))
         a = y * y
-        Fe = 4.0 * E * a * a * a / (3.0 * reff) - tab[q, J_K] * a * y
+        ir = 1.0 / reff
+        Hz = E * a * a * a * ir   # 3/4 of the Hertz load at radius a
+        Ad = tab[q, J_K] * a * y  # sqrt(8 pi w E a^3), the adhesive (flat-punch) part
+        Fe = 4.0 / 3.0 * Hz - Ad
+        u = a * a * (ir * (8.0 / 15.0 * Hz - 2.0 / 3.0 * Ad) + math.pi * w)  # J6
         Fadh = 3.0 * math.pi * w * reff  # 2 |F_c|: the friction load's adhesion part (J8)
     else:
         a = math.sqrt(reff * h)
-        y = 0.0
         Fe = 4.0 / 3.0 * E * a * h
+        u = 0.4 * Fe * h
         Fadh = 0.0
-    u = _energy(a, y, E, w, tab[q, J_K], reff)
     kt = 8.0 * tab[q, J_G] * a
     gn = 0.0
     if tab[q, J_DAMP] > 0.0:
