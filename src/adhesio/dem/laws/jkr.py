@@ -1,0 +1,153 @@
+"""``jkr``: the JKR adhesive elastic contact (Johnson, Kendall & Roberts 1971) with Mindlin
+friction and optional rolling (spring-dashpot-slider) and twisting (Marshall 2009) resistance.
+
+The physics is :mod:`adhesio.contact.jkr` (equations J1-J8 and their sources there); this file
+declares it to the engine.
+
+Mixing rule for unlike materials (as ``hertz-mindlin``): moduli combined as in Hertz/Mindlin
+(E_eff, G_eff), mu, e, the rolling stiffness, damping and friction and the twisting friction by
+arithmetic mean, the work of adhesion by the geometric mean w_ab = sqrt(w_a w_b) (Berthelot: a
+pair with one non-adhesive side is not adhesive).  A rigid wall: its compliances are 0.
+
+Interaction range: a neck persists into negative overlap down to the critical separation
+delta_c = -(3/4)(pi^2 w^2 R*/E_eff^2)^(1/3), which grows with R*^(1/3); the range the engine
+keeps a row for must cover it at the largest R* of the simulation, which is the particle-wall
+contact of the largest particle, R* = ``max_radius``.  The law's range is twice that |delta_c|,
+so that the step in which a neck breaks is seen by the law (it books the break's energy) and
+not cut by the engine first even when a pair moves a good part of |delta_c| in one step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ...contact.jkr import (J_E, J_NPARAM, J_W, JH_A, JH_PHI, JH_S, JH_XI, JKR_NHIST,
+                            critical_overlap, jkr_parameters, jkr_root, jkr_step, scales)
+from ...errors import ParameterError
+from .base import HEADER, ContactLaw, HistoryField, real
+
+
+@dataclass(frozen=True)
+class JKR:
+    """A JKR material (or pair override), SI.
+
+    E [Pa] > 0, nu [-] in (-1, 0.5], mu [-] >= 0 (Coulomb, on the friction load
+    F_N + 3 pi w R*), restitution e in (0, 1] (the damping of a non-adhesive Hertz impact of
+    restitution e; 1: no damping), adhesion_work w [J/m^2] >= 0 (Dupre's work of adhesion,
+    2 gamma for like surfaces; pull-off force (3/2) pi w R*; 0: Hertz-Mindlin).
+
+    Rolling resistance (spring-dashpot-slider on the rolling displacement xi = R* theta,
+    LAMMPS ``sds``): rolling_stiffness k_r [N/m] >= 0, rolling_damping gamma_r [N s/m] >= 0,
+    rolling_friction mu_r [-] >= 0 (0: off; > 0 needs k_r > 0).  Twisting resistance
+    (Marshall 2009): twisting_friction mu_w [-] >= 0 (0: off; mu_w = mu is Marshall's model).
+
+    max_radius [m] > 0: the largest particle radius the material is used with; required with
+    adhesion (it sets the interaction range, see the module docstring).
+    """
+
+    E: float
+    nu: float
+    mu: float
+    restitution: float = 1.0
+    adhesion_work: float = 0.0
+    rolling_stiffness: float = 0.0
+    rolling_damping: float = 0.0
+    rolling_friction: float = 0.0
+    twisting_friction: float = 0.0
+    max_radius: float | None = None
+    name: str = "jkr"
+
+    def __post_init__(self):
+        real("E", self.E, 0.0, lo_open=True, valid="(0, inf) Pa")
+        real("nu", self.nu, -1.0, 0.5, lo_open=True, valid="(-1, 0.5]")
+        real("mu", self.mu, 0.0, valid="[0, inf)")
+        real("restitution", self.restitution, 0.0, 1.0, lo_open=True, valid="(0, 1]")
+        real("adhesion_work", self.adhesion_work, 0.0, valid="[0, inf) J/m^2")
+        real("rolling_stiffness", self.rolling_stiffness, 0.0, valid="[0, inf) N/m")
+        real("rolling_damping", self.rolling_damping, 0.0, valid="[0, inf) N s/m")
+        real("rolling_friction", self.rolling_friction, 0.0, valid="[0, inf)")
+        real("twisting_friction", self.twisting_friction, 0.0, valid="[0, inf)")
+        if self.rolling_friction > 0.0 and self.rolling_stiffness <= 0.0:
+            raise ParameterError("rolling_stiffness", self.rolling_stiffness, "(0, inf) N/m",
+                                 "rolling resistance (rolling_friction > 0) needs a spring")
+        if self.max_radius is not None:
+            real("max_radius", self.max_radius, 0.0, lo_open=True, valid="(0, inf) m")
+        elif self.adhesion_work > 0.0:
+            raise ParameterError("max_radius", None, "(0, inf) m",
+                                 "required with adhesion_work > 0: the largest particle radius, "
+                                 "which sets the range of the adhesive neck")
+
+    @property
+    def G(self) -> float:
+        return self.E / (2 * (1 + self.nu))
+
+    @property
+    def E_eff(self) -> float:
+        """E_eff = E / (2 (1 - nu^2)) of a like pair [Pa]."""
+        return self.E / (2.0 * (1.0 - self.nu ** 2))
+
+    def pull_off_force(self, r_eff: float) -> float:
+        """|F_c| = (3/2) pi w R* [N] of a pair of effective radius ``r_eff`` [m]."""
+        return 1.5 * math.pi * self.adhesion_work * float(r_eff)
+
+    def critical_overlap(self, r_eff: float) -> float:
+        """delta_c [m] (< 0) of a like pair of effective radius ``r_eff`` [m]."""
+        if self.adhesion_work <= 0.0:
+            return 0.0
+        return critical_overlap(self.E_eff, self.adhesion_work, float(r_eff))
+
+
+class JKRLaw(ContactLaw):
+    name = "jkr"
+    material = JKR
+    history = HEADER + (
+        HistoryField("contact_radius", JH_A, 1, "m", "JKR contact radius a at the last step"),
+        HistoryField("shear_displacement", JH_S, 3, "m",
+                     "accumulated tangential displacement s of the Mindlin spring"),
+        HistoryField("rolling_displacement", JH_XI, 3, "m",
+                     "rolling displacement xi = R* theta_r of the rolling spring"),
+        HistoryField("twisting_angle", JH_PHI, 1, "rad", "twisting angle phi of the twisting spring"),
+    )
+    states = ("apart", "contact")
+    nparam = J_NPARAM
+    step = jkr_step
+
+    @classmethod
+    def pack(cls, a, b, rigid_b=False):
+        """:func:`adhesio.contact.jkr.jkr_parameters` of the pair (the mixing rule in the module
+        docstring) and the interaction range 2 |delta_c| at R* = max_radius (0 without
+        adhesion)."""
+        like = a is b
+        w = a.adhesion_work if like else math.sqrt(a.adhesion_work * b.adhesion_work)
+
+        def mean(f):
+            return getattr(a, f) if like else 0.5 * (getattr(a, f) + getattr(b, f))
+
+        Eb = math.inf if rigid_b else b.E
+        row = jkr_parameters(a.E, a.nu, Eb, b.nu, mean("mu"), mean("restitution"), w,
+                             mean("rolling_stiffness"), mean("rolling_damping"),
+                             mean("rolling_friction"), mean("twisting_friction"))
+        if w <= 0.0:
+            return row, 0.0
+        r_max = max(m.max_radius for m in (a, b) if m.max_radius is not None)
+        return row, 2.0 * abs(critical_overlap(row[J_E], w, r_max))
+
+    @classmethod
+    def stiffness(cls, row, reff, meff, max_overlap, max_normal_force):
+        """The normal contact stiffness 2 E_eff a at delta_max = ``max_overlap`` R* (a the JKR
+        radius there; >= the Hertz radius, so >= Hertz-Mindlin's).  The tangent dF/d delta is
+        larger only near the break, where it is negative (no oscillation to resolve)."""
+        E = row[J_E]
+        w = row[J_W]
+        d = max_overlap * reff
+        if w <= 0.0:
+            return 2.0 * E * math.sqrt(reff * d)
+        a_s, d_s, _ = scales(E, w, reff)
+        return 2.0 * E * a_s * jkr_root(d / d_s) ** 2
+
+    @classmethod
+    def elastic(cls, m):
+        return m.E, m.nu
+
+
+assert JKR_NHIST == JKRLaw.nhist()
