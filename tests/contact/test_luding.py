@@ -5,6 +5,7 @@ change, pull-off, the plastic flow limit, sliding/rolling/twisting at their Coul
 dissipation = area of the force-overlap loop, the energy ledger, the material and its mixing."""
 from __future__ import annotations
 
+import importlib.util
 import math
 
 import numpy as np
@@ -12,6 +13,10 @@ import pytest
 
 from adhesio.contact import luding as L
 from adhesio.errors import ParameterError
+
+#: the material, mixing and engine tests need the engine's law registry (adhesio.dem.laws)
+needs_laws = pytest.mark.skipif(importlib.util.find_spec("adhesio.dem.laws.base") is None,
+                                reason="the engine's law registry adhesio.dem.laws is not in this checkout")
 
 K1, KP, KC, PHI, MU = 1e3, 5e3, 500.0, 0.05, 0.5   # [N/m], [N/m], [N/m], [-], [-]
 R = 1e-4                                           # R* [m]
@@ -375,3 +380,129 @@ def test_engine_step_reports_work_and_samples_the_stored_energy():
             assert r[12 + k] == pytest.approx(w, rel=1e-12, abs=1e-12 * abs(o[L.OUT_E + k]))
         e = L.luding_stored_energy(c.tab, 0, sc, hist2, c.row, R)
         assert np.allclose(e, o[L.OUT_E:L.OUT_E + 4], rtol=1e-13, atol=0)
+# ------------------------------------------------------------------ material, mixing, time step
+@needs_laws
+def test_material_validation():
+    from adhesio.dem.laws.luding import Luding
+
+    ok = dict(k1=K1, k2_max=KP, kc=KC, phi_f=PHI, mu=MU)
+    bad = [("k1", 0.0), ("k1", -1.0), ("k1", math.nan), ("k2_max", 0.5 * K1), ("kc", -1.0), ("phi_f", 0.0),
+           ("phi_f", 1.5), ("mu", -0.1), ("kt", -1.0), ("gamma_n", -1.0), ("gamma_t", math.inf),
+           ("kr", -1.0), ("mu_r", -1.0), ("ko", -2.0), ("gamma_o", -1.0), ("mu_o", -1.0), ("E", 0.0),
+           ("nu", 0.6), ("k1", True), ("kc", "1")]
+    for name, v in bad:
+        with pytest.raises(ParameterError) as e:
+            Luding(**{**ok, name: v})
+        assert e.value.name == name and name in str(e.value) and "valid range" in str(e.value)
+    with pytest.raises(ParameterError, match=r"k2_max = 500.0 .*\[k1, inf\) N/m, k1 = 1000.0"):
+        Luding(**{**ok, "k2_max": 500.0})
+    m = Luding(**ok)
+    assert m.k_t == pytest.approx(2 / 7 * K1) and Luding(**ok, kt=10.0).k_t == 10.0
+    # the closed forms of the material class agree with the kernel's
+    c = Contact()
+    c.walk(6e-6)
+    f = c.walk(0.0, steps=3000)[:, 0]
+    assert close(m.pull_off_force(6e-6, R), -f.min(), rel=1e-3) and close(m.plastic_limit(R), DP)
+    assert close(m.pull_off_force(6e-6, R), KC * dmin_of(6e-6)) and close(m.unloading_stiffness(6e-6, R), k2_of(6e-6))
+    assert m.plastic_limit(R) == DP and Luding(K1, K1, KC, PHI, MU).plastic_limit(R) == math.inf
+    with pytest.raises(AttributeError):
+        m.k1 = 2.0  # frozen
+
+
+@needs_laws
+def test_mixing_rule_and_time_step_stiffness():
+    from adhesio.dem.laws.luding import Luding, LudingLaw
+
+    a = Luding(K1, KP, KC, PHI, 0.4, gamma_n=1e-3, kr=10.0, mu_r=0.1)
+    b = Luding(3 * K1, 2 * KP, 0.0, 0.1, 0.6, kt=100.0, gamma_n=3e-3)
+    row, cut = LudingLaw.pack(a, a)
+    assert cut == 0.0 and np.array_equal(row, L.luding_parameters(K1, KP, KC, PHI, 0.4, 2 / 7 * K1, 1e-3, 0.0,
+                                                                   10.0, 0.0, 0.1))
+    assert np.array_equal(LudingLaw.pack(a, a, True)[0], row)  # a rigid wall: the same springs
+    ab, _ = LudingLaw.pack(a, b)
+    assert np.array_equal(ab, LudingLaw.pack(b, a)[0])
+    hm = lambda x, y: 2 * x * y / (x + y)  # noqa: E731 - springs in series, halves 2k
+    assert close(ab[L.LU_K1], hm(K1, 3 * K1)) and close(ab[L.LU_KP], hm(KP, 2 * KP))
+    assert ab[L.LU_KC] == 0.0  # a non-adhesive side: a non-adhesive pair
+    assert close(ab[L.LU_KT], hm(2 / 7 * K1, 100.0)) and close(ab[L.LU_GN], hm(1e-3, 3e-3))
+    assert ab[L.LU_KR] == 0.0 and close(ab[L.LU_MU], 0.5) and close(ab[L.LU_MUR], 0.05)
+    assert close(ab[L.LU_PHI], 0.075)
+    assert close(ab[L.LU_DPR], 2 * 0.075 * ab[L.LU_KP] / (ab[L.LU_KP] - ab[L.LU_K1]))
+    assert LudingLaw.stiffness(row, R, 1e-9, 0.01, None) == KP
+    stiff = Luding(K1, K1, 0.0, PHI, MU, kt=K1)  # a stiff tangential spring governs
+    assert LudingLaw.stiffness(LudingLaw.pack(stiff, stiff)[0], R, 1e-9, 0.01, None) == 3.5 * K1
+    assert LudingLaw.elastic(Luding(K1, KP, KC, PHI, MU, E=1e9, nu=0.3)) == (1e9, 0.3)
+    E, nu = LudingLaw.elastic(a)
+    assert 0 < E < 1e-190 and nu == 0.0
+
+
+# ------------------------------------------------------------------ through the engine
+@needs_laws
+def test_two_spheres_through_the_engine():
+    """Head-on collisions of two spheres (R* = R/2, m* = m/2) through a Simulation.  Loading is
+    on k1 to delta_max = v0 sqrt(m*/k1); the rebound leaves from the k2 branch: without
+    adhesion e = sqrt(k1/k2(delta_max)) and the plastic loss is 1/2 m* v0^2 (1 - k1/k2);
+    with adhesion the rebound pays the tension work kc delta_min^2 (1 + kc/k2)/2, so
+    m* v^2 = k1^2 delta_max^2/k2 - kc delta_min^2 (1 + kc/k2).  Luding's pairs stick at high
+    impact speed (k2 grows with delta_max), not at low.  The engine's ledger closes."""
+    from adhesio.dem import ContactModel, ParticleState, Simulation
+    from adhesio.dem.laws.luding import Luding
+
+    r, rho = 1e-4, 2500.0
+    ms = 0.5 * 4.0 / 3.0 * math.pi * r ** 3 * rho
+    dp = KP / (KP - K1) * PHI * r  # d_eff = 2 R* = r
+    dt = 2 * math.pi * math.sqrt(ms / KP) / 100
+
+    def collide(law, v0, steps):
+        st = ParticleState.spheres([[0, 0, 0], [2 * r + 1e-10, 0, 0]], r, rho,
+                                   v=[[0.5 * v0, 0, 0], [-0.5 * v0, 0, 0]])
+        sim = Simulation(st, ContactModel([law]), gravity=(0, 0, 0), energy_every=10, dt=dt)
+        sim.run(steps)
+        v = sim.state.by_id("v")[:, 0]
+        return sim, (v[1] - v[0]) / v0
+
+    def k2_at(m):
+        return KP if m >= dp else K1 + (KP - K1) * m / dp
+
+    v0 = 0.1
+    dmax = v0 * math.sqrt(ms / K1)
+    k2 = k2_at(dmax)
+    sim, e = collide(Luding(K1, KP, 0.0, PHI, MU), v0, 400)
+    ke0 = 0.5 * ms * v0 * v0
+    assert e == pytest.approx(math.sqrt(K1 / k2), rel=1e-4)
+    en = sim.energy
+    assert en["dissipated_plasticity"][-1] == pytest.approx(ke0 * (1 - K1 / k2), rel=1e-3)
+    assert max(abs(x) for x in en["balance_error"]) < 1e-3 * ke0  # the plastic loss: 0.13 ke0
+    assert max(en["elastic"]) > 0.5 * ke0 and en["elastic"][-1] == 0.0
+    # adhesive, slow: bounces, slower
+    dmin = (k2 - K1) / (k2 + KC) * dmax
+    v1 = math.sqrt((K1 * K1 * dmax * dmax / k2 - KC * dmin * dmin * (1 + KC / k2)) / ms)
+    sim, e = collide(Luding(K1, KP, KC, PHI, MU), v0, 400)
+    assert e == pytest.approx(v1 / v0, rel=1e-3) and e < math.sqrt(K1 / k2)
+    assert max(abs(x) for x in sim.energy["balance_error"]) < 1e-3 * ke0
+    # adhesive, fast: k2(delta_max) is large enough for the tension work to exceed the rebound's
+    v0 = 2.5
+    dmax = v0 * math.sqrt(ms / K1)
+    k2 = k2_at(dmax)
+    dmin = (k2 - K1) / (k2 + KC) * dmax
+    assert KC * dmin * dmin * (1 + KC / k2) > K1 * K1 * dmax * dmax / k2
+    sim, e = collide(Luding(K1, KP, KC, PHI, MU), v0, 2000)
+    x = sim.state.by_id("x")[:, 0]
+    assert x[1] - x[0] < 2 * r  # still touching
+    ke0 = 0.5 * ms * v0 * v0
+    assert max(abs(x) for x in sim.energy["balance_error"]) < 1e-3 * ke0
+    # the time step sees k2_max: T = 2 pi sqrt(m*/k2_max) for the pair
+    assert sim.timestep.contact == pytest.approx(2 * math.pi * math.sqrt(ms / KP), rel=1e-12)
+    # a sphere on a rigid wall: R* = r, m* = m, d_eff = 2 r, the material's springs as given
+    from adhesio.dem import PlaneWall, Rigid
+
+    mat = Luding(K1, KP, 0.0, PHI, MU)
+    m1, v0 = 2 * ms, 0.1
+    st = ParticleState.spheres([[0, 0, r + 1e-10]], r, rho, v=[[0, 0, -v0]])
+    sim = Simulation(st, ContactModel([mat, Rigid(mat)]), walls=[PlaneWall((0, 0, 0), (0, 0, 1), material=1)],
+                     gravity=(0, 0, 0), energy_every=10, dt=dt)
+    sim.run(600)
+    dmax = v0 * math.sqrt(m1 / K1)
+    dpw = KP / (KP - K1) * PHI * 2 * r
+    assert sim.state.v[0, 2] / v0 == pytest.approx(math.sqrt(K1 / (K1 + (KP - K1) * dmax / dpw)), rel=1e-4)
+    assert max(abs(x) for x in sim.energy["balance_error"]) < 1e-3 * 0.5 * m1 * v0 * v0
