@@ -242,7 +242,7 @@ def test_unlike_tomas_pair_error_says_how_and_the_advice_works():
     import dataclasses
 
     from adhesio.dem import Tomas2007
-    from adhesio.dem.models import MODEL_TOMAS
+    from adhesio.dem.laws import Tomas2007Law
     from adhesio.material import limestone
 
     stiff, soft = limestone(), dataclasses.replace(limestone(), E1=1e11, E2=1e11)
@@ -254,7 +254,7 @@ def test_unlike_tomas_pair_error_says_how_and_the_advice_works():
     assert "pairs={(0, 1): Tomas2007(TomasMaterial(r1=..., r2=..., E1=..., nu1=..., E2=..." in msg
     mixed = dataclasses.replace(limestone(), E2=1e11)  # the contact of the two: its own data
     cm = ContactModel([Tomas2007(stiff), Tomas2007(soft)], pairs={(0, 1): Tomas2007(mixed)})
-    assert cm.model_id[0, 1] == cm.model_id[1, 0] == MODEL_TOMAS
+    assert cm.model_id[0, 1] == cm.model_id[1, 0] == Tomas2007Law.id
     with pytest.raises(ParameterError, match=r"pairs\[\(0, 1\)\].*HertzMindlin\(E=\.\.\."):
         ContactModel([HM, Tomas2007(stiff)])
 

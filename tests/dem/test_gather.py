@@ -60,7 +60,7 @@ def _pass_one_thread(sim, direct):
     v, om = st.v.copy(), st.omega.copy()
     contact_forces(cl.istart, cl.bstart, cl.i, cl.j, cl.img, hist, live, fo, f, t, st.x, v, om, st.radius,
                    st.mass, st.material, sim._pbc, sim._wp, sim._wn, sim._wv, sim._wmat,
-                   sim.model.model_id, sim._ptab, sim._cut, sim.dt, sim._sc_p, np.zeros(NTALLY),
+                   sim.model.model_id, sim._ptab, sim._geo, sim.dt, sim._sc_p, np.zeros(NTALLY),
                    jsum, direct)
     jsum_after_pass = jsum.copy()
     gather_kick(cl.jstart, cl.jlist, fo, f, t, v, om, st.mass, st.inertia, sim.gravity, 0.0,

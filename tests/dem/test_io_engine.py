@@ -107,7 +107,9 @@ def test_checkpoint_of_history_layout_1_resumes(tmp_path):
     # the checkpoint was written by adhesio at commit 0e3daaa (Masing stacks oldest first, MS_N
     # the bare depth): _sim() run 200 steps.  The .npz is its continuation to step 500; it was
     # recomputed from this checkpoint when Coulomb's limit began to bound the tangential
-    # damping (a change of the physics: up to 3 % of d in x).  The continuation agrees to
+    # damping (a change of the physics: up to 3 % of d in x), and again when a wall of the
+    # particles' own material took its contact point at r - delta/2 (deformable; it was r -
+    # delta: 3e-7 m in x).  The continuation agrees to
     # round-off (fastmath may round differently after a recompile); read without the
     # conversion it is off by O(1) (control).
     import shutil

@@ -117,13 +117,13 @@ def test_pair_parameters_rescale_like_the_material(r1, r2):
     """The engine's per-contact rescaling equals the parameter vector of a TomasMaterial built
     for that pair (F_H0 given for the reference size scales with r_1,2, Eq. 1)."""
     from adhesio.contact.params import NPARAM, contact_parameters
-    from adhesio.dem.forces import scale_tomas
-    from adhesio.dem.models import NP_TABLE, _tomas_row
+    from adhesio.dem.laws.tomas2007 import Tomas2007Law, scale
 
     r12 = r1 if np.isinf(r2) else r1 * r2 / (r1 + r2)  # a wall: r_1,2 = r_particle
-    row = _tomas_row(Tomas2007(MAT)).reshape(1, NP_TABLE)
+    law = Tomas2007(MAT)
+    row = Tomas2007Law.pack(law, law)[0].reshape(1, -1)
     got = np.zeros(NPARAM)
-    scale_tomas(row, 0, r12, got)
+    scale(row, 0, r12, got)
     # the same pair as a material: equal spheres of radius 2 r12 have r_1,2 = r12 (and r = 2 r12)
     ref = contact_parameters(MAT.with_(d=4 * r12, F_H0=MAT.F_H0 * r12 / MAT.r12))
     np.testing.assert_allclose(got, ref, rtol=1e-12)

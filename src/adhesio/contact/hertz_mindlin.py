@@ -92,14 +92,15 @@ def damping_factor(e) -> float:
 
 
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
-def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz, wx, wy, wz, dt):
+def hm_contact(p, q, hist, row, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz, wx, wy, wz, dt):
     """One Hertz-Mindlin contact over one step; scalar in, scalar out (no arrays created).
 
     Parameters
     ----------
     p, q : parameter table and row: p[q] is the pair's vector (:func:`hm_parameters`); a
         table and a row index rather than a row view, so the engine's hot loop creates no views
-    hist, c : the history array and this contact's row (updated in place)
+    hist, row : the flat history array and the start of this contact's row in it (updated in
+        place; the engine passes its 2D history flattened, ``row = c * nhist``)
     delta : overlap > 0 [m] (apart, an adhesive pair calls :func:`hm_tail`);  r_eff : R* [m];
         m_eff : m* [kg]
     nx, ny, nz : unit normal from i to j
@@ -128,7 +129,7 @@ def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz
     w_damp = gn * vn * vn * dt
     # shear displacement: project the stored s into the current plane, keep its length
     s0 = HM_S
-    sx, sy, sz = hist[c, s0], hist[c, s0 + 1], hist[c, s0 + 2]
+    sx, sy, sz = hist[row + s0], hist[row + s0 + 1], hist[row + s0 + 2]
     old2 = sx * sx + sy * sy + sz * sz
     if old2 > 0.0:
         sn = sx * nx + sy * ny + sz * nz
@@ -169,12 +170,12 @@ def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz
         w_damp += ((Ftx - kt * sx) * vtx + (Fty - kt * sy) * vty + (Ftz - kt * sz) * vtz) * dt
     else:
         w_damp += gt * (vtx * vtx + vty * vty + vtz * vtz) * dt
-    hist[c, s0] = sx
-    hist[c, s0 + 1] = sy
-    hist[c, s0 + 2] = sz
-    hist[c, H.N_H] = delta
-    hist[c, H.N_F] = Fn
-    hist[c, H.N_BR] = H.ELASTIC
+    hist[row + s0] = sx
+    hist[row + s0 + 1] = sy
+    hist[row + s0 + 2] = sz
+    hist[row + H.N_H] = delta
+    hist[row + H.N_F] = Fn
+    hist[row + H.N_BR] = H.ELASTIC
     Mx = My = Mz = 0.0
     w_roll = 0.0
     if p[q, HM_MUR] > 0.0:
@@ -190,7 +191,7 @@ def hm_contact(p, q, hist, c, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz
 
 
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
-def hm_tail(p, q, hist, c, delta, r_eff):
+def hm_tail(p, q, hist, row, delta, r_eff):
     """The adhesive tail of an adhesive pair apart, -h_0 < delta <= 0: (F_N, E_adhesion).
 
     F_N = -F_0 (1 + delta/h_0), U = -F_0 (delta + h_0)^2 / (2 h_0); no contact area, so no
@@ -201,10 +202,10 @@ def hm_tail(p, q, hist, c, delta, r_eff):
     h0 = p[q, HM_RANGE]
     Fn = -F0 * (1.0 + delta / h0)
     for m in range(3):
-        hist[c, HM_S + m] = 0.0
-    hist[c, H.N_H] = delta
-    hist[c, H.N_F] = Fn
-    hist[c, H.N_BR] = H.APPROACH
+        hist[row + HM_S + m] = 0.0
+    hist[row + H.N_H] = delta
+    hist[row + H.N_F] = Fn
+    hist[row + H.N_BR] = H.APPROACH
     return Fn, -0.5 * F0 * (delta + h0) * (delta + h0) / h0
 
 
@@ -212,16 +213,15 @@ def hm_tail(p, q, hist, c, delta, r_eff):
 def hm_contact_array(p, hist_row, delta, r_eff, m_eff, n, vn, vt, wroll, dt, out):
     """:func:`hm_contact` with array arguments (for the lab and tests): ``out`` gets HM_NOUT
     values, [F_N, F_T (3), M_R (3), M_to = 0, W_damp, W_fric, W_roll, E_elastic]."""
-    h2 = hist_row.reshape((1, hist_row.shape[0]))
     if delta <= 0.0:  # apart: the adhesive tail, or out of contact (a fresh row)
         for k in range(HM_NOUT):
             out[k] = 0.0
         if p[HM_ADH] > 0.0 and delta > -p[HM_RANGE]:
-            out[0], out[OUT_ELASTIC] = hm_tail(p.reshape((1, p.shape[0])), 0, h2, 0, delta, r_eff)
+            out[0], out[OUT_ELASTIC] = hm_tail(p.reshape((1, p.shape[0])), 0, hist_row, 0, delta, r_eff)
         else:
             hist_row[:] = 0.0
         return
-    r = hm_contact(p.reshape((1, p.shape[0])), 0, h2, 0, delta, r_eff, m_eff, n[0], n[1], n[2], vn, vt[0], vt[1], vt[2],
+    r = hm_contact(p.reshape((1, p.shape[0])), 0, hist_row, 0, delta, r_eff, m_eff, n[0], n[1], n[2], vn, vt[0], vt[1], vt[2],
                    wroll[0], wroll[1], wroll[2], dt)
     for k in range(7):
         out[k] = r[k]

@@ -145,23 +145,30 @@ def tomas_contact(p, hist, h, normal, dtan, droll, dtwist, out):
         out[k] = r[k]
 
 
-@njit(cache=True, error_model="numpy")
-def contact_stored_energy(p, hist, energies):
-    """Elastic energy stored per DOF [J] into ``energies`` (4): normal, tangential, rolling, twisting.
+@njit(cache=True, error_model="numpy", inline="always")
+def contact_stored_energy_at(p, hist, row):
+    """Elastic energy stored per DOF [J] of the history row that starts at ``hist[row]``:
+    the tuple (normal, tangential, rolling, twisting).
 
     Evaluated with the limits at the contact's last F_N; dissipation in an energy balance is the
     work done on the contact minus the change of their sum."""
-    energies[0] = normal_stored_energy(p, hist, H.NORMAL)
-    energies[1] = 0.0
-    energies[2] = 0.0
-    energies[3] = 0.0
-    if not in_contact(p, hist, H.NORMAL):
-        return
+    e_n = normal_stored_energy(p, hist, row + H.NORMAL)
+    if not in_contact(p, hist, row + H.NORMAL):
+        return e_n, 0.0, 0.0, 0.0
     F_H, r_K, F_TC, delta_C, M_RC, gamma_C, M_toC, phi_C = friction_limits(
-        p, hist[H.NORMAL + H.N_F], limit_adhesion(p, hist))
-    energies[1] = stored_energy(TANGENTIAL_LAW, hist[H.TANGENTIAL + H.MS_CHI], F_TC, delta_C)
-    energies[2] = stored_energy(ROLLING_LAW, hist[H.ROLLING + H.MS_CHI], M_RC, gamma_C)
-    energies[3] = stored_energy(TWISTING_LAW, hist[H.TWISTING + H.MS_CHI], M_toC, phi_C)
+        p, hist[row + H.NORMAL + H.N_F], limit_adhesion_at(p, hist, row))
+    return (e_n, stored_energy(TANGENTIAL_LAW, hist[row + H.TANGENTIAL + H.MS_CHI], F_TC, delta_C),
+            stored_energy(ROLLING_LAW, hist[row + H.ROLLING + H.MS_CHI], M_RC, gamma_C),
+            stored_energy(TWISTING_LAW, hist[row + H.TWISTING + H.MS_CHI], M_toC, phi_C))
+
+
+@njit(cache=True, error_model="numpy")
+def contact_stored_energy(p, hist, energies):
+    """Elastic energy stored per DOF [J] into ``energies`` (4): normal, tangential, rolling,
+    twisting (:func:`contact_stored_energy_at` of a one-row history)."""
+    e = contact_stored_energy_at(p, hist, 0)
+    for k in range(4):
+        energies[k] = e[k]
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -173,5 +180,5 @@ def tomas_contacts(p, hist, h, normal, dtan, droll, dtwist, out):
 
 __all__ = ["tomas_contact", "tomas_step", "tomas_contacts", "friction_limits", "limit_adhesion",
            "limit_adhesion_at",
-           "contact_stored_energy", "OUT_FN", "OUT_FT", "OUT_MR", "OUT_MTO", "NOUT",
+           "contact_stored_energy", "contact_stored_energy_at", "OUT_FN", "OUT_FT", "OUT_MR", "OUT_MTO", "NOUT",
            "L_FH", "L_RK", "L_FTC", "L_DELTAC", "L_MRC", "L_GAMMAC", "L_MTOC", "L_PHIC", "NLIMITS"]

@@ -16,13 +16,13 @@ from ._cache import drop_stale_engine_caches
 drop_stale_engine_caches()
 
 from .contacts import ContactList  # noqa: E402
-from .models import ContactModel, HertzMindlin, Tomas2007  # noqa: E402
+from .models import ContactModel, HertzMindlin, Rigid, Tomas2007  # noqa: E402
 from .simulation import ENERGY_KEYS, Simulation  # noqa: E402
 from .state import ParticleState  # noqa: E402
 from .timestep import estimate as estimate_timestep  # noqa: E402
 from .timestep import rayleigh_time  # noqa: E402
 from .walls import PlaneWall, Servo, box_walls  # noqa: E402
 
-__all__ = ["ParticleState", "ContactList", "ContactModel", "HertzMindlin", "Tomas2007",
+__all__ = ["ParticleState", "ContactList", "ContactModel", "HertzMindlin", "Tomas2007", "Rigid",
            "Simulation", "ENERGY_KEYS", "PlaneWall", "Servo", "box_walls", "estimate_timestep",
            "rayleigh_time"]

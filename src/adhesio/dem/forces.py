@@ -35,13 +35,18 @@ from numba import carray, get_thread_id, njit, prange
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
-from ..contact import history as H
-from ..contact import params as P
-from ..contact.hertz_mindlin import hm_contact, hm_tail
-from ..contact.kernels import contact_stored_energy, limit_adhesion_at, tomas_step
-from ..contact.tangential import coulomb_limit
-from .models import MODEL_HERTZ_MINDLIN, MODEL_TOMAS, T_R12REF, T_ZETA_N, T_ZETA_T
+from .laws import law_energy, law_prepare, law_step
 
+# ---- slots of the contact tallies (TALLY_NAMES)
+TL_DAMPING = 0       # energy dissipated by viscous damping [J] (accumulated)
+TL_FRICTION = 1      # ... by Coulomb sliding [J]
+TL_ROLLING = 2       # ... by rolling friction [J]
+TL_ELASTIC = 3       # elastic energy the laws report per step, at this step [J]
+TL_WORK_N = 4        # work done on the contacts, normal [J] (accumulated; laws with sampled energy)
+TL_WORK_T = 5        # ... tangential
+TL_WORK_R = 6        # ... rolling
+TL_WORK_W = 7        # ... twisting
+TL_TOUCHING = 8      # interacting rows at this step
 NTALLY = 9
 
 # ---- the periodic frame (Simulation._pbc, argument L of the passes): entries 0-2 are the box
@@ -78,25 +83,6 @@ def _unmanaged(a):
     return carray(_voidptr(a.ctypes.data), a.size, np.float64)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def scale_tomas(ptab, q, r12, out):
-    """Tomas parameters of pair row q for a contact of radius r12 into ``out`` (NPARAM).
-
-    The size-dependent entries scale from the reference r_1,2: F_H0, h_K,f, r ~ r12 (Eqs. 1, 5),
-    F_Y + F_H0 ~ r12^2 (Eq. 7 at h_K,f) and gamma_C,H / r_K ~ 1/r (Eq. 34)."""
-    for k in range(P.NPARAM):
-        out[k] = ptab[q, k]
-    s = r12 / ptab[q, T_R12REF]
-    if s != 1.0:
-        out[P.R12] = r12
-        out[P.R_LEVER] = ptab[q, P.R_LEVER] * s
-        out[P.F_H0] = ptab[q, P.F_H0] * s
-        out[P.H_F] = ptab[q, P.H_F] * s
-        out[P.F_Y] = (ptab[q, P.F_Y] + ptab[q, P.F_H0]) * s * s - out[P.F_H0]
-        out[P.GAMMA_RK] = ptab[q, P.GAMMA_RK] / s
-        out[P.INV_GAMMA_RK] = ptab[q, P.INV_GAMMA_RK] * s
-
-
 @njit(cache=True, inline="always")
 def _unmanaged_row(a, k):
     """Row k of the C-contiguous 2D float64 array ``a`` as an unmanaged view (see
@@ -131,9 +117,13 @@ def _add6(a, k, f0, f1, f2, f3, f4, f5):
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
 def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass,
                    mat, L,
-                   wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally, jsum, direct):
+                   wp, wn, wv, wmat, model_id, ptab, geo, dt, sc_p, tally, jsum, direct):
     """Evaluate all rows, particle by particle (rows istart[a]:istart[a+1], then
     bstart[a]:bstart[a+1], have i = a: :mod:`contacts`).
+
+    ``geo[a, b]`` is the pair's (interaction range beyond contact, share of the overlap on
+    side a): the contact-point arms are a_i = r_i - geo[mi, mj, 1] h and a_j = r_j -
+    geo[mj, mi, 1] h (a wall row: a_j = 0).
 
     ``L`` is the periodic frame ``Simulation._pbc`` (``PBC_*``): the image of j is at
     x_j + img L + img_z shift e_x and moves at v_j + img_z (U, 0, dLz/dt) (Lees-Edwards, and a
@@ -165,12 +155,11 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
         tix = tiy = tiz = 0.0
         ri = rad[i]
         mi = mat[i]
-        # per-thread scratch for the (rescaled) Tomas parameters, made once per particle
-        # (views cost reference counting; per contact they doubled the pass)
-        tid = get_thread_id()
-        p = _unmanaged_row(sc_p, tid)
+        # the thread's scratch row, for the laws (views cost reference counting: one per
+        # particle, not per contact)
+        p = _unmanaged_row(sc_p, get_thread_id())
         last_q = -1
-        last_r12 = -1.0
+        last_r = -1.0
         # the rows of i: its near part, then its far part (one loop: the body is large)
         n1 = np.uint64(istart[i + 1])
         gap = np.uint64(bstart[i]) - n1
@@ -181,7 +170,7 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
                 j = np.uint64(j)  # unsigned indices: no negative-index wraparound code
                 rj = rad[j]
                 mj = mat[j]
-                cut = cuttab[mi, mj]
+                cut = geo[mi, mj, 0]
                 # the image of j (PBC_*): without moving images the shift and speeds are 0
                 # and the added terms are +-0, the same bits as plain periodic images
                 dx = x[j, 0] + img[c, 0] * L[0] + img[c, 2] * L[PBC_SHIFT] - x[i, 0]
@@ -201,8 +190,8 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
                 inv = 1.0 / ((ri + rj) * (mim + mjm))
                 reff = ri * rj * (mim + mjm) * inv
                 meff = mim * mjm * (ri + rj) * inv
-                ai = ri - 0.5 * h
-                aj = rj - 0.5 * h
+                ai = ri - geo[mi, mj, 1] * h
+                aj = rj - geo[mj, mi, 1] * h
                 vjx = v[j, 0] + img[c, 2] * L[PBC_U]
                 vjy = v[j, 1]
                 vjz = v[j, 2] + img[c, 2] * L[PBC_LDOT]
@@ -210,7 +199,7 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
             else:
                 k = -1 - j
                 mj = wmat[k]
-                cut = cuttab[mi, mj]
+                cut = geo[mi, mj, 0]
                 dist = ((x[i, 0] - wp[k, 0]) * wn[k, 0] + (x[i, 1] - wp[k, 1]) * wn[k, 1]
                         + (x[i, 2] - wp[k, 2]) * wn[k, 2])
                 if dist >= ri + cut:
@@ -220,11 +209,14 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
                 h = ri - dist
                 reff = ri
                 meff = mass[i]
-                ai = ri - h
+                ai = ri - geo[mi, mj, 1] * h
                 aj = 0.0
                 vjx, vjy, vjz = wv[k, 0], wv[k, 1], wv[k, 2]
                 wjx = wjy = wjz = 0.0
             mid = model_id[mi, mj]
+            if mid == 0:
+                _reset(hist, live, fo, c)
+                continue
             q = mi * nmat + mj
             wix, wiy, wiz = om[i, 0], om[i, 1], om[i, 2]
             # relative velocity of j's contact point with respect to i's
@@ -241,64 +233,23 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
             wrx -= wrn * nx
             wry -= wrn * ny
             wrz -= wrn * nz
-            Mto = 0.0
-            if mid == MODEL_HERTZ_MINDLIN and h > 0.0:
-                Fn, Ftx, Fty, Ftz, Mrx, Mry, Mrz, wd, wf, wr_, ee = hm_contact(
-                    ptab, q, hist, c, h, reff, meff, nx, ny, nz, -vnr, vtx, vty, vtz, wrx, wry, wrz, dt)
-                e_damp += wd
-                e_fric += wf
-                e_roll += wr_
-                e_el += ee
-            elif mid == MODEL_HERTZ_MINDLIN:  # apart: only adhesive pairs reach here (cutoff > 0)
-                Fn, ee = hm_tail(ptab, q, hist, c, h, reff)
-                Ftx = Fty = Ftz = Mrx = Mry = Mrz = 0.0
-                e_el += ee
-            elif mid == MODEL_TOMAS:
-                r12 = reff
-                if q != last_q or r12 != last_r12:
-                    scale_tomas(ptab, q, r12, p)
-                    last_q = q
-                    last_r12 = r12
-                dtx, dty, dtz = vtx * dt, vty * dt, vtz * dt
-                drx, dry, drz = wrx * dt, wry * dt, wrz * dt
-                dtw = wrn * dt
-                h_old = hist[c, H.N_H]
-                f_old = hist[c, H.N_F]
-                Fn, Ftx, Fty, Ftz, Mrx, Mry, Mrz, Mto = tomas_step(
-                    p, flat, np.int64(c) * nh, h, nx, ny, nz, dtx, dty, dtz, drx, dry, drz, dtw)
-                if live[c]:
-                    w_n += 0.5 * (Fn + f_old) * (h - h_old)
-                w_t += Ftx * dtx + Fty * dty + Ftz * dtz
-                w_r += Mrx * drx + Mry * dry + Mrz * drz
-                w_w += Mto * dtw
-                if h > 0.0 and (ptab[q, T_ZETA_N] > 0.0 or ptab[q, T_ZETA_T] > 0.0):
-                    # relaxation damping, a fraction of critical of the Hertz tangent stiffness
-                    cc = 2.0 * math.sqrt(meff * p[P.E_STAR] * math.sqrt(r12 * h))
-                    gn = ptab[q, T_ZETA_N] * cc
-                    gt = ptab[q, T_ZETA_T] * cc
-                    e_damp += gn * vnr * vnr * dt
-                    if gt > 0.0:
-                        # Coulomb's limit F_T,C,H = mu_i (F_N + F_H) (Eq. 25) bounds the total
-                        # tangential force, the law's plus its damping; the law's own force
-                        # never exceeds it, so only the damping part is cut
-                        fdx, fdy, fdz = gt * vtx, gt * vty, gt * vtz
-                        Tx, Ty, Tz = Ftx + fdx, Fty + fdy, Ftz + fdz
-                        T2 = Tx * Tx + Ty * Ty + Tz * Tz
-                        fh = limit_adhesion_at(p, flat, np.int64(c) * nh)
-                        cap = max(coulomb_limit(Fn, fh, p[P.MU]), 0.0)
-                        if T2 > cap * cap:
-                            f = cap / math.sqrt(T2)
-                            fdx = f * Tx - Ftx
-                            fdy = f * Ty - Fty
-                            fdz = f * Tz - Ftz
-                        Ftx += fdx
-                        Fty += fdy
-                        Ftz += fdz
-                        e_damp += (fdx * vtx + fdy * vty + fdz * vtz) * dt
-                    Fn -= gn * vnr
-            else:
-                _reset(hist, live, fo, c)
-                continue
+            # the pair's law (laws.law_prepare/law_step: the registry's dispatch, inlined);
+            # parameters derived for a contact size are made when the pair or R* changes
+            if q != last_q or reff != last_r:
+                law_prepare(mid, ptab, q, reff, p)
+                last_q = q
+                last_r = reff
+            (Fn, Ftx, Fty, Ftz, Mrx, Mry, Mrz, Mto, wd, wf, wr_, ee, wn_, wt_, wro, ww_) = law_step(
+                mid, ptab, q, p, flat, np.int64(c) * nh, live[c], h, reff, meff, nx, ny, nz, -vnr,
+                vtx, vty, vtz, wrx, wry, wrz, wrn, dt)
+            e_damp += wd
+            e_fric += wf
+            e_roll += wr_
+            e_el += ee
+            w_n += wn_
+            w_t += wt_
+            w_r += wro
+            w_w += ww_
             live[c] = 1
             n_touch += 1
             # force and torques (see module docstring)
@@ -332,24 +283,24 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
         torque[i, 0] = tix
         torque[i, 1] = tiy
         torque[i, 2] = tiz
-    tally[0] += e_damp
-    tally[1] += e_fric
-    tally[2] += e_roll
-    tally[3] = e_el
-    tally[4] += w_n
-    tally[5] += w_t
-    tally[6] += w_r
-    tally[7] += w_w
-    tally[8] = n_touch
+    tally[TL_DAMPING] += e_damp
+    tally[TL_FRICTION] += e_fric
+    tally[TL_ROLLING] += e_roll
+    tally[TL_ELASTIC] = e_el
+    tally[TL_WORK_N] += w_n
+    tally[TL_WORK_T] += w_t
+    tally[TL_WORK_R] += w_r
+    tally[TL_WORK_W] += w_w
+    tally[TL_TOUCHING] = n_touch
 
 
 @njit(cache=True, error_model="numpy")
-def tomas_stored_energy(nrows, ci, cj, live, hist, mat, rad, wmat, model_id, ptab, out):
-    """Elastic energy stored in the live Tomas rows, per DOF, into ``out`` (4) [J]."""
+def sampled_energy(nrows, ci, cj, live, hist, mat, rad, mass, wmat, model_id, ptab, sc, out):
+    """Elastic energy stored in the live rows of the laws with a ``stored_energy`` (sampled,
+    not reported per step), per DOF (normal, tangential, rolling, twisting), into ``out`` (4) [J]."""
     nmat = model_id.shape[0]
-    p = np.zeros(P.NPARAM)
-    e = np.zeros(4)
-    row = np.zeros(hist.shape[1])
+    nh = hist.shape[1]
+    row = np.zeros(nh)
     for m in range(4):
         out[m] = 0.0
     for c in range(nrows):
@@ -364,16 +315,20 @@ def tomas_stored_energy(nrows, ci, cj, live, hist, mat, rad, wmat, model_id, pta
         else:
             mj = wmat[-1 - j]
             r12 = rad[i]
-        if model_id[mi, mj] != MODEL_TOMAS:
-            continue
-        scale_tomas(ptab, mi * nmat + mj, r12, p)
-        # on a copy: sampling must not touch the history (the kernel may update derived
+        # on a copy: sampling must not touch the history (a kernel may update derived
         # columns of the row it is given), or a run split at a sample would differ
-        row[:] = hist[c]
-        contact_stored_energy(p, row, e)
-        for m in range(4):
-            out[m] += e[m]
+        for m in range(nh):
+            row[m] = hist[c, m]
+        mid = model_id[mi, mj]
+        q = mi * nmat + mj
+        law_prepare(mid, ptab, q, r12, sc)
+        e0, e1, e2, e3 = law_energy(mid, ptab, q, sc, row, 0, r12)
+        out[0] += e0
+        out[1] += e1
+        out[2] += e2
+        out[3] += e3
 
 
-__all__ = ["contact_forces", "tomas_stored_energy", "scale_tomas", "NTALLY", "TALLY_NAMES",
+__all__ = ["contact_forces", "sampled_energy", "NTALLY", "TALLY_NAMES", "TL_DAMPING", "TL_FRICTION",
+           "TL_ROLLING", "TL_ELASTIC", "TL_WORK_N", "TL_WORK_T", "TL_WORK_R", "TL_WORK_W", "TL_TOUCHING",
            "PBC_SHIFT", "PBC_U", "PBC_SHIFT_BUILD", "PBC_LDOT", "PBC_LZ_BUILD", "PBC_RATE", "NPBC"]

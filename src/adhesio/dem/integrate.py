@@ -244,7 +244,7 @@ def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
             wf[k, 1] += fo[c, 1]
             wf[k, 2] += fo[c, 2]
     for k in range(nw):
-        tally[10] -= (wf[k, 0] * wv[k, 0] + wf[k, 1] * wv[k, 1] + wf[k, 2] * wv[k, 2]) * dt
+        tally[TL_WALLS] -= (wf[k, 0] * wv[k, 0] + wf[k, 1] * wv[k, 1] + wf[k, 2] * wv[k, 2]) * dt
         if servo[k, 0] > 0.0:
             P = -(wf[k, 0] * wn[k, 0] + wf[k, 1] * wn[k, 1] + wf[k, 2] * wn[k, 2])
             s = servo[k, 2] * (servo[k, 1] - P)
@@ -257,7 +257,7 @@ def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
 @njit(cache=True, error_model="numpy")
 def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass, inertia, mat,
             x0, L, ci, cj, img, hist, live, fo, istart, bstart, jstart, jlist, n_rows, wall_c, n_wall,
-            wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, cuttab, sc_p, tally, jsum, direct,
+            wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, geo, sc_p, tally, jsum, direct,
             bservo):
     """Run up to ``nsteps`` steps; returns (completed steps, True if a rebuild is needed).
 
@@ -281,7 +281,7 @@ def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass
                 return s, True
         drifted = False
         contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat,
-                       L, wp, wn, wv, wmat, model_id, ptab, cuttab, dt, sc_p, tally, jsum, direct)
+                       L, wp, wn, wv, wmat, model_id, ptab, geo, dt, sc_p, tally, jsum, direct)
         wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally)
         if L[PBC_U] != 0.0 or L[PBC_LDOT] != 0.0:
             tally[TL_WALLS] += image_work(n_rows, cj, img, fo, L, dt)

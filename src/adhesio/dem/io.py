@@ -57,7 +57,7 @@ _SCRATCH = ("_sc_p",)
 # near/far split: they hold every row in the first part; ``_pbc`` and ``_box_servo``, the
 # periodic frame with its Lees-Edwards shift and the box drive, are absent from files older
 # than them: still images, a box that does not move)
-_OPTIONAL = ("_servo_spec", "fo", "bstart", "_pbc", "_box_servo")
+_OPTIONAL = ("_servo_spec", "fo", "bstart", "_pbc", "_box_servo", "_geo", "arm")
 
 #: checkpoint files of a run folder: regular ones (rotated), pinned healthy ones (kept)
 _CKPT_RE = re.compile(r"^checkpoint_(healthy_)?(\d+)\.h5$")
@@ -151,12 +151,14 @@ def write_particles_vtk(path, state, coord=None, extra: dict | None = None) -> s
 
 
 def write_contacts_vtk(path, state, i, j, fn, branch, overlap=None, box_length=None,
-                       branch_vectors=None) -> str:
+                       branch_vectors=None, extra: dict | None = None) -> str:
     """Write the contact network: one two-point polyline per contact, centre to centre (the
     branch vector).  ``branch_vectors`` (m x 3, from i to the image of j that it touches, as
     ``Simulation.contact_arrays`` gives them) draw each contact as the engine sees it, across
     periodic and Lees-Edwards boundaries; without them ``box_length`` (0 on non-periodic axes)
-    draws a contact across a periodic boundary to the nearest image of j."""
+    draws a contact across a periodic boundary to the nearest image of j.  ``extra``: more
+    per-contact cell data, {name: (m,) or (m, 3) array} (vectors as three components; other
+    widths one array per column, ``name_k``)."""
     from pyevtk.hl import polyLinesToVTK
 
     m = len(i)
@@ -178,6 +180,17 @@ def write_contacts_vtk(path, state, i, j, fn, branch, overlap=None, box_length=N
             "branch": np.ascontiguousarray(branch, dtype=np.int32)}
     if overlap is not None:
         cell["overlap"] = np.ascontiguousarray(overlap, dtype=np.float64)
+    for k, v in (extra or {}).items():
+        v = np.asarray(v, dtype=np.float64)
+        if len(i) == 0:
+            v = np.zeros((1,) + v.shape[1:])
+        if v.ndim == 1:
+            cell[k] = np.ascontiguousarray(v)
+        elif v.shape[1] == 3:
+            cell[k] = _vec(v)
+        else:
+            for c in range(v.shape[1]):
+                cell[f"{k}_{c}"] = np.ascontiguousarray(v[:, c])
     x, y, z = _vec(pts)
     return polyLinesToVTK(str(path), x, y, z, pointsPerLine=np.full(m, 2, dtype=np.int64),
                           cellData=cell)

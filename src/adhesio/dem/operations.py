@@ -249,11 +249,66 @@ class VTKWriter(Operation):
         self.series.add(f, st.time)
         self.files.append(f)
         if self.contacts:
-            bv = sim.contact_arrays()["branch_vector"] if hasattr(sim, "contact_arrays") else None
+            bv, extra = None, None
+            if hasattr(sim, "contact_arrays"):
+                d = sim.contact_arrays()
+                bv = d["branch_vector"]
+                extra = {k: d[k] for k in ("force_normal", "force_tangential", "moment_rolling",
+                                           "moment_twisting", "normal")}
+                # named history fields of one or three columns (the Masing windows: HDF5)
+                extra.update({k: v for k, v in d["history"].items() if v.ndim == 1 or v.shape[1] == 3})
             g = io.write_contacts_vtk(self.folder / f"contacts_{step:010d}", st, i, j, fn, br, ov,
-                                      getattr(sim, "box_length", None), branch_vectors=bv)
+                                      getattr(sim, "box_length", None), branch_vectors=bv,
+                                      extra=extra)
             self.contact_series.add(g, st.time)
             self.files.append(g)
+
+
+class ContactWriter(Operation):
+    """Append the contacts (:meth:`Simulation.contact_arrays`: forces, moments and every named
+    history field) to an HDF5 file every ``every`` steps: one group ``step_<step>`` per frame
+    (attributes ``step``, ``time``), with the particle pairs' datasets and a ``wall`` subgroup,
+    each with a ``history`` subgroup ``<law>.<field>``.  Permanent particle ids (``id_i``,
+    ``id_j``) are written beside the current rows.  A resumed run drops the frames written
+    after the checkpoint it restarts from."""
+
+    def __init__(self, path, every: int = 1000):
+        super().__init__(every)
+        self.path = Path(path)
+        self.f = None
+
+    def __call__(self, sim):
+        import h5py
+
+        if self.f is None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.f = h5py.File(self.path, "a")
+            for name in list(self.f.keys()):  # frames after the step this run starts from
+                if name.startswith("step_") and int(self.f[name].attrs["step"]) >= int(sim.state.step):
+                    del self.f[name]
+        d = sim.contact_arrays()
+        ids = sim.state.id
+        g = self.f.create_group(f"step_{int(sim.state.step):012d}")
+        g.attrs["step"] = int(sim.state.step)
+        g.attrs["time"] = float(sim.state.time)
+        gw = g.create_group("wall")
+        for k, v in d.items():
+            tgt, key = (gw, k[5:]) if k.startswith("wall_") else (g, k)
+            if isinstance(v, dict):
+                h = tgt.create_group(key)
+                for f, a in v.items():
+                    h.create_dataset(f, data=a)
+            else:
+                tgt.create_dataset(key, data=v)
+        g.create_dataset("id_i", data=ids[d["i"]])
+        g.create_dataset("id_j", data=ids[d["j"]])
+        gw.create_dataset("id_i", data=ids[d["wall_i"]])
+        self.f.flush()
+
+    def close(self):
+        if self.f is not None:
+            self.f.close()
+            self.f = None
 
 
 class TrajectoryWriter(Operation):
@@ -558,7 +613,7 @@ class Guard(Operation):
             raise
 
 
-__all__ = ["Every", "Operation", "VTKWriter", "TrajectoryWriter", "Checkpointer", "EnergyLogger",
+__all__ = ["Every", "Operation", "VTKWriter", "TrajectoryWriter", "ContactWriter", "Checkpointer", "EnergyLogger",
            "ProgressBar", "Guard", "SimulationError", "RunawayError", "StopRequested",
            "DeferredSignals", "check_health", "likely_cause", "raise_runaway", "read_energy_csv",
            "BALANCE_LIMIT"]

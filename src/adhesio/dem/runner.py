@@ -10,7 +10,7 @@ Then the stages run one after the other with the outputs of ``[output]``, a prog
 
 * ``scenario.toml`` -- the scenario as run; ``adhesio-run.json`` -- what the folder holds;
 * ``vtk/particles.pvd`` (+ ``contacts.pvd``) -- open in ParaView;
-* ``energy.csv``, ``trajectory.h5``, ``checkpoint_<step>.h5`` (the newest ``checkpoint_keep``;
+* ``energy.csv``, ``trajectory.h5``, ``contacts.h5`` (per-contact frames), ``checkpoint_<step>.h5`` (the newest ``checkpoint_keep``;
   always one at step 0, one at the end and one when the run is interrupted);
 * after a runaway: ``failure_<step>.h5`` (the bad state, never resumed from) and
   ``checkpoint_healthy_<step>.h5`` (the last healthy state, kept out of the rotation).
@@ -41,9 +41,9 @@ from .._argparse import Parser, UsageError
 from ..errors import AdhesioError, ParameterError
 from . import io
 from . import scenario as sc
-from .operations import (Checkpointer, DeferredSignals, EnergyLogger, Guard, ProgressBar,
-                         RunawayError, SimulationError, StopRequested, TrajectoryWriter, VTKWriter,
-                         check_health, check_trajectory, raise_runaway)
+from .operations import (Checkpointer, ContactWriter, DeferredSignals, EnergyLogger, Guard,
+                         ProgressBar, RunawayError, SimulationError, StopRequested,
+                         TrajectoryWriter, VTKWriter, check_health, check_trajectory, raise_runaway)
 
 EXIT_USAGE, EXIT_FAILED, EXIT_SIGINT, EXIT_SIGTERM = 2, 3, 130, 143
 
@@ -242,6 +242,8 @@ def run_scenario(scn, out: Path, resume: bool = False, threads: int | None = Non
         ops.append(vtk)
     if o.trajectory_every > 0:
         ops.append(TrajectoryWriter(out / "trajectory.h5", every=o.trajectory_every))
+    if o.contacts_every > 0:
+        ops.append(ContactWriter(out / "contacts.h5", every=o.contacts_every))
     energy = None
     if o.energy_every > 0:
         energy = EnergyLogger(out / "energy.csv", every=o.energy_every)

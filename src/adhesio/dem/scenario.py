@@ -21,11 +21,12 @@ Layout (see ``examples/settle_and_compress.toml`` for a complete file)::
                    file = "bed.xyz" (+ radius); material
     [contacts]     model = "tomas2007" | "hertz-mindlin" for all pairs, and
                    [[contacts.pair]] materials = ["a", "b"], model = ... per pair
-    [[walls]]      name, point, normal, material, velocity
+    [[walls]]      name, point, normal, material, velocity, rigid (default false: a deformable
+                   wall of its material; true: rigid, contact point R - delta)
     [[stages]]     kind = "settle" | "move_wall" | "servo" | "box_servo" | "box_rate"; steps;
                    wall, velocity, stress, max_speed, ...; box_servo: stress, max_rate ("1/s"),
                    gain ("1/(Pa*s)"); box_rate: strain_rate ("1/s"); any stage: shear_rate
-    [output]       vtk_every, contacts_vtk, trajectory_every, energy_every, checkpoint_every,
+    [output]       vtk_every, contacts_vtk, trajectory_every, contacts_every, energy_every, checkpoint_every,
                    checkpoint_keep, guard_every (0 only with unguarded = true), progress
 
 Beyond each key's own range, :func:`loads` refuses what would fail or mean nothing once running:
@@ -48,8 +49,10 @@ import numpy as np
 from ..errors import ParameterError
 from ..material import TomasMaterial, preset, preset_names
 from ..units import parse_quantity
+from . import laws as _laws
 
-MODELS = ("hertz-mindlin", "tomas2007")
+#: the laws a scenario can name (registry laws with a scenario form, ContactLaw.from_spec)
+MODELS = tuple(law.name for law in _laws.REGISTRY if law.in_scenarios)
 STAGE_KINDS = ("settle", "move_wall", "servo", "box_servo", "box_rate")
 AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -283,6 +286,7 @@ class WallSpec:
     normal: np.ndarray             # unit, pointing into the particles' side
     material: str
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))  # [m/s]
+    rigid: bool = False            # the wall's side is rigid (contact point R - delta)
 
 
 @dataclass
@@ -307,6 +311,7 @@ class OutputSpec:
     vtk_every: int = 0
     contacts_vtk: bool = False
     trajectory_every: int = 0
+    contacts_every: int = 0
     energy_every: int = 100
     checkpoint_every: int = 0
     checkpoint_keep: int = 2
@@ -630,7 +635,7 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
     for k, w in enumerate(walls_t):
         where = f"walls[{k}]"
         w = _table(where, w)
-        _check_keys(where, w, {"name", "point", "normal", "material", "velocity"},
+        _check_keys(where, w, {"name", "point", "normal", "material", "velocity", "rigid"},
                     ["name", "point", "normal", "material"])
         name = _str(f"{where}.name", w["name"])
         if any(o.name == name for o in walls):
@@ -646,7 +651,8 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
                                      + ", ".join("xyz"[q] for q in periodic))
         walls.append(WallSpec(name=name, point=vector(f"{where}.point", w["point"], LENGTH), normal=n,
                               material=mat_ref(f"{where}.material", w["material"]),
-                              velocity=vector(f"{where}.velocity", w.get("velocity", [0, 0, 0]), VELOCITY)))
+                              velocity=vector(f"{where}.velocity", w.get("velocity", [0, 0, 0]), VELOCITY),
+                              rigid=_bool(f"{where}.rigid", w.get("rigid", False))))
     rmax_all = float(radius.max())
     for k, w in enumerate(walls):
         gap = np.einsum("ij,j->i", x - w.point, w.normal) - radius
@@ -756,46 +762,33 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
 def build_simulation(scn: Scenario, threads: int | None = None):
     """The :class:`adhesio.dem.Simulation` of a scenario at step 0 (walls as in ``[[walls]]``;
     the runner applies the stages).  ``threads`` overrides ``simulation.threads``."""
-    from . import HertzMindlin, ParticleState, PlaneWall, Simulation, Tomas2007, estimate_timestep
+    from . import ParticleState, PlaneWall, Rigid, Simulation, estimate_timestep
+    from .laws import by_name as law_by_name
     from .models import ContactModel
 
     names = scn.material_names
     dens = np.array([scn.materials[n].density for n in names])[scn.material]
     state = ParticleState.spheres(scn.x, scn.radius, dens, material=scn.material)
 
-    def hm(m: MaterialSpec) -> HertzMindlin:
-        t = m.tomas
-        return HertzMindlin(E=t.E1, nu=t.nu1, mu=t.mu_i, restitution=m.restitution,
-                            rolling_friction=m.rolling_friction, adhesion_work=m.adhesion_work,
-                            adhesion_range=m.adhesion_range, name=m.name)
-
-    laws = []
-    for n in names:
-        m = scn.materials[n]
-        if scn.model_of(n, n) == "hertz-mindlin":
-            laws.append(hm(m))
-        else:
-            laws.append(Tomas2007(m.tomas, damping_normal=m.damping, damping_tangential=m.damping,
-                                  name=n))
+    # each material in the law of its like pair; an unlike pair whose model is not both
+    # sides' law: the pair's law made from both sides' data (its mixing rule)
+    laws = [law_by_name(scn.model_of(n, n)).from_spec(scn.materials[n]) for n in names]
     pairs = {}
     for ia, a in enumerate(names):
         for ib in range(ia + 1, len(names)):
             b = names[ib]
             model = scn.model_of(a, b)
-            if model == "hertz-mindlin" and not (isinstance(laws[ia], HertzMindlin)
-                                                 and isinstance(laws[ib], HertzMindlin)):
-                # one side is a Tomas material: arithmetic means of both sides' data (work of
-                # adhesion: geometric mean, as in ContactModel's Hertz-Mindlin mixing rule)
-                ha, hb = hm(scn.materials[a]), hm(scn.materials[b])
-                pairs[(ia, ib)] = HertzMindlin(E=0.5 * (ha.E + hb.E), nu=0.5 * (ha.nu + hb.nu),
-                                               mu=0.5 * (ha.mu + hb.mu),
-                                               restitution=0.5 * (ha.restitution + hb.restitution),
-                                               rolling_friction=0.5 * (ha.rolling_friction + hb.rolling_friction),
-                                               adhesion_work=math.sqrt(ha.adhesion_work * hb.adhesion_work),
-                                               adhesion_range=0.5 * (ha.range + hb.range))
-            elif model == "tomas2007" and a != b and (a, b) in scn.pair_models:
-                raise ParameterError(f"contacts.pair[{a}, {b}].model", model, "hertz-mindlin",
-                                     "tomas2007 between unlike materials has no mixing rule yet")
+            if model in (scn.model_of(a, a), scn.model_of(b, b)) and \
+                    scn.model_of(a, a) == scn.model_of(b, b):
+                continue
+            L = law_by_name(model)
+            pairs[(ia, ib)] = (L.from_spec(scn.materials[a]), L.from_spec(scn.materials[b]))
+    # a rigid wall is a material of its own: its material's law with the wall side rigid
+    rigid = {}
+    for w in scn.walls:
+        if w.rigid and w.material not in rigid:
+            rigid[w.material] = len(laws)
+            laws.append(Rigid(laws[names.index(w.material)]))
     try:
         cm = ContactModel(laws, pairs)
     except ParameterError as exc:  # a pair that meets nothing but lacks a law
@@ -803,7 +796,8 @@ def build_simulation(scn: Scenario, threads: int | None = None):
     except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
         raise ParameterError("materials", ", ".join(names), "values whose derived contact quantities are finite",
                              f"{type(exc).__name__}: {exc}") from None
-    walls = [PlaneWall(w.point, w.normal, velocity=w.velocity, material=names.index(w.material),
+    walls = [PlaneWall(w.point, w.normal, velocity=w.velocity,
+                       material=rigid[w.material] if w.rigid else names.index(w.material),
                        name=w.name) for w in scn.walls]
     dt = scn.dt
     if dt is None:

@@ -22,15 +22,17 @@ import time as _time
 import numba
 import numpy as np
 
-from ..contact import params as P
 from ..errors import ParameterError
 from . import timestep as _ts
 from .contacts import ContactList
-from .forces import NTALLY, contact_forces, tomas_stored_energy
+from .forces import (NTALLY, TL_DAMPING, TL_ELASTIC, TL_FRICTION, TL_ROLLING, TL_TOUCHING, TL_WORK_N,
+                     TL_WORK_R, TL_WORK_T, TL_WORK_W, contact_forces, sampled_energy)
 from .integrate import (BOX_RATE, BOX_SERVO, NPBC, NTALLY_ALL, PBC_LDOT, PBC_LZ_BUILD, PBC_RATE, PBC_SHIFT,
                         PBC_SHIFT_BUILD, PBC_U, TL_GRAVITY, TL_WALLS, advance, cell_stress,
                         gather_kick, wall_update)
-from .models import MODEL_TOMAS, ContactModel
+from .laws import NSCRATCH
+from .laws.base import H_FORCE, H_STATE
+from .models import ContactModel
 from .neighbors import cell_sort, count_candidates, fill_candidates, index_j, make_grid
 from .state import ParticleState
 from .walls import PlaneWall, Servo, _vec3
@@ -122,6 +124,11 @@ class Simulation:
             bad = int(np.flatnonzero(state.material >= model.n_materials)[0])
             raise ParameterError(f"material[{bad}]", int(state.material[bad]),
                                  f"[0, {model.n_materials}) (materials of the model)")
+        for m in np.unique(state.material) if n else ():
+            if model.is_rigid(int(m)):
+                bad = int(np.flatnonzero(state.material == m)[0])
+                raise ParameterError(f"material[{bad}]", int(m), "a particle material (a Rigid "
+                                     "material is for walls)")
         self.walls = list(walls)
         for k, w in enumerate(self.walls):
             if not isinstance(w, PlaneWall):
@@ -194,6 +201,8 @@ class Simulation:
             w._servo, w._servo_spec = self._servo[k], self._servo_spec[k]
         self._ptab = np.ascontiguousarray(model.params.reshape(model.n_materials ** 2, -1))
         self._cut = np.ascontiguousarray(model.cutoff)
+        # per pair: (interaction range, share of the overlap on the first side: the arms)
+        self._geo = np.ascontiguousarray(np.stack([model.cutoff, model.arm], axis=-1))
         self._cutmax = model.max_cutoff
         self._x0 = state.x.copy()
         self.contacts = ContactList(n, model.nhist, capacity)
@@ -202,7 +211,7 @@ class Simulation:
         # per-thread scratch, written at every Tomas contact: each thread's row is padded to
         # whole cache lines plus one spare line, so two threads never write the same line
         # (false sharing made two threads slower than one)
-        self._sc_p = np.zeros((nt, _padded(P.NPARAM)))
+        self._sc_p = np.zeros((nt, _padded(NSCRATCH)))
         self.energy: dict[str, list] = {k: [] for k in ENERGY_KEYS}
         self.rebuilds = 0
         self.sorts = 0
@@ -503,9 +512,21 @@ class Simulation:
         return self._wv[self._wall(k)].copy()
 
     def contact_arrays(self) -> dict:
-        """Interacting particle-particle contacts (i, j, fn, branch, overlap) and wall contacts
-        (wall_i, wall_k, wall_fn, wall_branch, wall_overlap), rows in current particle order."""
-        from ..contact import history as H
+        """The interacting contacts, rows in current particle order [SI].
+
+        Particle-particle: ``i``, ``j``, ``branch_vector`` (from i to the image of j it touches),
+        ``overlap``, ``normal`` (unit, i to j), ``fn`` (the law's normal force, history column
+        ``normal_force``) and ``branch`` (its ``state``), and the generalised forces the pass
+        applied (damping included): ``force_normal`` F_N (compression positive),
+        ``force_tangential`` F_T (3), ``moment_rolling`` M_R (3), ``moment_twisting`` M_to,
+        so that the force on i is -F_N n + F_T and the torque on i a_i n x F_T + M_R + M_to n
+        (docs/dem.md); ``law`` (registry id) and ``history``: {"<law>.<field>": values} of
+        every named history field of the laws in use (NaN on rows of other laws).
+        Wall contacts: the same with the prefix ``wall_`` (``wall_i``, ``wall_k`` the wall,
+        ``wall_normal`` from the particle to the wall).
+
+        F_N, F_T, M_R and M_to are recovered from the rows' j-side force and torque and the
+        geometry at the current positions (exact to rounding; the pass stores no more)."""
         cl = self.contacts
         n = cl.n_active
         live = cl.live[:n].astype(bool)
@@ -513,17 +534,49 @@ class Simulation:
         pp = live & (j >= 0)
         pw = live & (j < 0)
         st = self.state
+        hist = cl.hist[:n]
+        mat = st.material
         d = st.x[j[pp]] + self.image_offset(cl.img[:n][pp]) - st.x[i[pp]]
-        ov = st.radius[i[pp]] + st.radius[j[pp]] - np.linalg.norm(d, axis=1)
+        dist_pp = np.linalg.norm(d, axis=1)
+        ov = st.radius[i[pp]] + st.radius[j[pp]] - dist_pp
+        nrm = d / np.where(dist_pp > 0, dist_pp, 1.0)[:, None]
         k = -1 - j[pw]
         dist = np.einsum("ij,ij->i", st.x[i[pw]] - self._wp[k], self._wn[k])
-        return {"i": i[pp].copy(), "j": j[pp].copy(), "fn": cl.hist[:n, H.N_F][pp].copy(),
-                "branch": cl.hist[:n, H.N_BR][pp].astype(np.int32), "overlap": ov,
-                "branch_vector": d,
-                "wall_i": i[pw].copy(), "wall_k": k.astype(np.int32),
-                "wall_fn": cl.hist[:n, H.N_F][pw].copy(),
-                "wall_branch": cl.hist[:n, H.N_BR][pw].astype(np.int32),
-                "wall_overlap": st.radius[i[pw]] - dist}
+        out = {"i": i[pp].copy(), "j": j[pp].copy(), "fn": hist[:, H_FORCE][pp].copy(),
+               "branch": hist[:, H_STATE][pp].astype(np.int32), "overlap": ov,
+               "branch_vector": d, "normal": nrm,
+               "wall_i": i[pw].copy(), "wall_k": k.astype(np.int32),
+               "wall_fn": hist[:, H_FORCE][pw].copy(),
+               "wall_branch": hist[:, H_STATE][pw].astype(np.int32),
+               "wall_overlap": st.radius[i[pw]] - dist, "wall_normal": -self._wn[k]}
+        mi = mat[i[pp]]
+        mj = mat[j[pp]]
+        aj = st.radius[j[pp]] - self.model.arm[mj, mi] * ov
+        for pre, sel, n_, arm_j, mj_ in (("", pp, nrm, aj, mj),
+                                         ("wall_", pw, -self._wn[k], np.zeros(int(pw.sum())),
+                                          self._wmat[k])):
+            fo = cl.fo[:n][sel]
+            fn = np.einsum("ij,ij->i", fo[:, :3], n_)
+            ft = fn[:, None] * n_ - fo[:, :3]
+            mto = -np.einsum("ij,ij->i", fo[:, 3:], n_)
+            mr = arm_j[:, None] * np.cross(n_, ft) - mto[:, None] * n_ - fo[:, 3:]
+            out[pre + "force_normal"] = fn
+            out[pre + "force_tangential"] = ft
+            out[pre + "moment_rolling"] = mr
+            out[pre + "moment_twisting"] = mto
+            ids = self.model.model_id[mat[i[sel]], mj_]
+            out[pre + "law"] = ids.astype(np.int32)
+            hs = hist[sel]
+            fields = {}
+            for law in self.model.laws():
+                on = ids == law.id
+                for f in law.history:
+                    key = f"{law.name}.{f.name}"
+                    v = np.full((len(hs), f.size) if f.size > 1 else len(hs), np.nan)
+                    v[on] = hs[on, f.offset] if f.size == 1 else hs[on, f.offset:f.offset + f.size]
+                    fields[key] = v
+            out[pre + "history"] = fields
+        return out
 
     def nbytes(self) -> int:
         """Memory of the state, contact list and engine arrays [bytes]."""
@@ -535,10 +588,10 @@ class Simulation:
 
         Hertz-Mindlin contacts count in total (normal + tangential, not split); Tomas contacts
         through :func:`adhesio.contact.kernels.contact_stored_energy`."""
-        e_hm = float(self.tally[3])
+        e_hm = float(self.tally[TL_ELASTIC])
         parts = np.zeros(4)
-        if np.any(self.model.model_id == MODEL_TOMAS) and self.contacts.n_active:
-            parts = _tomas_stored(self)
+        if self.model.samples_energy and self.contacts.n_active:
+            parts = _sampled_stored(self)
         return e_hm + float(parts.sum()), *[float(v) for v in parts]
 
     def sample_energy(self) -> None:
@@ -547,17 +600,17 @@ class Simulation:
         et, er = st.kinetic_energy()
         tl = self.tally
         el, en, etn, erl, etw = self.stored_energy()
-        wc = float(tl[4] + tl[5] + tl[6] + tl[7])
+        wc = float(tl[TL_WORK_N] + tl[TL_WORK_T] + tl[TL_WORK_R] + tl[TL_WORK_W])
         e = self.energy
-        wn, wt, wr, ww = (float(v) for v in tl[4:8])
+        wn, wt, wr, ww = (float(tl[k]) for k in (TL_WORK_N, TL_WORK_T, TL_WORK_R, TL_WORK_W))
         vals = {"step": int(st.step), "time": float(st.time), "kinetic_translational": et,
                 "kinetic_rotational": er, "kinetic": et + er, "work_gravity": float(tl[TL_GRAVITY]),
                 "work_walls": float(tl[TL_WALLS]), "elastic": el, "elastic_normal": en,
                 "elastic_tangential": etn, "elastic_rolling": erl, "elastic_twisting": etw,
-                "dissipated_damping": float(tl[0]),
-                # Hertz-Mindlin slip and rolling plus, for Tomas contacts, work minus stored energy
-                "dissipated_friction": float(tl[1]) + wt - etn,
-                "dissipated_rolling": float(tl[2]) + wr - erl,
+                "dissipated_damping": float(tl[TL_DAMPING]),
+                # what the laws report, plus work minus sampled stored energy (laws with stored_energy)
+                "dissipated_friction": float(tl[TL_FRICTION]) + wt - etn,
+                "dissipated_rolling": float(tl[TL_ROLLING]) + wr - erl,
                 "dissipated_twisting": ww - etw,
                 "dissipated_plasticity": wn - en,  # Tomas normal: plastic flattening, detachment
                 "contact_work_normal": wn, "contact_work_tangential": wt,
@@ -574,11 +627,13 @@ class Simulation:
         """(total, turnover) of the energy balance: KE + stored + dissipated - W_gravity -
         W_walls (constant in an exact integration), and the sum of the magnitudes of its terms."""
         tl = self.tally
-        wc = float(tl[4] + tl[5] + tl[6] + tl[7])
-        total = (et + er + float(tl[3]) + wc + float(tl[0] + tl[1] + tl[2])
+        wc = float(tl[TL_WORK_N] + tl[TL_WORK_T] + tl[TL_WORK_R] + tl[TL_WORK_W])
+        el = float(tl[TL_ELASTIC])
+        dd, df, dr = float(tl[TL_DAMPING]), float(tl[TL_FRICTION]), float(tl[TL_ROLLING])
+        total = (et + er + el + wc + float(tl[TL_DAMPING] + tl[TL_FRICTION] + tl[TL_ROLLING])
                  - float(tl[TL_GRAVITY]) - float(tl[TL_WALLS]))
-        turnover = (et + er + abs(float(tl[3])) + abs(wc) + abs(float(tl[0])) + abs(float(tl[1]))
-                    + abs(float(tl[2])) + abs(float(tl[TL_GRAVITY])) + abs(float(tl[TL_WALLS])))
+        turnover = (et + er + abs(el) + abs(wc) + abs(dd) + abs(df)
+                    + abs(dr) + abs(float(tl[TL_GRAVITY])) + abs(float(tl[TL_WALLS])))
         return total, turnover
 
     def energy_balance(self) -> tuple[float, float]:
@@ -632,10 +687,10 @@ class Simulation:
                        st.torque,
                        st.x, st.v, st.omega, st.radius, st.mass, st.material, self._pbc,
                        self._wp, self._wn, self._wv, self._wmat, self.model.model_id, self._ptab,
-                       self._cut, float(dt), self._sc_p, tl, cl.jsum, direct)
+                       self._geo, float(dt), self._sc_p, tl, cl.jsum, direct)
         self.tally[:NTALLY] += tl
-        self.tally[3] = tl[3]
-        self.tally[8] = tl[8]
+        self.tally[TL_ELASTIC] = tl[TL_ELASTIC]
+        self.tally[TL_TOUCHING] = tl[TL_TOUCHING]
         gather_kick(cl.jstart, cl.jlist, cl.fo, st.force, st.torque, st.v,
                     st.omega, st.mass, st.inertia, self.gravity, 0.0, cl.jsum, direct)
         wall_update(cl.n_wall, cl.wall_c, cl.j, cl.live, cl.fo, self._wf, self._wv, self._wn,
@@ -653,7 +708,7 @@ class Simulation:
                               cl.n_active,
                               cl.wall_c, cl.n_wall, self._wp, self._wn, self._wv, self._wf,
                               self._wmat, self._wdisp, self._servo, self.model.model_id, self._ptab,
-                              self._cut, self._sc_p, self.tally, cl.jsum, _direct(),
+                              self._geo, self._sc_p, self.tally, cl.jsum, _direct(),
                               self._box_servo)
             done += k
             st.step += k
@@ -678,12 +733,13 @@ def _direct() -> bool:
     return numba.get_num_threads() == 1
 
 
-def _tomas_stored(sim) -> np.ndarray:
-    """Stored energy per DOF of the live Tomas contacts (evaluated at sampling only)."""
+def _sampled_stored(sim) -> np.ndarray:
+    """Stored energy per DOF of the live contacts of laws whose energy is sampled (evaluated
+    at sampling only)."""
     cl, st = sim.contacts, sim.state
     out = np.zeros(4)
-    tomas_stored_energy(cl.n_active, cl.i, cl.j, cl.live, cl.hist, st.material, st.radius,
-                        sim._wmat, sim.model.model_id, sim._ptab, out)
+    sampled_energy(cl.n_active, cl.i, cl.j, cl.live, cl.hist, st.material, st.radius, st.mass,
+                   sim._wmat, sim.model.model_id, sim._ptab, np.zeros(NSCRATCH), out)
     return out
 
 

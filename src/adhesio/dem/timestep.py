@@ -3,7 +3,8 @@
 * Rayleigh time of the smallest sphere of each material,
   T_R = pi r sqrt(rho/G) / (0.1631 nu + 0.8766);
 * contact period of the stiffest branch, T_k = 2 pi sqrt(m*/k_max), for the smallest pair of
-  each material pair present (particle-particle and particle-wall):
+  each material pair present (particle-particle and particle-wall), k_max from the pair's law
+  (:meth:`adhesio.dem.laws.base.ContactLaw.stiffness`), e.g.
 
   - Hertz-Mindlin: k_max = 2 E_eff sqrt(R* delta_max), the Hertz tangent at the overlap
     delta_max = ``max_overlap`` R*;
@@ -22,8 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..contact import params as P
-from .models import MODEL_HERTZ_MINDLIN, MODEL_TOMAS, HertzMindlin, Tomas2007
+from . import laws as _laws
 
 RAYLEIGH_FRACTION = 0.3
 CONTACT_FRACTION = 0.2
@@ -35,10 +35,8 @@ def rayleigh_time(radius, density, G, nu):
 
 
 def _shear(m):
-    if isinstance(m, HertzMindlin):
-        return m.G, m.nu
-    t = m.material
-    return t.G1, t.nu1
+    E, nu = _laws.law_of(m).elastic(m)
+    return E / (2.0 * (1.0 + nu)), nu
 
 
 @dataclass(frozen=True)
@@ -83,19 +81,10 @@ def estimate(state, model, walls=(), max_overlap=0.01, max_normal_force=None) ->
             pairs.append((a, int(w.material), ra, ma))
     t_k = math.inf
     for a, b, reff, meff in pairs:
-        mid = int(model.model_id[a, b])
-        p = model.params[a, b]
-        if mid == MODEL_HERTZ_MINDLIN:
-            k = 2.0 * p[0] * math.sqrt(reff * max_overlap * reff)
-        elif mid == MODEL_TOMAS:
-            s = reff / p[P.R12]
-            E = p[P.E_STAR]
-            fh0 = p[P.F_H0] * s
-            fmax = 1000.0 * fh0 if max_normal_force is None else float(max_normal_force)
-            dh = (3.0 * (fmax + fh0) / (2.0 * E * math.sqrt(reff))) ** (2.0 / 3.0)
-            k = E * math.sqrt(reff * dh)
-        else:
+        law = model.law(a, b)
+        if law is None:
             continue
+        k = law.stiffness(model.params[a, b], reff, meff, max_overlap, max_normal_force)
         if k > 0.0:  # a stiffness that underflows to 0 sets no contact limit (the inputs are refused elsewhere)
             t_k = min(t_k, 2.0 * math.pi * math.sqrt(meff / k))
     lim_r = RAYLEIGH_FRACTION * t_r
@@ -107,4 +96,3 @@ def estimate(state, model, walls=(), max_overlap=0.01, max_normal_force=None) ->
 
 
 __all__ = ["rayleigh_time", "estimate", "TimeStepEstimate", "RAYLEIGH_FRACTION", "CONTACT_FRACTION"]
-_ = Tomas2007

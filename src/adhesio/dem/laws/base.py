@@ -1,0 +1,199 @@
+"""The contact-law interface of the DEM engine, and its registry.
+
+A DEM contact law is one class (a subclass of :class:`ContactLaw`) in one file of
+:mod:`adhesio.dem.laws`, registered by one row of the registry (``laws/__init__.py``, or an
+``adhesio.contact_laws`` entry point of another package).  It declares, in one place:
+
+* ``name`` -- the registry key (a scenario's ``model = "..."``);
+* ``material`` -- the frozen dataclass a user builds (its fields are the law's parameters, each
+  validated with a :class:`adhesio.errors.ParameterError` naming field, value and range);
+* ``history`` -- its named history fields (:class:`HistoryField`): the columns of the contact's
+  history row it owns.  A row of zeros is a fresh contact.  The first three columns are the
+  engine's common header, written by every law: ``overlap`` [m], ``normal_force`` [N] and
+  ``state`` (a branch code of the law; 0 = apart);
+* :meth:`ContactLaw.pack` -- the per-pair parameter row from two materials of the law (the
+  mixing rule for unlike materials; a rigid side for walls), and the interaction range beyond
+  contact (0: none);
+* ``step`` -- one contact over one step: a numba function with the signature below, the same for
+  every law, returning a 16-tuple (:data:`RESULT_FIELDS`);
+* :meth:`ContactLaw.stiffness` -- its stiffest branch, for the time step;
+* :meth:`ContactLaw.elastic` -- (E, nu) of a material, for the Rayleigh time and the contact
+  point of a deformable wall;
+* ``prepare`` (optional) -- a numba function ``(tab, q, reff, sc)`` that writes parameters
+  derived for one contact size into the scratch row ``sc``; the engine calls it whenever the
+  pair row or R* differs from the previous contact of the same particle, before ``step``;
+* ``stored_energy`` (optional) -- a numba function for laws that report work terms instead of
+  their stored energy at every step (called after ``prepare``).
+
+The step signature (:data:`STEP_ARGS`)::
+
+    step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
+         vtx, vty, vtz, wrx, wry, wrz, wrn, dt) -> 16 floats
+
+``tab[q]`` is the pair's packed row; ``sc`` a per-thread scratch row (at least
+:data:`NSCRATCH`) a law may cache size-scaled parameters in; ``hist`` the *flat* history of all
+contacts, this contact's row at ``hist[row:row + nhist]``; ``live`` 1 if the row interacted at
+the previous step; ``h`` the overlap (centre approach, negative apart, down to minus the range);
+``reff`` R*, ``meff`` m*; (nx, ny, nz) the unit normal from i to j; ``vn`` the approach speed
+(> 0 closing); ``vt`` the tangential velocity of j's contact point relative to i's; ``wr`` the
+in-plane and ``wrn`` the normal (twisting) relative angular velocity omega_j - omega_i;
+``dt`` the step.  Conventions (docs/dem.md): F_N compression positive; F_T, M_R, M_to along the
+relative displacement of j with respect to i that loaded them.
+
+The energy ledger takes either form: dissipation (W_damp, W_fric, W_roll) with the elastic
+energy stored after the step (E_el), or the work done on the contact (W_n, W_t, W_r, W_w) with
+``stored_energy`` sampled by the engine; the engine's dissipation is the sum of the first
+plus the work minus the change of the sampled energy.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ...errors import ParameterError
+
+#: arguments of every law's ``step``, in order
+STEP_ARGS = ("tab", "q", "sc", "hist", "row", "live", "h", "reff", "meff", "nx", "ny", "nz",
+             "vn", "vtx", "vty", "vtz", "wrx", "wry", "wrz", "wrn", "dt")
+#: the 16 values every ``step`` returns, in order
+RESULT_FIELDS = ("F_N", "F_Tx", "F_Ty", "F_Tz", "M_Rx", "M_Ry", "M_Rz", "M_to",
+                 "W_damp", "W_fric", "W_roll", "E_el", "W_n", "W_t", "W_r", "W_w")
+#: columns of the per-thread scratch row every law may use
+NSCRATCH = 64
+
+# ---- the common header of every history row
+H_OVERLAP = 0
+H_FORCE = 1
+H_STATE = 2
+
+
+@dataclass(frozen=True)
+class HistoryField:
+    """One named field of a law's history row: ``size`` columns from ``offset``."""
+
+    name: str
+    offset: int
+    size: int
+    unit: str
+    meaning: str
+
+
+HEADER = (HistoryField("overlap", H_OVERLAP, 1, "m", "overlap at the last step"),
+          HistoryField("normal_force", H_FORCE, 1, "N", "normal force at the last step"),
+          HistoryField("state", H_STATE, 1, "-", "branch code of the law (0: apart)"))
+
+
+class NoMixingRule(Exception):
+    """Raised by :meth:`ContactLaw.pack` for an unlike pair the law cannot mix."""
+
+
+class ContactLaw:
+    """Base of the engine's contact laws (see the module docstring).  Subclass, set the class
+    attributes, implement :meth:`pack` and :meth:`stiffness` and :meth:`elastic`, register."""
+
+    name: ClassVar[str] = ""
+    material: ClassVar[type] = object
+    history: ClassVar[tuple] = HEADER
+    #: number of parameters of a packed row
+    nparam: ClassVar[int] = 0
+    #: the step kernel (numba, ``inline="always"``)
+    step: ClassVar = None
+    #: optional numba ``(tab, q, reff, sc)``: parameters for one contact size into ``sc``
+    prepare: ClassVar = None
+    #: optional numba ``(tab, q, sc, hist, row, reff) -> (normal, tangential, rolling,
+    #: twisting)`` stored energy [J], after ``prepare``
+    stored_energy: ClassVar = None
+    #: names of the state codes (history column ``state``)
+    states: ClassVar[tuple] = ("apart", "contact")
+    #: registry id (set by :func:`register`)
+    id: ClassVar[int] = 0
+    #: version of the history layout (checkpoints record it); see :meth:`migrate`
+    layout: ClassVar[int] = 1
+
+    @classmethod
+    def nhist(cls) -> int:
+        """Columns of the history row the law uses."""
+        return max(f.offset + f.size for f in cls.history)
+
+    @classmethod
+    def pack(cls, a, b, rigid_b: bool = False) -> tuple[np.ndarray, float]:
+        """(parameter row, interaction range beyond contact [m]) of the pair of materials a
+        and b of this law (``a is b``: a like pair); ``rigid_b``: b is a rigid wall.  Raises
+        :class:`NoMixingRule` where the law has no rule for an unlike pair."""
+        raise NotImplementedError
+
+    @classmethod
+    def stiffness(cls, row: np.ndarray, reff: float, meff: float, max_overlap: float,
+                  max_normal_force: float | None) -> float:
+        """Stiffness of the stiffest branch the pair can reach [N/m] (time step)."""
+        raise NotImplementedError
+
+    @classmethod
+    def elastic(cls, m) -> tuple[float, float]:
+        """(E [Pa], nu [-]) of a material of the law (a TomasMaterial pair: its side 1)."""
+        raise NotImplementedError
+
+    #: whether a scenario file can use the law (:meth:`from_spec` implemented)
+    in_scenarios: ClassVar[bool] = False
+
+    @classmethod
+    def from_spec(cls, spec):
+        """The law's material from a scenario material (:class:`adhesio.dem.scenario.MaterialSpec`:
+        the paper's parameters in ``spec.tomas`` and the DEM data beside them)."""
+        raise ParameterError("contacts.model", cls.name, "a law available in scenario files")
+
+    @classmethod
+    def migrate(cls, hist: np.ndarray, layout: int) -> np.ndarray:
+        """History rows of an older ``layout`` of this law, converted to the current one."""
+        if layout != cls.layout:
+            raise ParameterError(f"checkpoint layout of {cls.name}", layout, f"{cls.layout}")
+        return hist
+
+    @classmethod
+    def field(cls, name: str) -> HistoryField:
+        for f in cls.history:
+            if f.name == name:
+                return f
+        raise KeyError(name)
+
+
+def real(name, v, lo=None, hi=None, lo_open=False, valid=None) -> float:
+    """``v`` as a float, or a ParameterError naming ``name``, ``v`` and ``valid``: for the
+    validation of a law's material fields (finite; lo <= v (lo < v: ``lo_open``), v <= hi)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(float(v)):
+        raise ParameterError(name, v, valid or "a finite real number")
+    v = float(v)
+    if lo is not None and (v < lo or (lo_open and v == lo)):
+        raise ParameterError(name, v, valid)
+    if hi is not None and v > hi:
+        raise ParameterError(name, v, valid)
+    return v
+
+
+def compliance(E: float, nu: float) -> float:
+    """(1 - nu^2)/E [1/Pa] (0 for a rigid body, E = inf)."""
+    return 0.0 if math.isinf(E) else (1.0 - nu * nu) / E
+
+
+@dataclass(frozen=True)
+class Rigid:
+    """A rigid wall material: the pair law of ``material`` with this side infinitely stiff.
+
+    Give it as a material of a :class:`adhesio.dem.ContactModel` and set a wall's ``material``
+    to its index.  The contact point of a particle on a rigid wall is at R - delta from the
+    particle's centre; on a deformable wall (any other material) the particle takes the share
+    c_i / (c_i + c_w) of the overlap, c = (1 - nu^2)/E (R - delta/2 for equal constants)."""
+
+    material: object
+
+    @property
+    def name(self) -> str:
+        return f"rigid {getattr(self.material, 'name', '')}".strip()
+
+
+__all__ = ["ContactLaw", "HistoryField", "HEADER", "NoMixingRule", "Rigid", "compliance", "real",
+           "STEP_ARGS", "RESULT_FIELDS", "NSCRATCH", "H_OVERLAP", "H_FORCE", "H_STATE"]
