@@ -82,13 +82,11 @@ def test_the_powder_analysis_name_is_the_stress_module_function():
     assert integrate.cell_stress is stress.cell_stress
 
 
-@pytest.mark.xfail(strict=True, reason="the kinetic part enters with the sign of a tension-positive "
-                   "stress: compression positive needs + (1/V) sum m v'v' (momentum balance)")
 def test_an_elastic_gas_between_walls_presses_on_them_with_its_love_weber_stress():
     """60 spheres (phi = 0.03) at ~1 m/s between two walls, x and y periodic: the time mean of
     sigma_zz over the cell equals the mean force per area on the walls (the momentum balance
     of the box).  Measured: walls 78 Pa; contact part 14 Pa + sum m v_z^2 / V 63 Pa = 77.5 Pa
-    (within 1 % for three seeds); the code gives 14 - 63 = -49 Pa."""
+    (within 1 % for three seeds); with the kinetic part's sign reversed it would be -49 Pa."""
     from adhesio.dem import box_walls
 
     side = 10e-3

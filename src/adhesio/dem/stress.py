@@ -2,7 +2,7 @@
 
 Over a volume V (compression positive, the sign of soil and powder mechanics)::
 
-    sigma_ij = (1/V) sum_c l_i f_j  -  (1/V) sum_p m v'_i v'_j
+    sigma_ij = (1/V) sum_c l_i f_j  +  (1/V) sum_p m v'_i v'_j
 
 * the first sum runs over the interacting (live) rows c of the engine's contact list:
   f = ``fo[c, 0:3]``, the force on the second body (particle j, or the wall of a wall row;
@@ -22,13 +22,10 @@ Two forms of it, which agree to rounding on a fully periodic cell (``tests/dem/t
   pairs excluded (a rigid boundary layer), the kinetic part optional, v' = v - a given velocity
   field (none subtracted unless given), walls through their current positions and normals.
 
-Known defect, the sign of the kinetic part: the momentum balance of a box (the time mean of
-sum_p (x_p (x) F_p + m v_p (x) v_p) vanishes) gives, compression positive,
-sigma = (1/V) [sum_c l f + sum_p m v' v']: the agitation of the particles presses outwards as in a
-gas.  Both forms subtract it.  In a dense, slow assembly the kinetic part is small against the
-contact part; in an elastic gas between two walls it is not (contact part 14 Pa, kinetic
-63 Pa, the walls feel 78 Pa; ``tests/dem/test_stress.py``, xfail until the sign is changed in
-both forms, which changes the box servo's trajectories).
+The kinetic part adds: the momentum balance of a box (the time mean of sum_p (x_p (x) F_p +
+m v_p (x) v_p) vanishes) gives, compression positive, sigma = (1/V) [sum_c l f + sum_p m v' v']:
+the agitation of the particles presses outwards, as in a gas (an elastic gas between two walls:
+contact part 14 Pa, kinetic 63 Pa, the walls feel 78 Pa; ``tests/dem/test_stress.py``).
 """
 from __future__ import annotations
 
@@ -76,15 +73,15 @@ def cell_stress(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc, z0, out)
         u1 = v[a, 1]
         u2 = v[a, 2]
         m = mass[a]
-        out[0, 0] -= m * u0 * u0
-        out[1, 1] -= m * u1 * u1
-        out[2, 2] -= m * u2 * u2
-        out[0, 1] -= m * u0 * u1
-        out[1, 0] -= m * u0 * u1
-        out[0, 2] -= m * u0 * u2
-        out[2, 0] -= m * u0 * u2
-        out[1, 2] -= m * u1 * u2
-        out[2, 1] -= m * u1 * u2
+        out[0, 0] += m * u0 * u0
+        out[1, 1] += m * u1 * u1
+        out[2, 2] += m * u2 * u2
+        out[0, 1] += m * u0 * u1
+        out[1, 0] += m * u0 * u1
+        out[0, 2] += m * u0 * u2
+        out[2, 0] += m * u0 * u2
+        out[1, 2] += m * u1 * u2
+        out[2, 1] += m * u1 * u2
     vol = pbc[0] * pbc[1] * pbc[2]
     for p in range(3):
         for q in range(p, 3):
@@ -99,7 +96,7 @@ def love_weber(sim, volume: float, exclude=None, kinetic: bool = True,
 
     exclude : optional boolean mask over the current particle rows; a pair with *both* ends
         excluded is skipped (e.g. contacts inside a rigid boundary layer).
-    kinetic : add -(1/V) sum m v'v' over non-excluded particles (v' = v - velocity_field(z)).
+    kinetic : add (1/V) sum m v'v' over non-excluded particles (v' = v - velocity_field(z)).
     velocity_field : callable z -> (N, 3) mean velocity, subtracted from v (shear profile).
     """
     if not (math.isfinite(volume) and volume > 0):
@@ -129,7 +126,7 @@ def love_weber(sim, volume: float, exclude=None, kinetic: bool = True,
         v = st.v[keep]
         if velocity_field is not None:
             v = v - velocity_field(st.x[keep, 2])
-        s -= np.einsum("c,ci,cj->ij", st.mass[keep], v, v)
+        s += np.einsum("c,ci,cj->ij", st.mass[keep], v, v)
     s = 0.5 * (s + s.T) / volume
     return s
 

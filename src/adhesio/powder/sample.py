@@ -199,8 +199,8 @@ class Cell:
         mat = np.concatenate([np.zeros(spec.n, np.int32), np.ones(2 * nb, np.int32)])
         state = dem.ParticleState.spheres(x, radius=rad, density=dens, material=mat)
         law = make_law(material, spec.damping)
-        pairs = {(0, 1): law} if isinstance(law, dem.Tomas2007) else None
-        model = dem.ContactModel([law, law], pairs=pairs)
+        # bulk and boundary layer: one material object, so a like pair of its law
+        model = dem.ContactModel([law, law])
         self.bulk_ids = np.arange(spec.n)
         self.bottom_ids = np.arange(spec.n, spec.n + nb)
         self.top_ids = np.arange(spec.n + nb, spec.n + 2 * nb)
