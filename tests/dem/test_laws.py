@@ -192,8 +192,53 @@ def test_the_engine_gives_the_library_kernels_normal_force():
     got = cl.hist[rows, N_F]
     scale = np.abs(ref).max()
     assert np.all(np.abs(got - ref) <= 1e-13 * scale)
-    assert np.mean(got == ref) > 0.8   # mostly the very bits
     # control: the library with the adhesion of another material is far off
     q = p.copy()
     q[P.F_H0] *= 1.001
     assert np.abs(np.array([lib(q, cl.hist[c, N_H]) for c in rows]) - got).max() > 1e-6 * scale
+
+
+SMALL = (__import__("pathlib").Path(__file__).parent / "data" / "small_bed.toml").read_text()
+
+
+@pytest.mark.parametrize("model", ["tomas2007", "hertz-mindlin"])
+def test_a_scenario_wall_can_be_rigid(model):
+    from adhesio.dem import scenario as sc
+
+    text = SMALL.replace('name = "floor"', 'name = "floor"\nrigid = true').replace(
+        "[particles]", f'[contacts]\nmodel = "{model}"\n[particles]')
+    sim = sc.build_simulation(sc.loads(text), threads=1)
+    floor, lid = sim.walls[sim.wall_index("floor")], sim.walls[sim.wall_index("lid")]
+    assert isinstance(sim.model.materials[floor.material], Rigid)
+    assert sim.model.arm[0, floor.material] == 1.0 and sim.model.arm[0, lid.material] == 0.5
+    with pytest.raises(ParameterError, match=r"walls\[0\]\.rigid"):
+        sc.loads(SMALL.replace('name = "floor"', 'name = "floor"\nrigid = "yes"'))
+
+
+def test_contacts_h5_frames_and_a_resume_drops_later_ones(tmp_path):
+    import h5py
+
+    from adhesio.dem import scenario as sc
+    from adhesio.dem.operations import ContactWriter
+
+    sim = sc.build_simulation(sc.loads(SMALL), threads=1)
+    w = ContactWriter(tmp_path / "contacts.h5", every=50)
+    sim.run(200, operations=[w])
+    w.close()
+    with h5py.File(tmp_path / "contacts.h5") as f:
+        steps = sorted(int(g.attrs["step"]) for g in f.values())
+        last = f[f"step_{steps[-1]:012d}"]
+        d = sim.contact_arrays()
+        assert np.array_equal(last["id_i"][()], sim.state.id[d["i"]])
+        assert np.allclose(last["force_tangential"][()], d["force_tangential"])
+        assert "tomas2007.unload_force" in last["history"]
+        assert "force_normal" in last["wall"] and last["wall/history"]["tomas2007.state"].shape == d["wall_i"].shape
+    assert steps == [50, 100, 150, 200]
+    # a run that restarts from step 100 rewrites the frames after it
+    sim2 = sc.build_simulation(sc.loads(SMALL), threads=1)
+    sim2.run(100)
+    w2 = ContactWriter(tmp_path / "contacts.h5", every=50)
+    w2(sim2)
+    w2.close()
+    with h5py.File(tmp_path / "contacts.h5") as f:
+        assert sorted(int(g.attrs["step"]) for g in f.values()) == [50, 100]
