@@ -11,6 +11,7 @@ import pytest
 
 from adhesio.contact import jkr as J
 from adhesio.contact.hertz_mindlin import HM_NHIST, HM_NOUT, hm_contact_array, hm_parameters
+from adhesio.errors import ParameterError
 
 E, NU, MU, W = 1e8, 0.3, 0.3, 0.05
 R = 5e-5            # R* of two spheres of radius 1e-4 m
@@ -325,3 +326,111 @@ def test_regression_values():
 # F_N [N], |F_T| [N], |M_R| [N m], M_to [N m], sum W_damp [J], E_el [J] of test_regression_values
 REGRESSION = [2.399980215343531e-05, 4.112624389178894e-06, 1.0500000000000003e-13,
               1.3935258079888282e-14, 5.911803040667876e-13, -1.5171649435768425e-13]
+
+
+def test_material_validation_and_mixing():
+    from adhesio.dem.laws.jkr import JKR, JKRLaw
+
+    with pytest.raises(ParameterError, match="adhesion_work"):
+        JKR(E=E, nu=NU, mu=MU, adhesion_work=-1.0, max_radius=1e-4)
+    with pytest.raises(ParameterError, match="max_radius"):
+        JKR(E=E, nu=NU, mu=MU, adhesion_work=W)
+    with pytest.raises(ParameterError, match="rolling_stiffness"):
+        JKR(E=E, nu=NU, mu=MU, rolling_friction=0.1)
+    with pytest.raises(ParameterError, match="nu"):
+        JKR(E=E, nu=0.6, mu=MU)
+    a = JKR(E=E, nu=NU, mu=0.2, adhesion_work=0.04, max_radius=1e-4)
+    b = JKR(E=2 * E, nu=NU, mu=0.4, adhesion_work=0.01, max_radius=2e-4, restitution=0.5)
+    row, cut = JKRLaw.pack(a, b)
+    assert row[J.J_W] == pytest.approx(0.02, rel=1e-15, abs=0)  # geometric mean
+    assert row[J.J_MU] == pytest.approx(0.3, rel=1e-15, abs=0)
+    assert row[J.J_E] == pytest.approx(1 / ((1 - NU ** 2) / E + (1 - NU ** 2) / (2 * E)), rel=1e-15, abs=0)
+    assert cut == pytest.approx(2 * abs(J.critical_overlap(row[J.J_E], 0.02, 2e-4)), rel=1e-14, abs=0)
+    row_w, cut_w = JKRLaw.pack(a, a, True)  # a rigid wall
+    assert row_w[J.J_E] == pytest.approx(E / (1 - NU ** 2), rel=1e-15, abs=0)
+    assert JKRLaw.pack(a, JKR(E=E, nu=NU, mu=0.2))[1] == 0.0  # one side not adhesive: no neck
+    assert JKRLaw.stiffness(row_w, 1e-4, 1e-9, 0.01, None) >= 2 * row_w[J.J_E] * math.sqrt(1e-4 * 1e-6)
+
+
+# ---- through the engine (the law registered as "jkr")
+
+RP, RHO = 1e-4, 2500.0
+
+
+def _engine_pair(gap, v_rel, restitution=1.0, dt=2e-8):
+    from adhesio.dem import ContactModel, ParticleState, Simulation
+    from adhesio.dem.laws.jkr import JKR
+
+    law = JKR(E=E, nu=NU, mu=MU, adhesion_work=W, restitution=restitution, max_radius=RP)
+    st = ParticleState.spheres([[0, 0, 0], [2 * RP + gap, 0, 0]], RP, RHO,
+                               v=[[0.5 * v_rel, 0, 0], [-0.5 * v_rel, 0, 0]])
+    return Simulation(st, ContactModel([law]), gravity=(0, 0, 0), energy_every=1, dt=dt)
+
+
+@pytest.mark.parametrize("wall", [False, True])
+def test_engine_pull_off_and_break_quasi_static(wall):
+    """Positions set by hand (v = 0): no force on approach until contact, then the JKR branch;
+    separating, the weakest point is -(3/2) pi w R* and the neck breaks at delta_c (two spheres,
+    R* = r/2, and a sphere on a wall of its material, R* = r)."""
+    from adhesio.dem import ContactModel, ParticleState, PlaneWall, Simulation
+    from adhesio.dem.laws import by_name
+    from adhesio.dem.laws.jkr import JKR
+
+    assert by_name("jkr").name == "jkr"
+    if wall:
+        law = JKR(E=E, nu=NU, mu=MU, adhesion_work=W, max_radius=RP)
+        sim = Simulation(ParticleState.spheres([[0, 0, RP]], RP, RHO), ContactModel([law]),
+                         walls=[PlaneWall((0, 0, 0), (0, 0, 1))], gravity=(0, 0, 0))
+    else:
+        sim = _engine_pair(0.0, 0.0)
+    st, cl = sim.state, sim.contacts
+    reff = RP if wall else 0.5 * RP
+    a_s, d_s, f_s = J.scales(EE, W, reff)
+    dc = J.critical_overlap(EE, W, reff)
+    # the range: 2 |delta_c| at R* = max_radius (the particle-wall contact of the largest particle)
+    assert sim.model.max_cutoff == pytest.approx(2 * abs(J.critical_overlap(EE, W, RP)), rel=1e-14, abs=0)
+
+    def force(h):
+        if wall:
+            st.x[0, 2] = RP - h
+        else:
+            st.x[int(np.flatnonzero(st.id == 1)[0]), 0] = 2 * RP - h
+        sim.compute_forces()
+        rows = [c for c in range(cl.n_active) if cl.hist[c, J.JH_STATE] == J.CONTACT]
+        return cl.hist[rows[0], J.JH_FORCE] if rows else 0.0
+
+    assert all(force(h) == 0.0 for h in np.linspace(1.5 * dc, -1e-3 * abs(dc), 20))  # no neck yet
+    for h in np.linspace(1e-3 * abs(dc), 3 * abs(dc), 20):  # touch, load
+        f = force(h)
+    assert f == pytest.approx(J.force_of_radius(a_s * J.jkr_root(h / d_s) ** 2, EE, W, reff), rel=1e-9, abs=0)
+    ac = (9 * math.pi * W * reff ** 2 / (8 * EE)) ** (1 / 3)  # the pull-off radius (J3)
+    hc = J.overlap_of_radius(ac, EE, W, reff)
+    assert hc < 0.0
+    assert force(hc) == pytest.approx(-1.5 * f_s, rel=1e-9, abs=0)
+    assert force(0.5 * (dc + hc)) > -1.5 * f_s
+    assert force(dc * (1 - 1e-6)) == pytest.approx(-5 / 6 * f_s, rel=1e-2, abs=0)
+    assert force(dc * (1 + 1e-6)) == 0.0  # broken
+    assert force(0.5 * dc) == 0.0  # and not formed again at negative overlap
+
+
+@pytest.mark.parametrize("restitution", [1.0, 0.6])
+def test_engine_collision_dissipates_the_jkr_hysteresis(restitution):
+    """A head-on collision at 0.2 m/s (v dt = 0.07 |delta_c|): the pair rebounds; the energy
+    dissipated is the JKR hysteresis loss (J7) plus the damping; the kinetic energy lost and
+    the engine's energy balance agree with it."""
+    sim = _engine_pair(1e-8, 0.2, restitution)
+    sim.run(4000)
+    e = sim.energy
+    loss = J.hysteresis_loss(EE, W, 0.5 * RP)
+    x = sim.state.by_id("x")
+    assert x[1, 0] - x[0, 0] - 2 * RP > 2 * abs(J.critical_overlap(EE, W, RP))  # apart, out of range
+    assert all(sim.contacts.hist[c, J.JH_STATE] == J.APART for c in range(sim.contacts.n_active))
+    diss = e["dissipated_damping"][-1] + e["dissipated_friction"][-1]
+    lost = e["kinetic"][0] - e["kinetic"][-1]
+    if restitution == 1.0:  # measured: 5e-5 (first order in the step)
+        assert e["dissipated_damping"][-1] == pytest.approx(loss, rel=1e-3, abs=0)
+    else:
+        assert diss > 10 * loss
+    assert lost == pytest.approx(diss, rel=3e-3, abs=0)  # measured: 1.2e-3, 6e-4
+    assert max(abs(b) for b in e["balance_error"]) < 3e-3 * diss
+    assert e["elastic"][-1] == 0.0 and min(e["elastic"]) < 0.0
