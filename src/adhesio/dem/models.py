@@ -185,6 +185,7 @@ class ContactModel:
         return float(self.cutoff.max())
 
     def is_rigid(self, k: int) -> bool:
+        """Whether material ``k`` is a :class:`Rigid` (wall) material."""
         return isinstance(self.materials[k], Rigid)
 
     def names(self) -> dict:
