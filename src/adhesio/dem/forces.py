@@ -31,10 +31,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import carray, get_thread_id, njit, prange
-from numba.core import cgutils, types
-from numba.extending import intrinsic
+from numba import get_thread_id, njit, prange
 
+from ._views import _unmanaged, _unmanaged_row
 from .laws import law_energy, law_prepare, law_step
 
 # ---- slots of the contact tallies (TALLY_NAMES)
@@ -62,32 +61,6 @@ NPBC = 9
 TALLY_NAMES = ("dissipated_damping", "dissipated_friction", "dissipated_rolling", "elastic_hm",
                "contact_work_normal", "contact_work_tangential", "contact_work_rolling",
                "contact_work_twisting", "n_touching")
-
-
-@intrinsic
-def _voidptr(typingctx, address):
-    """The integer ``address`` as a void pointer (for :func:`_unmanaged`)."""
-    def codegen(context, builder, sig, args):
-        return builder.inttoptr(args[0], cgutils.voidptr_t)
-    return types.voidptr(address), codegen
-
-
-@njit(cache=True, inline="always")
-def _unmanaged(a):
-    """A flat float64 view of the C-contiguous array ``a`` without a reference count.
-
-    The Tomas kernel is inlined from many small functions, and numba increments and decrements
-    the reference count of every array argument at each of them: atomic operations that cost
-    ~15 % of the kernel.  A view without a meminfo makes them no-ops.  It does not keep ``a``
-    alive: use it only while ``a`` is (here: inside the pass that was given ``a``)."""
-    return carray(_voidptr(a.ctypes.data), a.size, np.float64)
-
-
-@njit(cache=True, inline="always")
-def _unmanaged_row(a, k):
-    """Row k of the C-contiguous 2D float64 array ``a`` as an unmanaged view (see
-    :func:`_unmanaged`): ``a[k]`` would be a managed view, one incref/decref pair per use."""
-    return carray(_voidptr(a.ctypes.data + k * a.shape[1] * 8), a.shape[1], np.float64)
 
 
 @njit(cache=True, error_model="numpy", inline="always")

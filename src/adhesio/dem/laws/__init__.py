@@ -18,6 +18,7 @@ from pathlib import Path
 from numba import njit
 
 from ...errors import ParameterError
+from .._views import _unmanaged_2d
 from .base import (NSCRATCH, RESULT_FIELDS, STEP_ARGS, ContactLaw, HistoryField, NoMixingRule,
                    Rigid, compliance)
 from .hertz_mindlin import HertzMindlin, HertzMindlinLaw
@@ -126,18 +127,27 @@ def _check_caches() -> None:
 _check_caches()
 
 
+def _called(fn):
+    """A dispatcher of ``fn``'s Python function that is called, not inlined (same flags)."""
+    opts = {k: v for k, v in fn.targetoptions.items() if k in ("error_model", "fastmath", "boundscheck")}
+    return njit(cache=True, **opts)(fn.py_func)
+
+
 def _generate(fname: str, args: tuple[str, ...], fn_attr: str, default: str):
-    """An njit(inline) function ``fname(mid, *args)`` calling law ``mid``'s ``fn_attr``."""
+    """An njit(inline) function ``fname(mid, *args)`` calling law ``mid``'s ``fn_attr``:
+    inlined for laws with ``inline = True``; called for the others, with the parameter table
+    as a view without a reference count (their code is compiled once, outside the pass)."""
     lines = [f"def {fname}(mid, {', '.join(args)}):"]
-    env = {}
+    env = {"_um2": _unmanaged_2d}
     first = True
     for law in REGISTRY:
         fn = getattr(law, fn_attr)
         if fn is None:
             continue
-        env[f"_{law.id}"] = fn
+        env[f"_{law.id}"] = fn if law.inline else _called(fn)
+        call = ", ".join("_um2(tab)" if (a == "tab" and not law.inline) else a for a in args)
         lines.append(f"    {'if' if first else 'elif'} mid == {law.id}:")
-        lines.append(f"        return _{law.id}({', '.join(args)})")
+        lines.append(f"        return _{law.id}({call})")
         first = False
     lines.append(f"    return {default}")
     src = "\n".join(lines) + "\n"

@@ -108,6 +108,9 @@ class ContactLaw:
     stored_energy: ClassVar = None
     #: names of the state codes (history column ``state``)
     states: ClassVar[tuple] = ("apart", "contact")
+    #: inline the step into the contact pass (fastest, but every inlined law lengthens the
+    #: pass's compile); False: the pass calls it (compiled once on its own)
+    inline: ClassVar[bool] = False
     #: registry id (set by :func:`register`)
     id: ClassVar[int] = 0
     #: version of the history layout (checkpoints record it); see :meth:`migrate`

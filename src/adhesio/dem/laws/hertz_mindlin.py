@@ -99,6 +99,7 @@ class HertzMindlinLaw(ContactLaw):
     states = ("apart", "touching", "", "", "", "", "", "")
     nparam = HM_NPARAM
     step = step
+    inline = True  # the peer yardstick and adhesio's own law: inlined into the pass
 
     @classmethod
     def pack(cls, a, b, rigid_b=False):

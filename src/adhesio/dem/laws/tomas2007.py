@@ -174,6 +174,7 @@ class Tomas2007Law(ContactLaw):
     nparam = T_NPARAM
     prepare = scale
     step = step
+    inline = True  # the peer yardstick and adhesio's own law: inlined into the pass
     stored_energy = stored_energy
     layout = H.LAYOUT
 
