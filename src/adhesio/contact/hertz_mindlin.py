@@ -92,6 +92,28 @@ def damping_factor(e) -> float:
 
 
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
+def rotate_into_plane(hist, k, nx, ny, nz):
+    """The stored spring hist[k:k+3] projected into the plane normal to n, its length kept
+    (objectivity: the contact plane turns with the pair).  The springs of jkr and luding use
+    it; :func:`hm_contact` writes the same steps inline."""
+    sx, sy, sz = hist[k], hist[k + 1], hist[k + 2]
+    old2 = sx * sx + sy * sy + sz * sz
+    if old2 > 0.0:
+        sn = sx * nx + sy * ny + sz * nz
+        sx -= sn * nx
+        sy -= sn * ny
+        sz -= sn * nz
+        new2 = sx * sx + sy * sy + sz * sz
+        if new2 > 0.0:
+            f = math.sqrt(old2 / new2)
+            sx *= f
+            sy *= f
+            sz *= f
+    return sx, sy, sz
+
+
+
+@njit(cache=True, error_model="numpy", fastmath=True, inline="always")
 def hm_contact(p, q, hist, row, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, vtz, wx, wy, wz, dt):
     """One Hertz-Mindlin contact over one step; scalar in, scalar out (no arrays created).
 
@@ -230,6 +252,6 @@ def hm_contact_array(p, hist_row, delta, r_eff, m_eff, n, vn, vt, wroll, dt, out
         out[8 + k] = r[7 + k]
 
 
-__all__ = ["hm_contact", "hm_tail", "hm_contact_array", "hm_parameters", "damping_factor", "HM_E", "HM_G",
+__all__ = ["hm_contact", "hm_tail", "rotate_into_plane", "hm_contact_array", "hm_parameters", "damping_factor", "HM_E", "HM_G",
            "HM_MU", "HM_DAMP", "HM_MUR", "HM_GTR", "HM_ADH", "HM_RANGE", "HM_NPARAM", "HM_S", "HM_NHIST", "OUT_DAMP", "OUT_FRIC",
            "OUT_ROLL", "OUT_ELASTIC", "HM_NOUT"]

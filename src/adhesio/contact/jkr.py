@@ -100,7 +100,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .hertz_mindlin import damping_factor
+from .hertz_mindlin import damping_factor, rotate_into_plane
 
 # ---- parameter row of one pair
 J_E = 0          # E_eff [Pa]
@@ -229,25 +229,6 @@ def _energy(a, y, E, w, K, reff):
 
 
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
-def _rotate_into_plane(hist, k, nx, ny, nz):
-    """The 3-vector hist[k:k+3] projected into the plane normal to n, its length kept."""
-    sx, sy, sz = hist[k], hist[k + 1], hist[k + 2]
-    old2 = sx * sx + sy * sy + sz * sz
-    if old2 > 0.0:
-        sn = sx * nx + sy * ny + sz * nz
-        sx -= sn * nx
-        sy -= sn * ny
-        sz -= sn * nz
-        new2 = sx * sx + sy * sy + sz * sz
-        if new2 > 0.0:
-            f = math.sqrt(old2 / new2)
-            sx *= f
-            sy *= f
-            sz *= f
-    return sx, sy, sz
-
-
-@njit(cache=True, error_model="numpy", fastmath=True, inline="always")
 def _spring_slider(sx, sy, sz, k, g, vx, vy, vz, cap, dt):
     """A 3-vector spring-dashpot-slider: spring displacement s (already advanced by v dt),
     stiffness k, damping g, velocity v, limit ``cap`` on the total.  Returns the (cut) spring,
@@ -357,7 +338,7 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
     else:
         w_damp = gn * vn * vn * dt
     # ---- tangential: Mindlin spring in the current plane, Coulomb's limit on the total
-    sx, sy, sz = _rotate_into_plane(hist, row + JH_S, nx, ny, nz)
+    sx, sy, sz = rotate_into_plane(hist, row + JH_S, nx, ny, nz)
     sx += vtx * dt
     sy += vty * dt
     sz += vtz * dt
@@ -372,7 +353,7 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
     Mx = My = Mz = 0.0
     w_roll = 0.0
     if tab[q, J_MUR] > 0.0:
-        rx, ry, rz = _rotate_into_plane(hist, row + JH_XI, nx, ny, nz)
+        rx, ry, rz = rotate_into_plane(hist, row + JH_XI, nx, ny, nz)
         ux, uy, uz = reff * wrx, reff * wry, reff * wrz
         rx += ux * dt
         ry += uy * dt

@@ -71,6 +71,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .hertz_mindlin import rotate_into_plane
+
 # ---- parameter row of one pair
 LU_K1 = 0     # loading stiffness k_1 [N/m]
 LU_KP = 1     # maximal unloading stiffness k_p = k2_max [N/m]
@@ -226,19 +228,7 @@ def _spring3(hist, o, k, g, cap, cap_old, nx, ny, nz, ux, uy, uz, dt):
     the new limit (``hm_contact`` books the slip length only, which loses that energy from
     the ledger when the load falls).  Returns (F (3), slip dissipation, damping dissipation,
     stored energy)."""
-    sx, sy, sz = hist[o], hist[o + 1], hist[o + 2]
-    old2 = sx * sx + sy * sy + sz * sz
-    if old2 > 0.0:
-        sn = sx * nx + sy * ny + sz * nz
-        sx -= sn * nx
-        sy -= sn * ny
-        sz -= sn * nz
-        new2 = sx * sx + sy * sy + sz * sz
-        if new2 > 0.0:
-            f = math.sqrt(old2 / new2)
-            sx *= f
-            sy *= f
-            sz *= f
+    sx, sy, sz = rotate_into_plane(hist, o, nx, ny, nz)
     sx += ux * dt
     sy += uy * dt
     sz += uz * dt
