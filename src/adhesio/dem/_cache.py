@@ -1,20 +1,50 @@
 """Numba's on-disk cache is keyed on the source file of each compiled function only: a cached
 engine kernel keeps the machine code of the contact laws it inlined even after those laws'
 files changed.  Before the engine's modules are imported, drop engine cache entries that are
-older than any source file they may depend on (adhesio/contact/*.py, adhesio/dem/*.py,
-adhesio/dem/laws/*.py).  Laws of other packages (entry points) are checked by
-:func:`adhesio.dem.laws.fingerprint` when the registry is built."""
+older than any source file compiled code may depend on: the modules of adhesio/contact,
+adhesio/dem and adhesio/dem/laws that define numba functions, and the modules those import
+(their constants are frozen into the machine code).  Python-only modules (the simulation
+driver, runner, scenario files) do not drop the cache.  Laws of other packages (entry points)
+are checked by :func:`adhesio.dem.laws.fingerprint` when the registry is built."""
 from __future__ import annotations
 
+import re
 from pathlib import Path
+
+
+_IMPORT = re.compile(r"^from (\.+)([\w.]*) import (\([^)]*\)|[^\n]*)", re.M)
+
+
+def _compiled_sources(here: Path) -> list[Path]:
+    """The engine's numba modules and, transitively, the package modules they import."""
+    pkg = here.parent  # adhesio/
+    files = (list((pkg / "contact").glob("*.py")) + list(here.glob("*.py"))
+             + list((here / "laws").glob("*.py")))
+    text = {f: f.read_text(encoding="utf-8") for f in files}
+    todo = [f for f, t in text.items() if "njit" in t]
+    deps = set(todo)
+    while todo:
+        f = todo.pop()
+        for dots, mod, names in _IMPORT.findall(text.get(f) or f.read_text(encoding="utf-8")):
+            base = f.parent
+            for _ in range(len(dots) - 1):
+                base = base.parent
+            target = base.joinpath(*mod.split(".")) if mod else base
+            cands = [target.with_suffix(".py"), target / "__init__.py"]
+            if not mod:  # "from . import history as H": the named modules
+                cands = [base / (n.strip().split(" as ")[0].strip("() \n") + ".py")
+                         for n in names.split(",")]
+            for c in cands:
+                if c.is_file() and c not in deps:
+                    deps.add(c)
+                    todo.append(c)
+    return sorted(deps)
 
 
 def drop_stale_engine_caches() -> int:
     here = Path(__file__).resolve().parent
     try:
-        deps = (list((here.parent / "contact").glob("*.py")) + list(here.glob("*.py"))
-                + list((here / "laws").glob("*.py")))
-        newest = max(p.stat().st_mtime for p in deps)
+        newest = max(p.stat().st_mtime for p in _compiled_sources(here))
         cache = here / "__pycache__"
         dropped = 0
         for f in cache.glob("*.nbi"):
@@ -22,7 +52,7 @@ def drop_stale_engine_caches() -> int:
                 f.unlink(missing_ok=True)
                 dropped += 1
         return dropped
-    except OSError:  # read-only install or a concurrent clean-up: numba recompiles if needed
+    except (OSError, ValueError):  # read-only install or a concurrent clean-up: numba recompiles if needed
         return 0
 
 
