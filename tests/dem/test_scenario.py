@@ -69,8 +69,9 @@ def test_base_scenario_parses_to_si():
     np.testing.assert_allclose(s.hi, [1e-5, 1e-5, 2e-5])
     assert s.periodic == (0, 1) and s.dt is None
     assert s.materials["lime"].density == 2700.0
-    assert s.materials["lime"].tomas.E1 == 1.5e11
-    assert s.materials["lime"].tomas.mu_i == 0.76  # from the preset
+    assert s.materials["lime"].law == "tomas2007"           # a section without law: the paper's
+    assert s.engine[("lime", "tomas2007")].material.E1 == 1.5e11
+    assert s.engine[("lime", "tomas2007")].material.mu_i == 0.76  # from the preset
     assert s.radius.shape == (40,) and np.all(s.radius == 6e-7)
     assert s.stages[1].stress == 1e4 and s.stages[1].wall == "lid"
     assert s.total_steps == 150
@@ -113,7 +114,9 @@ def test_xyz_file_particles(tmp_path):
     ('radius = "0.6 um"', 'radius = "nan um"', "particles.radius"),          # NaN
     ('E = "150 GPa"', 'E = nan', "materials.lime.E"),                        # NaN literal
     ('E = "150 GPa"', 'E = "-1 GPa"', "materials.lime.E"),                   # material's own check
-    ('model = "tomas2007"', 'model = "jkr"', "contacts.model"),
+    ('model = "tomas2007"', 'model = "jkr"', "contacts.model"),      # jkr takes no Tomas material
+    ('model = "tomas2007"', 'model = "dmt"', "contacts.model"),
+    ('preset = "limestone"', 'law = "jkr"\npreset = "limestone"', "materials.lime.preset"),
     ('wall = "lid"', 'wall = "roof"', "stages[1].wall"),
     ('kind = "settle"', 'kind = "relax"', "stages[0].kind"),
     ('steps = 100', 'steps = -5', "stages[0].steps"),
@@ -208,8 +211,8 @@ def test_hertz_mindlin_adhesion_keys():
     text = BASE.replace('model = "tomas2007"', 'model = "hertz-mindlin"').replace(
         "restitution = 0.5", 'restitution = 0.5\nadhesion_work = "1.4 mJ/m^2"\nadhesion_range = "2 nm"')
     s = sc.loads(text)
-    assert s.materials["lime"].adhesion_work == pytest.approx(1.4e-3)
-    assert s.materials["lime"].adhesion_range == pytest.approx(2e-9)
+    assert s.materials["lime"].values["adhesion_work"] == pytest.approx(1.4e-3)
+    assert s.materials["lime"].values["adhesion_range"] == pytest.approx(2e-9)
     sim = sc.build_simulation(s, threads=1)
     law = sim.model.materials[0]
     assert law.adhesion_work == pytest.approx(1.4e-3) and law.range == pytest.approx(2e-9)

@@ -12,9 +12,14 @@ an unlike pair of the same law uses the law's mixing rule; any other pair must b
 wall side.
 
 Contact point (the torque arms a_i, a_j): each side takes the share of the overlap of its
-compliance c = (1 - nu^2)/E: a_i = r_i - h c_i/(c_i + c_j).  Between particles of equal elastic
+compliance c (:meth:`adhesio.dem.laws.base.ContactLaw.compliance`: (1 - nu^2)/E for the elastic
+laws, 1/k1 for luding's springs): a_i = r_i - h c_i/(c_i + c_j).  Between particles of equal
 constants that is r - h/2; on a rigid wall r - h; on a deformable wall of the particles' own
 material r - h/2 (the large-radius limit of the particle pair).
+
+Interaction ranges: a pair's range is what its law's ``pack`` gives; a law that sizes it for
+a largest particle (jkr) is checked against the particles by :meth:`ContactModel.check_ranges`
+(the time-step estimate calls it when a Simulation is built).
 """
 from __future__ import annotations
 
@@ -22,13 +27,38 @@ import numpy as np
 
 from ..errors import ParameterError
 from . import laws as _laws
-from .laws import HertzMindlin, NoMixingRule, Rigid, Tomas2007, compliance
+from .laws import HertzMindlin, NoMixingRule, Rigid, Tomas2007
+from .laws.base import RANGE_TOLERANCE
 from .laws.hertz_mindlin import DEFAULT_ADHESION_RANGE
 
 #: width of the parameter table: the longest row of the registered laws
 NP_TABLE = max(law.nparam for law in _laws.REGISTRY)
 MODEL_NONE = 0
 MODEL_NAMES = dict(_laws.NAMES)
+
+
+class _NoInteraction:
+    """The value of a ``pairs`` entry whose materials never meet (say two walls' materials of
+    different laws): no law, no parameters, no range."""
+
+    def __repr__(self):
+        return "NO_INTERACTION"
+
+
+NO_INTERACTION = _NoInteraction()
+
+
+def engine_material(obj, damping: float = 0.0):
+    """The engine material of ``obj``: a material of a registered law, or what a law takes in
+    its place (a TomasMaterial: tomas2007), with a powder cell's relaxation ``damping`` where
+    the law has one (:meth:`adhesio.dem.laws.base.ContactLaw.from_object`)."""
+    for law in _laws.REGISTRY:
+        m = law.from_object(obj, damping)
+        if m is not None:
+            return m
+    raise ParameterError("material", type(obj).__name__,
+                         "a TomasMaterial or a material of a registered law: "
+                         + " | ".join(c.__name__ for c in _laws.material_classes()))
 
 
 def _template(cls) -> str:
@@ -95,6 +125,9 @@ class ContactModel:
                 raise ParameterError("pairs", key, "keys (a, b) of material indices") from None
             if not (0 <= a < nm and 0 <= b < nm):
                 raise ParameterError(f"pairs[{key}]", key, f"material indices in [0, {nm})")
+            if law is NO_INTERACTION:
+                given[(a, b)] = given[(b, a)] = law
+                continue
             sides = law if isinstance(law, tuple) and len(law) == 2 else (law,)
             for m in sides:
                 if isinstance(m, Rigid):
@@ -120,19 +153,22 @@ class ContactModel:
         ra, rb = isinstance(ma, Rigid), isinstance(mb, Rigid)
         if ra and rb:
             return  # two walls never touch
+        if law is NO_INTERACTION:
+            return
         ea, eb = _unwrap(ma), _unwrap(mb)
         if isinstance(law, tuple):  # two materials of one law: its mixing rule
             L = _laws.law_of(law[0])
-            try:
-                row, cut = L.pack(law[0], law[1])
+            try:            # a pair with a rigid wall material: that side rigid
+                row, cut = L.pack(law[1], law[0], True) if ra else L.pack(law[0], law[1], rb)
             except NoMixingRule:
                 raise _no_mixing_rule(min(a, b), max(a, b), self.materials) from None
-            ca, cb = compliance(*L.elastic(law[0])), compliance(*L.elastic(law[1]))
+            ca = 0.0 if ra else L.compliance(law[0])
+            cb = 0.0 if rb else L.compliance(law[1])
         elif law is not None:
             L = _laws.law_of(law)
             row, cut = L.pack(law, law, ra or rb)
-            ca = 0.0 if ra else compliance(*L.elastic(law))
-            cb = 0.0 if rb else compliance(*L.elastic(law))
+            ca = 0.0 if ra else L.compliance(law)
+            cb = 0.0 if rb else L.compliance(law)
         else:
             La, Lb = _laws.law_of(ea), _laws.law_of(eb)
             if La is not Lb:
@@ -147,8 +183,8 @@ class ContactModel:
                     row, cut = L.pack(ea, ea if a == b else eb)
             except NoMixingRule:
                 raise _no_mixing_rule(min(a, b), max(a, b), self.materials) from None
-            ca = 0.0 if ra else compliance(*L.elastic(ea))
-            cb = 0.0 if rb else compliance(*L.elastic(eb))
+            ca = 0.0 if ra else L.compliance(ea)
+            cb = 0.0 if rb else L.compliance(eb)
         self.model_id[a, b] = L.id
         self.params[a, b, :len(row)] = row
         self.cutoff[a, b] = cut
@@ -184,6 +220,49 @@ class ContactModel:
         Hertz-Mindlin adhesion range, ...): the neighbour search reaches this far."""
         return float(self.cutoff.max())
 
+    def check_ranges(self, state, walls=()) -> None:
+        """Refuse particles whose contacts need more interaction range than their pair has
+        (:meth:`adhesio.dem.laws.base.ContactLaw.range_needed`; jkr sizes its range for a
+        largest radius): a ParameterError naming the particle, its radius and the largest
+        effective radius R* the pair's range covers.  The largest R* of a pair is that of the
+        two largest particles of its materials, or of the largest particle at a wall."""
+        radius = np.asarray(state.radius)
+        mats = np.asarray(state.material)
+        big = {}
+        for a in np.unique(mats).tolist():
+            rows = np.flatnonzero(mats == a)
+            k = int(rows[np.argmax(radius[rows])])
+            big[int(a)] = (k, float(radius[k]))
+        pairs = []
+        ms = sorted(big)
+        for ia, a in enumerate(ms):
+            for b in ms[ia:]:
+                (ka, ra), (kb, rb) = big[a], big[b]
+                pairs.append((a, b, ra * rb / (ra + rb), ka if ra >= rb else kb))  # no wall
+        for w in walls:
+            for a in ms:
+                pairs.append((a, int(w.material), big[a][1], big[a][0], w))
+        for a, b, reff, k, *wall in pairs:
+            law = self.law(a, b)
+            if law is None:
+                continue
+            row = self.params[a, b, :law.nparam]
+            need, have = law.range_needed(row, reff), float(self.cutoff[a, b])
+            if need <= have * (1.0 + RANGE_TOLERANCE):
+                continue
+            lo, hi = 0.0, reff               # the largest R* the range covers: bisection
+            for _ in range(100):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if law.range_needed(row, mid) <= have else (lo, mid)
+            other = f"particles of material {b}"
+            if wall:
+                other = (f"wall {wall[0].name!r}" if wall[0].name else "a wall") + f" (material {b})"
+            raise ParameterError(
+                f"particle {int(state.id[k])} radius", float(radius[k]),
+                f"contacts with R* <= {lo:.4g} m for pair ({a}, {b}) ({law.name})",
+                f"its contacts with {other} (R* = {reff:.4g} m) need an interaction range of "
+                f"{need:.4g} m, the pair's is {have:.4g} m; {law.range_hint}".rstrip("; "))
+
     def is_rigid(self, k: int) -> bool:
         """Whether material ``k`` is a :class:`Rigid` (wall) material."""
         return isinstance(self.materials[k], Rigid)
@@ -199,4 +278,4 @@ def _unwrap(m):
 
 
 __all__ = ["ContactModel", "HertzMindlin", "Tomas2007", "Rigid", "MODEL_NONE", "MODEL_NAMES",
-           "DEFAULT_ADHESION_RANGE", "NP_TABLE"]
+           "DEFAULT_ADHESION_RANGE", "NP_TABLE", "NO_INTERACTION", "engine_material"]

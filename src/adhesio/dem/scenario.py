@@ -13,13 +13,17 @@ Layout (see ``examples/settle_and_compress.toml`` for a complete file)::
                    force_dt, gravity, periodic, seed, threads, shear_rate ("1/s":
                    Lees-Edwards images, x sheared along z; needs x and z periodic)
     [domain]       lo, hi                          box of the run (periodic axes wrap here)
-    [materials.NAME]  preset = "limestone" and/or inline Tomas values (d, E, nu, C_H, a0, p_f,
-                   mu_i, kappa_A, F_H0, kappa_p, ...), density, restitution, damping,
-                   rolling_friction, adhesion_work ("J/m^2"), adhesion_range ("nm")
-                   (the last two: Hertz-Mindlin constant adhesion)
+    [materials.NAME]  law = "tomas2007" (default) | "hertz-mindlin" | "jkr" | "luding" (the
+                   registry's laws with a scenario form), density, and the law's own keys
+                   (ContactLaw.spec_keys, with units: E = "70 GPa", k1 = "1 kN/m"); a
+                   tomas2007 section: preset = "limestone" and/or inline Tomas values (d, E,
+                   nu, C_H, a0, p_f, mu_i, kappa_A, F_H0, kappa_p, ...), damping, and the keys
+                   of its hertz-mindlin twin (restitution, rolling_friction, adhesion_work,
+                   adhesion_range); docs/dem.md lists every law's keys
     [particles]    count + radius (+ radius_max, region, seed) for a random packing, or
                    file = "bed.xyz" (+ radius); material
-    [contacts]     model = "tomas2007" | "hertz-mindlin" for all pairs, and
+    [contacts]     model = a law for every pair not in [[contacts.pair]] (default: each
+                   material's own law; unlike materials of one law: its mixing rule), and
                    [[contacts.pair]] materials = ["a", "b"], model = ... per pair
     [[walls]]      name, point, normal, material, velocity, rigid (default false: a deformable
                    wall of its material; true: rigid, contact point R - delta)
@@ -47,12 +51,14 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
-from ..material import TomasMaterial, preset, preset_names
 from ..units import parse_quantity
 from . import laws as _laws
+from .laws.base import NoMixingRule
 
 #: the laws a scenario can name (registry laws with a scenario form, ContactLaw.from_spec)
 MODELS = tuple(law.name for law in _laws.REGISTRY if law.in_scenarios)
+#: the law of a material section without ``law`` (the paper's parameters)
+DEFAULT_LAW = "tomas2007"
 STAGE_KINDS = ("settle", "move_wall", "servo", "box_servo", "box_rate")
 AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -154,54 +160,6 @@ def _check_overlaps(x, radius, limit, key):
                              f"particles.max_overlap")
 
 
-def _derived_ok(values, pname, name):
-    """None if a Tomas material of ``values`` has finite derived contact quantities, else why."""
-    from ..contact import params as PP
-
-    try:
-        tomas = preset(pname, **values) if pname is not None else TomasMaterial.from_dict(values, name=name)
-        p = np.asarray(PP.contact_parameters(tomas), dtype=float)
-    except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
-        return f"a derived contact quantity overflows ({exc})"
-    except ParameterError as exc:
-        return str(exc)
-    if not np.all(np.isfinite(p)):
-        return "a derived contact quantity is not finite"
-    return None
-
-
-def _check_derived(name, t, where):
-    """Refuse a Tomas material whose derived contact quantities overflow, naming the key that
-    does it and the range of that key where they stay finite."""
-    values = {k: quantity(f"{where}.{k}", v, _TOMAS_UNITS[k]) for k, v in t.items() if k in _TOMAS_UNITS}
-    values.update({k: v for k, v in t.items() if k in _TOMAS_STR})
-    pname = t.get("preset")
-    why = _derived_ok(values, pname, name)
-    if why is None:
-        return
-    ref = preset(pname or "limestone")
-    for k in [k for k in values if k in _TOMAS_UNITS]:
-        r = getattr(ref, {"d": "d", "E": "E1", "nu": "nu1"}.get(k, k), None)
-        if not isinstance(r, float) or not r > 0 or not values[k] > 0:
-            continue
-        trial = dict(values, **{k: r})
-        if _derived_ok(trial, pname, name) is not None:
-            continue
-        lo, hi = math.log(values[k]), math.log(r)       # bad ... good, bisect the boundary
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            if _derived_ok(dict(values, **{k: math.exp(mid)}), pname, name) is None:
-                hi = mid
-            else:
-                lo = mid
-        b = math.exp(hi)
-        unit = _TOMAS_UNITS[k] or ""
-        rng = f">= {b:.3g} {unit}" if values[k] < r else f"<= {b:.3g} {unit}"
-        raise ParameterError(f"{where}.{k}", t[k], rng.strip(), why)
-    raise ParameterError(where, {k: t[k] for k in values if k in _TOMAS_UNITS},
-                         "values whose derived contact quantities are finite", why)
-
-
 # dimension of every dimensional key, as a unit it must be convertible to (SI result)
 LENGTH, TIME, ACCEL, PRESSURE, DENSITY, VELOCITY, ENERGY, FORCE = (
     "m", "s", "m/s^2", "Pa", "kg/m^3", "m/s", "J", "N")
@@ -266,17 +224,17 @@ def _check_keys(where: str, table: dict, allowed, required=()):
 # ----------------------------------------------------------------------------- the SI model
 @dataclass
 class MaterialSpec:
-    """One material: its Tomas parameters (per particle: ``d`` is ignored, the particle radii
-    are the geometry) and the DEM-only data."""
+    """One material section: the law it is declared for and the SI values of that law's keys
+    (:attr:`adhesio.dem.laws.base.ContactLaw.spec_keys`; the defaults filled in, None for an
+    optional key without one).  ``max_radius``: the largest radius of the particles the
+    material meets (its own, or for a wall's material every particle's) [m]."""
 
     name: str
-    tomas: TomasMaterial
+    law: str                       # the law whose keys the section gives
     density: float                 # [kg/m^3]
-    restitution: float = 0.5       # [-] hertz-mindlin damping
-    damping: float = 0.0           # [-] tomas2007 viscous damping ratio (quasi-static relaxation)
-    rolling_friction: float = 0.0  # [-] hertz-mindlin constant rolling resistance
-    adhesion_work: float = 0.0     # [J/m^2] hertz-mindlin constant adhesion F_0 = 2 pi w R*
-    adhesion_range: float | None = None  # [m] its range (None: models.DEFAULT_ADHESION_RANGE)
+    values: dict = field(default_factory=dict)
+    given: dict = field(default_factory=dict)   # the section as written (error messages)
+    max_radius: float | None = None
 
 
 @dataclass
@@ -339,73 +297,122 @@ class Scenario:
     x: np.ndarray                        # (N,3) initial positions [m]
     radius: np.ndarray                   # (N,) [m]
     material: np.ndarray                 # (N,) int32 index into material_names
-    default_model: str
+    default_model: str | None            # [contacts] model (None: each material's own law)
     pair_models: dict[tuple[str, str], str]
     walls: list[WallSpec]
     stages: list[StageSpec]
     output: OutputSpec
     shear_rate: float = 0.0              # Lees-Edwards [1/s] (x along z)
+    #: {(material, law): the law's engine material of it}, made and checked by :func:`loads`
+    engine: dict = field(default_factory=dict)
+    #: {material: the law of its engine material (its like pair's)}
+    own: dict = field(default_factory=dict)
 
     @property
     def material_names(self) -> list[str]:
         return list(self.materials)
 
-    def model_of(self, a: str, b: str) -> str:
-        return self.pair_models.get(tuple(sorted((a, b))), self.default_model)
+    def model_of(self, a: str, b: str) -> str | None:
+        """The law of the pair of materials a and b: its [[contacts.pair]], else
+        [contacts] model, else the materials' own law when they share it (None: they do not)."""
+        return _model_of(self.materials, self.pair_models, self.default_model, a, b)
+
+    @property
+    def particle_material(self) -> str:
+        return self.material_names[int(self.material[0])]
+
+    def meeting(self) -> set:
+        """The pairs of materials (sorted names) that touch: the particles' own, and the
+        particles' with each wall's."""
+        p = self.particle_material
+        return {(p, p)} | {tuple(sorted((p, w.material))) for w in self.walls}
 
     @property
     def total_steps(self) -> int:
         return sum(s.steps for s in self.stages)
 
 
+def _model_of(materials, pair_models, default_model, a, b):
+    m = pair_models.get(tuple(sorted((a, b))))
+    if m is not None:
+        return m
+    if default_model is not None:
+        return default_model
+    la, lb = materials[a].law, materials[b].law
+    return la if la == lb else None
+
+
 # ----------------------------------------------------------------------------- sections
-_TOMAS_UNITS = {"d": LENGTH, "r1": LENGTH, "r2": LENGTH, "C_H": ENERGY, "a0": LENGTH,
-                "p_f": PRESSURE, "E": PRESSURE, "E1": PRESSURE, "E2": PRESSURE, "nu": None,
-                "nu1": None, "nu2": None, "mu_i": None, "kappa_A": None, "F_H0": FORCE,
-                "kappa_p": None}
-_TOMAS_STR = ("adhesion_in_limits", "tangential_modulus", "description", "source")
-_DEM_KEYS = {"density", "restitution", "damping", "rolling_friction", "preset", "adhesion_work",
-             "adhesion_range"}
+def _law_keys():
+    """{law name: {key: SpecKey}} of the laws with a scenario form."""
+    return {law.name: {k.name: k for k in law.spec_keys} for law in _laws.REGISTRY if law.in_scenarios}
 
 
 def _material(name, t) -> MaterialSpec:
+    """Parse a ``[materials.NAME]`` section with the keys of its law: units, kinds, defaults and
+    the keys' own ranges (the law's material is made, and checks its fields, once the
+    particles it meets are known: :func:`_engine_material`)."""
     where = f"materials.{name}"
     t = _table(where, t)
-    _check_keys(where, t, set(_TOMAS_UNITS) | set(_TOMAS_STR) | _DEM_KEYS, ["density"])
+    lname = _str(f"{where}.law", t.get("law", DEFAULT_LAW), MODELS)
+    keys = _law_keys()[lname]
+    allowed = set(keys) | {"law", "density"}
+    for k in t:
+        if k not in allowed:
+            others = [n for n, ks in _law_keys().items() if k in ks and n != lname]
+            hint = "unknown key"
+            if others:
+                hint = (f"not a key of a {lname} material; a key of "
+                        + " and ".join(f'law = "{n}"' for n in others))
+            raise ParameterError(f"{where}.{k}", t[k], f"one of the keys of a {lname} material: "
+                                 + ", ".join(sorted(allowed)), hint)
+    _check_keys(where, t, allowed, ["density"] + [k.name for k in keys.values() if k.required])
     values = {}
-    for k, v in t.items():
-        if k in _TOMAS_UNITS:
-            values[k] = quantity(f"{where}.{k}", v, _TOMAS_UNITS[k])
-        elif k in _TOMAS_STR:
-            values[k] = _str(f"{where}.{k}", v)
-    pname = _str(f"{where}.preset", t["preset"], preset_names()) if "preset" in t else None
+    for k, key in keys.items():
+        if k not in t:
+            values[k] = key.default
+            continue
+        if key.kind == "string":
+            values[k] = _str(f"{where}.{k}", t[k], key.choices)
+            continue
+        v = quantity(f"{where}.{k}", t[k], key.unit)
+        try:
+            values[k] = key.check(v)
+        except ParameterError as exc:
+            raise ParameterError(f"{where}.{k}", t[k], exc.valid) from None
+    return MaterialSpec(name=name, law=lname, density=_positive(f"{where}.density", t["density"], DENSITY),
+                        values=values, given=dict(t))
+
+
+def _engine_material(spec: MaterialSpec, law, key: str | None = None):
+    """``law``'s material of the section ``spec``, its errors naming the section's key (and
+    the value as written).  ``key``: where the pair law was chosen, named when the law does
+    not take a material of ``spec.law``."""
+    where = f"materials.{spec.name}"
+    if not law.accepts(spec):
+        takes = [n for n in MODELS if _laws.by_name(n).accepts(spec)]
+        raise ParameterError(key or f"{where}.law", law.name if key else spec.law,
+                             " | ".join(takes) if key else law.name,
+                             f"{where} is a {spec.law} material; {law.name} takes "
+                             + " and ".join([law.name] + list(law.spec_from)) + " materials")
     try:
-        if pname is not None:
-            tomas = preset(pname, **values)
-        else:
-            tomas = TomasMaterial.from_dict(values, name=name)
-    except ParameterError as exc:  # name the scenario key, keep the material's own reason
-        raise ParameterError(f"{where}.{exc.name}", exc.value, exc.valid) from None
-    spec = MaterialSpec(name=name, tomas=tomas, density=_positive(f"{where}.density", t["density"], DENSITY))
-    if "restitution" in t:
-        e = quantity(f"{where}.restitution", t["restitution"], None)
-        if not 0.0 < e <= 1.0:
-            raise ParameterError(f"{where}.restitution", t["restitution"], "(0, 1]")
-        spec.restitution = e
-    for k in ("damping", "rolling_friction"):
-        if k in t:
-            v = quantity(f"{where}.{k}", t[k], None)
-            if v < 0:
-                raise ParameterError(f"{where}.{k}", t[k], "[0, inf)")
-            setattr(spec, k, v)
-    if "adhesion_work" in t:
-        v = quantity(f"{where}.adhesion_work", t["adhesion_work"], "J/m^2")
-        if v < 0:
-            raise ParameterError(f"{where}.adhesion_work", t["adhesion_work"], "[0, inf) J/m^2")
-        spec.adhesion_work = v
-    if "adhesion_range" in t:
-        spec.adhesion_range = _positive(f"{where}.adhesion_range", t["adhesion_range"], LENGTH)
-    return spec
+        return law.from_spec(spec)
+    except ParameterError as exc:
+        name = f"{where}.{exc.name}" if exc.name else where
+        value = spec.given.get(exc.name, exc.value)
+        raise ParameterError(name, value, exc.valid, _hint(exc)) from None
+    except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
+        raise ParameterError(where, spec.name, "values whose derived contact quantities are finite",
+                             f"{type(exc).__name__}: {exc}") from None
+
+
+def _hint(exc: ParameterError) -> str:
+    """The hint of a ParameterError's message (what follows the valid range)."""
+    msg = str(exc)
+    head = f"valid range is {exc.valid}"
+    i = msg.find(head)
+    rest = msg[i + len(head):].strip() if i >= 0 else ""
+    return rest[1:-1] if rest.startswith("(") and rest.endswith(")") else rest
 
 
 def random_packing(count, rmin, rmax, lo, hi, seed, periodic=(), max_tries=2000) -> tuple[np.ndarray, np.ndarray]:
@@ -471,11 +478,13 @@ def random_packing(count, rmin, rmax, lo, hi, seed, periodic=(), max_tries=2000)
 def _models_named(doc) -> set:
     """The contact models a raw scenario names (for the memory estimate, before validation)."""
     ct = doc.get("contacts", {}) if isinstance(doc.get("contacts", {}), dict) else {}
-    models = {ct.get("model", "tomas2007")}
+    mats = doc.get("materials", {}) if isinstance(doc.get("materials", {}), dict) else {}
+    models = {ct["model"]} if "model" in ct else {
+        t.get("law", DEFAULT_LAW) for t in mats.values() if isinstance(t, dict)} or {DEFAULT_LAW}
     for p in ct.get("pair", []) if isinstance(ct.get("pair", []), list) else []:
         if isinstance(p, dict):
             models.add(p.get("model"))
-    return {m if m in MODELS else "tomas2007" for m in models}
+    return {m if m in MODELS else DEFAULT_LAW for m in models}
 
 
 def _read_xyz(key, path: Path) -> np.ndarray:
@@ -608,8 +617,9 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
     # -- contacts
     ct = _table("contacts", doc.get("contacts", {}))
     _check_keys("contacts", ct, {"model", "pair"})
-    default_model = _str("contacts.model", ct.get("model", "tomas2007"), MODELS)
+    default_model = _str("contacts.model", ct["model"], MODELS) if "model" in ct else None
     pair_models = {}
+    pair_keys = {}
     pairs = ct.get("pair", [])
     if not isinstance(pairs, list):
         raise ParameterError("contacts.pair", pairs, "an array of tables [[contacts.pair]]")
@@ -622,10 +632,7 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
             raise ParameterError(f"{where}.materials", ms, "a list of two material names")
         a, b = (mat_ref(f"{where}.materials[{q}]", m) for q, m in enumerate(ms))
         pair_models[tuple(sorted((a, b)))] = _str(f"{where}.model", p["model"], MODELS)
-    # Tomas materials: their derived contact quantities must be finite
-    for name, t in mats_t.items():
-        if pair_models.get((name, name), default_model) == "tomas2007":
-            _check_derived(name, t, f"materials.{name}")
+        pair_keys[tuple(sorted((a, b)))] = f"{where}.model"
 
     # -- walls
     walls_t = doc.get("walls", [])
@@ -675,14 +682,10 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
                 raise ParameterError(f"walls[{k}]", w.name, "a plane not identical to another wall",
                                      f"same plane as {o.name!r}")
 
-    # unlike materials that meet (particles-walls) need a law without a missing mixing rule
-    for k, w in enumerate(walls):
-        if w.material != pmat and (pair_models.get(tuple(sorted((pmat, w.material))), default_model)
-                                   == "tomas2007"):
-            raise ParameterError(f"walls[{k}].material", w.material,
-                                 f"the particles' material {pmat!r}, or a [[contacts.pair]] "
-                                 f"materials = [{pmat!r}, {w.material!r}] with model = \"hertz-mindlin\"",
-                                 "tomas2007 between unlike materials has no mixing rule yet")
+    # every material in the law of each pair it is in, made and checked now
+    for spec in materials.values():
+        spec.max_radius = rmax_all      # one particle material: every material meets them all
+    engine, own = _resolve_laws(materials, pair_models, pair_keys, default_model, pmat, walls)
 
     # -- stages
     st = doc["stages"]
@@ -755,7 +758,62 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
                     force_dt=force_dt, gravity=gravity, periodic=periodic, seed=seed, threads=threads,
                     lo=lo, hi=hi, materials=materials, x=x, radius=radius, material=material,
                     default_model=default_model, pair_models=pair_models, walls=walls, stages=stages,
-                    output=out, shear_rate=shear_rate)
+                    output=out, shear_rate=shear_rate, engine=engine, own=own)
+
+
+def _resolve_laws(materials, pair_models, pair_keys, default_model, pmat, walls):
+    """({(material, law name): engine material}, {material: law of its like pair}) of a
+    scenario, refusing what cannot be built: a pair that meets without a law, a law that does
+    not take a material, an unlike pair whose law has no mixing rule, bad values of a law's
+    material (each named by its key)."""
+    engine = {}
+
+    def make(n, lname, key=None):
+        if (n, lname) not in engine:
+            engine[(n, lname)] = _engine_material(materials[n], _laws.by_name(lname), key)
+        return engine[(n, lname)]
+
+    def chosen(a, b):
+        """The key that chose the law of pair (a, b)."""
+        return pair_keys.get(tuple(sorted((a, b))), "contacts.model" if default_model else None)
+
+    own = {}
+    for n, spec in materials.items():
+        m = _model_of(materials, pair_models, default_model, n, n)
+        if _laws.by_name(m).accepts(spec) or n == pmat:
+            make(n, m, chosen(n, n))  # the particles' own pair: refused if the law does not take it
+            own[n] = m
+        else:                         # a wall's material: its like pair never meets
+            make(n, spec.law)
+            own[n] = spec.law
+    for k, w in enumerate(walls):
+        n = w.material
+        m = _model_of(materials, pair_models, default_model, pmat, n)
+        if m is None:
+            both = [x for x in MODELS if all(_laws.by_name(x).accepts(materials[q]) for q in (pmat, n))]
+            raise ParameterError(f"walls[{k}].material", n,
+                                 f"a material of the particles' law {materials[pmat].law}, or a "
+                                 f"[[contacts.pair]] materials = [{pmat!r}, {n!r}] with model = "
+                                 + (" | ".join(f'"{x}"' for x in both) or "a law that takes both"),
+                                 f"{pmat!r} is a {materials[pmat].law} material and {n!r} a "
+                                 f"{materials[n].law} one")
+        a, b = make(pmat, m, chosen(pmat, n)), make(n, m, chosen(pmat, n))
+        if n == pmat:
+            continue
+        law = _laws.by_name(m)
+        try:
+            law.pack(a, b, w.rigid)
+        except NoMixingRule:
+            alt = [x for x in MODELS if x != m and all(_laws.by_name(x).accepts(materials[q])
+                                                       for q in (pmat, n))]
+            raise ParameterError(f"walls[{k}].material", n,
+                                 f"the particles' material {pmat!r}, or a [[contacts.pair]] "
+                                 f"materials = [{pmat!r}, {n!r}] with model = "
+                                 + (" | ".join(f'"{x}"' for x in alt) or "a law with a mixing rule"),
+                                 f"{m} between unlike materials has no mixing rule") from None
+        except ParameterError as exc:
+            raise ParameterError(f"walls[{k}].material", n, exc.valid, str(exc)) from None
+    return engine, own
 
 
 # ----------------------------------------------------------------------------- build
@@ -764,31 +822,45 @@ def build_simulation(scn: Scenario, threads: int | None = None):
     the runner applies the stages).  ``threads`` overrides ``simulation.threads``."""
     from . import ParticleState, PlaneWall, Rigid, Simulation, estimate_timestep
     from .laws import by_name as law_by_name
-    from .models import ContactModel
+    from .models import NO_INTERACTION, ContactModel
 
     names = scn.material_names
     dens = np.array([scn.materials[n].density for n in names])[scn.material]
     state = ParticleState.spheres(scn.x, scn.radius, dens, material=scn.material)
 
-    # each material in the law of its like pair; an unlike pair whose model is not both
-    # sides' law: the pair's law made from both sides' data (its mixing rule)
-    laws = [law_by_name(scn.model_of(n, n)).from_spec(scn.materials[n]) for n in names]
-    pairs = {}
-    for ia, a in enumerate(names):
-        for ib in range(ia + 1, len(names)):
-            b = names[ib]
-            model = scn.model_of(a, b)
-            if model in (scn.model_of(a, a), scn.model_of(b, b)) and \
-                    scn.model_of(a, a) == scn.model_of(b, b):
-                continue
-            L = law_by_name(model)
-            pairs[(ia, ib)] = (L.from_spec(scn.materials[a]), L.from_spec(scn.materials[b]))
-    # a rigid wall is a material of its own: its material's law with the wall side rigid
+    # each material in the law of its like pair; a rigid wall is a material of its own: its
+    # material's law with the wall side rigid
+    laws = [scn.engine[(n, scn.own[n])] for n in names]
+    sides = list(names)                  # the scenario material of each engine material
     rigid = {}
     for w in scn.walls:
         if w.rigid and w.material not in rigid:
             rigid[w.material] = len(laws)
             laws.append(Rigid(laws[names.index(w.material)]))
+            sides.append(w.material)
+    ip = names.index(scn.particle_material)
+    meets = {(ip, ip)} | {tuple(sorted((ip, rigid[w.material] if w.rigid else names.index(w.material))))
+                          for w in scn.walls}
+    # unlike pairs: the default (the shared law's mixing rule) where the pair's law is both
+    # sides' own; the pair's law of both sides' data otherwise; no interaction for pairs that
+    # never meet and have no law (two walls' materials of different laws)
+    pairs = {}
+    for i in range(len(laws)):
+        for j in range(i + 1, len(laws)):
+            if i >= len(names):
+                break                    # two rigid walls never touch
+            a, b = sides[i], sides[j]
+            model = scn.model_of(a, b)
+            given = tuple(sorted((a, b))) in scn.pair_models
+            if (i, j) not in meets and not given:
+                if not _default_builds(laws[i], laws[j]):
+                    pairs[(i, j)] = NO_INTERACTION
+                continue
+            if model == scn.own[a] == scn.own[b]:
+                continue
+            L = law_by_name(model)
+            ea, eb = (scn.engine.get((q, model)) or L.from_spec(scn.materials[q]) for q in (a, b))
+            pairs[(i, j)] = (ea, eb)
     try:
         cm = ContactModel(laws, pairs)
     except ParameterError as exc:  # a pair that meets nothing but lacks a law
@@ -825,6 +897,23 @@ def build_simulation(scn: Scenario, threads: int | None = None):
             raise
         raise ParameterError("simulation.dt", exc.value, exc.valid,
                              "above the stable limit; set simulation.force_dt = true to run anyway") from None
+
+
+def _default_builds(ma, mb) -> bool:
+    """Whether ContactModel's default builds the unlike pair of engine materials ma, mb (one
+    law with a mixing rule for them; a Rigid side: that side rigid)."""
+    from .laws import Rigid
+
+    ra, rb = isinstance(ma, Rigid), isinstance(mb, Rigid)
+    ea, eb = (m.material if isinstance(m, Rigid) else m for m in (ma, mb))
+    La, Lb = _laws.law_of(ea), _laws.law_of(eb)
+    if La is not Lb:
+        return False
+    try:
+        La.pack(eb, ea, True) if ra else La.pack(ea, eb, rb)
+    except NoMixingRule:
+        return False
+    return True
 
 
 def load(path: str | Path) -> Scenario:

@@ -1,7 +1,9 @@
 """Time-step estimate: Rayleigh time and the stiffest contact branch.
 
 * Rayleigh time of the smallest sphere of each material,
-  T_R = pi r sqrt(rho/G) / (0.1631 nu + 0.8766);
+  T_R = pi r sqrt(rho/G) / (0.1631 nu + 0.8766), from the law's
+  (:meth:`adhesio.dem.laws.base.ContactLaw.rayleigh_time`; none for a spring law without
+  moduli);
 * contact period of the stiffest branch, T_k = 2 pi sqrt(m*/k_max), for the smallest pair of
   each material pair present (particle-particle and particle-wall), k_max from the pair's law
   (:meth:`adhesio.dem.laws.base.ContactLaw.stiffness`), e.g.
@@ -15,6 +17,10 @@
 The stable limit is ``min(0.3 T_R, 0.2 T_k)`` (velocity Verlet is unstable beyond T_k/pi ~ 0.32 T_k
 for a linear spring; 0.3 T_R is the usual upper end of DEM practice); the recommended step is
 half of it.
+
+:func:`estimate` also refuses particles too large for their pairs' interaction range
+(:meth:`adhesio.dem.ContactModel.check_ranges`): it is the one check every Simulation runs on
+its particles and model before the first step.
 """
 from __future__ import annotations
 
@@ -34,9 +40,11 @@ def rayleigh_time(radius, density, G, nu):
     return math.pi * radius * math.sqrt(density / G) / (0.1631 * nu + 0.8766)
 
 
-def _shear(m):
-    E, nu = _laws.law_of(m).elastic(m)
-    return E / (2.0 * (1.0 + nu)), nu
+def _rayleigh(m, radius, density):
+    """The law's Rayleigh time of a sphere of material ``m`` (a Rigid wrapper: its material's)."""
+    if isinstance(m, _laws.Rigid):
+        m = m.material
+    return _laws.law_of(m).rayleigh_time(m, radius, density)
 
 
 @dataclass(frozen=True)
@@ -55,6 +63,7 @@ class TimeStepEstimate:
 
 def estimate(state, model, walls=(), max_overlap=0.01, max_normal_force=None) -> TimeStepEstimate:
     """Stable and recommended time steps of a particle state under a contact model."""
+    model.check_ranges(state, walls)
     mats = np.unique(state.material)
     r = state.radius
     rho = state.mass / (4.0 / 3.0 * math.pi * r ** 3)
@@ -62,12 +71,10 @@ def estimate(state, model, walls=(), max_overlap=0.01, max_normal_force=None) ->
     small = {}
     for a in mats:
         sel = state.material == a
-        G, nu = _shear(model.materials[a])
         k = int(np.argmin(r[sel]))
         rr, mm = float(r[sel][k]), float(state.mass[sel][k])
         small[int(a)] = (rr, mm)
-        t_r = min(t_r, float(np.min([rayleigh_time(x, d, G, nu) for x, d in
-                                     zip(r[sel][[k]], rho[sel][[k]])])))
+        t_r = min(t_r, float(_rayleigh(model.materials[a], r[sel][k], rho[sel][k])))
     pairs = []
     ms = sorted(small)
     for ia, a in enumerate(ms):

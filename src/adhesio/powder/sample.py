@@ -23,8 +23,9 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .. import dem
+from ..dem.laws import law_of
+from ..dem.models import engine_material
 from ..errors import ParameterError
-from ..material import TomasMaterial
 from . import quasistatic as qs
 
 MASS_FACTOR = 1e8   # boundary particles: heavy enough that contact forces do not move them
@@ -105,12 +106,11 @@ class CellSpec:
 
 
 def make_law(material, damping: float):
-    """Engine law of a material: TomasMaterial -> Tomas2007 (with damping), HertzMindlin as is."""
-    if isinstance(material, TomasMaterial):
-        return dem.Tomas2007(material, damping_normal=damping, damping_tangential=damping)
-    if isinstance(material, dem.HertzMindlin):
-        return material
-    raise ParameterError("material", type(material).__name__, "a TomasMaterial or HertzMindlin")
+    """Engine material of a cell's material through the law registry
+    (:func:`adhesio.dem.models.engine_material`): a TomasMaterial -> Tomas2007 with the cell's
+    relaxation ``damping``; a material of a registered law (HertzMindlin, JKR, Luding, ...) as
+    it is (its damping is its own: restitution, dashpots)."""
+    return engine_material(material, damping)
 
 
 def _diameters(rng, n, d50, s):
@@ -158,12 +158,15 @@ class Cell:
             raise ParameterError("sigma_max", sigma_max, "(0, inf) Pa")
         self.spec = spec
         self.material = material
+        m = make_law(material, spec.damping)
+        d = law_of(m).reference_diameter(m)    # Tomas: r1 + r2, equal spheres of the pair
         if spec.d50 is not None:
             self.d50 = spec.d50
-        elif isinstance(material, TomasMaterial):
-            self.d50 = material.r1 + material.r2  # equal spheres of the pair
+        elif d is not None:
+            self.d50 = d
         else:
-            raise ParameterError("d50", None, "a diameter (required with hertz-mindlin)")
+            raise ParameterError("d50", None, f"a diameter (required with {law_of(m).name}: its "
+                                 "material has no particle size)")
         return np.random.default_rng(spec.seed)
 
     def __init__(self, material, spec: CellSpec = CellSpec(), sigma_max: float = 1e4,
@@ -234,15 +237,10 @@ class Cell:
             raise ParameterError("sigma_max", sigma, "(0, inf) Pa")
         law, state, model = self._law, self.state, self.model
         fmax = 30.0 * sigma * self.d50 ** 2
-        if isinstance(law, dem.HertzMindlin):
-            Es = 1.0 / (2 * (1 - law.nu ** 2) / law.E)
-            reff = self._rmin / 2
-            # a constant adhesion F_0 = 2 pi w R* adds to the load that sets the overlap
-            fmax += 2 * math.pi * float(getattr(law, "adhesion_work", 0.0)) * reff
-            ov = (3 * fmax / (4 * Es * math.sqrt(reff))) ** (2 / 3) / reff
-            est = dem.estimate_timestep(state, model, (), max_overlap=max(ov, 1e-6))
-        else:
-            est = dem.estimate_timestep(state, model, (), max_normal_force=fmax + self.material.F_H0)
+        # the law's stiffest branch under that load (its adhesion adds to it), for the
+        # smallest pair R* = r_min/2 (ContactLaw.timestep_inputs)
+        inputs = law_of(law).timestep_inputs(law, self._rmin / 2, fmax)
+        est = dem.estimate_timestep(state, model, (), **inputs)
         self.estimate = est
         return qs.contact_time_step(est, self.spec.dt_fraction)
 

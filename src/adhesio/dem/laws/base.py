@@ -17,8 +17,15 @@ A DEM contact law is one class (a subclass of :class:`ContactLaw`) in one file o
 * ``step`` -- one contact over one step: a numba function with the signature below, the same for
   every law, returning a 16-tuple (:data:`RESULT_FIELDS`);
 * :meth:`ContactLaw.stiffness` -- its stiffest branch, for the time step;
-* :meth:`ContactLaw.elastic` -- (E, nu) of a material, for the Rayleigh time and the contact
-  point of a deformable wall;
+* :meth:`ContactLaw.elastic` -- (E, nu) of a material; from them, by default,
+  :meth:`ContactLaw.compliance` (the share of the overlap a side takes: the contact point) and
+  :meth:`ContactLaw.rayleigh_time` (the time step), which a law without moduli (a spring law)
+  declares directly;
+* ``spec_keys`` and :meth:`ContactLaw.from_spec` (optional) -- the law's material section of a
+  scenario file: its keys (:class:`SpecKey`: unit, default, range) and the material made from
+  the parsed SI values;
+* :meth:`ContactLaw.range_needed` (optional) -- the interaction range a contact of a given size
+  needs, for laws whose range is sized for a largest particle (the engine refuses larger ones);
 * ``prepare`` (optional) -- a numba function ``(tab, q, reff, sc)`` that writes parameters
   derived for one contact size into the scratch row ``sc``; the engine calls it whenever the
   pair row or R* differs from the previous contact of the same particle, before ``step``;
@@ -55,6 +62,9 @@ import numpy as np
 
 from ...errors import ParameterError
 
+#: the interaction range of a pair row may cover a contact's need up to this relative excess
+RANGE_TOLERANCE = 1e-9
+
 #: arguments of every law's ``step``, in order
 STEP_ARGS = ("tab", "q", "sc", "hist", "row", "live", "h", "reff", "meff", "nx", "ny", "nz",
              "vn", "vtx", "vty", "vtz", "wrx", "wry", "wrz", "wrn", "dt")
@@ -84,6 +94,41 @@ class HistoryField:
 HEADER = (HistoryField("overlap", H_OVERLAP, 1, "m", "overlap at the last step"),
           HistoryField("normal_force", H_FORCE, 1, "N", "normal force at the last step"),
           HistoryField("state", H_STATE, 1, "-", "branch code of the law (0: apart)"))
+
+
+#: :class:`SpecKey` kinds
+SPEC_KINDS = ("quantity", "string")
+
+
+@dataclass(frozen=True)
+class SpecKey:
+    """One key of a law's material section in a scenario file (``[materials.NAME]``).
+
+    ``unit``: a ``quantity`` is a string with a unit convertible to ``unit`` (``"70 GPa"``;
+    0 needs none), or a bare number where ``unit`` is None (a pure number); a ``string`` is one
+    of ``choices`` (any string where None).  ``default``: the SI value used when the key is
+    absent (None: absent, the material's own default).  ``required``: the section must give it.
+    ``lo``/``hi`` (``lo_open``): the range the scenario reader checks, ``valid`` its text (the
+    law's material checks its fields again); ``meaning``: what the key is (docs/dem.md lists
+    every key of every law)."""
+
+    name: str
+    unit: str | None = None
+    default: object = None
+    required: bool = False
+    meaning: str = ""
+    kind: str = "quantity"
+    choices: tuple | None = None
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    valid: str | None = None
+
+    def check(self, v):
+        """``v`` (SI) within the key's range, or a ParameterError naming the key."""
+        if self.kind == "quantity" and (self.lo is not None or self.hi is not None):
+            real(self.name, v, self.lo, self.hi, self.lo_open, self.valid)
+        return v
 
 
 class NoMixingRule(Exception):
@@ -139,14 +184,86 @@ class ContactLaw:
         """(E [Pa], nu [-]) of a material of the law (a TomasMaterial pair: its side 1)."""
         raise NotImplementedError
 
-    #: whether a scenario file can use the law (:meth:`from_spec` implemented)
+    @classmethod
+    def compliance(cls, m) -> float:
+        """Compliance of one side of a contact of the material (a rigid side: 0).  The overlap
+        h splits between the sides as c_i/(c_i + c_j), which places the contact point
+        a_i = r_i - h c_i/(c_i + c_j); only ratios of two materials of the law matter, so the
+        unit is the law's own.  Default: (1 - nu^2)/E of :meth:`elastic`."""
+        return compliance(*cls.elastic(m))
+
+    @classmethod
+    def rayleigh_time(cls, m, radius: float, density: float) -> float:
+        """Rayleigh time of a sphere of the material [s], T_R = pi r sqrt(rho/G)/(0.1631 nu +
+        0.8766) with G = E/(2 (1 + nu)) of :meth:`elastic`; inf for a law without an elastic
+        wave speed (no Rayleigh limit on the time step)."""
+        E, nu = cls.elastic(m)
+        G = E / (2.0 * (1.0 + nu))
+        return math.pi * radius * math.sqrt(density / G) / (0.1631 * nu + 0.8766)
+
+    @classmethod
+    def range_needed(cls, row: np.ndarray, reff: float) -> float:
+        """Interaction range beyond contact [m] a contact of effective radius ``reff`` of the
+        pair row needs (0: none beyond what :meth:`pack` gave).  A law whose range is sized
+        for a largest particle (jkr: the neck's critical separation grows with R*) says here
+        what a contact needs; the engine refuses particles whose contacts need more than the
+        pair's range (:meth:`adhesio.dem.ContactModel.check_ranges`)."""
+        return 0.0
+
+    #: what to change when a contact needs more range than the pair has (the refusal's hint)
+    range_hint: ClassVar[str] = ""
+
+    @classmethod
+    def timestep_inputs(cls, m, reff: float, force: float) -> dict:
+        """The time-step estimate's inputs (``max_overlap`` and/or ``max_normal_force``, see
+        :func:`adhesio.dem.timestep.estimate`) for contacts of effective radius ``reff`` [m]
+        loaded up to the normal force ``force`` [N] (the powder cell's largest expected
+        contact force).  Default: ``max_normal_force = force`` (laws whose stiffest branch
+        does not depend on the load ignore it)."""
+        return {"max_normal_force": float(force)}
+
+    @classmethod
+    def from_object(cls, obj, damping: float = 0.0):
+        """The law's engine material for ``obj`` -- a material of the law, or another object
+        the law takes in its place (tomas2007: the paper's TomasMaterial) -- with a powder
+        cell's relaxation ``damping`` (fraction of critical) where the law has such a damping;
+        None if the law does not take ``obj``.  Default: a material of the law, as it is (its
+        damping is its own: restitution, dashpots)."""
+        return obj if type(obj) is cls.material else None
+
+    @classmethod
+    def reference_diameter(cls, m) -> float | None:
+        """The particle diameter a material's data refer to [m] (tomas2007: r_1 + r_2 of the
+        pair), None for materials without one (the particles' size is given separately)."""
+        return None
+
+    # ---- scenario files
+    #: the keys of the law's material section (``[materials.NAME]`` with ``law = name``);
+    #: ``density`` (every material) and ``law`` are the scenario's own
+    spec_keys: ClassVar[tuple] = ()
+    #: the other laws whose scenario materials this law also takes (converted by
+    #: :meth:`from_spec`; hertz-mindlin: tomas2007's, its elastic twin)
+    spec_from: ClassVar[tuple] = ()
+
+    #: whether a scenario file can use the law (``spec_keys`` and :meth:`from_spec` declared)
     in_scenarios: ClassVar[bool] = False
+
+    @classmethod
+    def accepts(cls, spec) -> bool:
+        """Whether :meth:`from_spec` takes the scenario material ``spec``."""
+        return spec.law == cls.name or spec.law in cls.spec_from
 
     @classmethod
     def from_spec(cls, spec):
         """The law's material from a scenario material (:class:`adhesio.dem.scenario.MaterialSpec`:
-        the paper's parameters in ``spec.tomas`` and the DEM data beside them)."""
-        raise ParameterError("contacts.model", cls.name, "a law available in scenario files")
+        ``law``, the name of the law it is declared for; ``values``, the SI values of that
+        law's :data:`spec_keys`, the defaults filled in; ``max_radius``, the largest radius of
+        the particles it is used with).  Default: the material dataclass of the values.  A
+        ParameterError names the key (the scenario reader prefixes the section)."""
+        if spec.law != cls.name:
+            raise ParameterError("law", spec.law, cls.name)
+        kw = {k: v for k, v in spec.values.items() if v is not None}
+        return cls.material(**kw, name=spec.name)
 
     @classmethod
     def migrate(cls, hist: np.ndarray, layout: int) -> np.ndarray:
@@ -198,5 +315,5 @@ class Rigid:
         return f"rigid {getattr(self.material, 'name', '')}".strip()
 
 
-__all__ = ["ContactLaw", "HistoryField", "HEADER", "NoMixingRule", "Rigid", "compliance", "real",
-           "STEP_ARGS", "RESULT_FIELDS", "NSCRATCH", "H_OVERLAP", "H_FORCE", "H_STATE"]
+__all__ = ["ContactLaw", "HistoryField", "HEADER", "NoMixingRule", "Rigid", "SpecKey", "compliance", "real",
+           "STEP_ARGS", "RESULT_FIELDS", "NSCRATCH", "H_OVERLAP", "H_FORCE", "H_STATE", "RANGE_TOLERANCE"]

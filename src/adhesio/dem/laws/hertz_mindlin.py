@@ -20,7 +20,7 @@ from numba import njit
 
 from ...contact.hertz_mindlin import (HM_E, HM_NHIST, HM_NPARAM, HM_S, hm_contact,
                                       hm_parameters, hm_tail)
-from .base import HEADER, ContactLaw, HistoryField, real
+from .base import HEADER, ContactLaw, HistoryField, SpecKey, real
 
 #: default range h_0 of the Hertz-Mindlin adhesive tail [m]: the Dugdale range h_0 = 0.97 z_0
 #: that gives the same work of adhesion and peak stress as a Lennard-Jones surface law (Maugis
@@ -123,15 +123,53 @@ class HertzMindlinLaw(ContactLaw):
     def elastic(cls, m):
         return m.E, m.nu
 
+    @classmethod
+    def timestep_inputs(cls, m, reff, force):
+        """The Hertz overlap under ``force`` plus the constant adhesion F_0 = 2 pi w R*,
+        delta = (3 F / (4 E_eff sqrt(R*)))^(2/3), as ``max_overlap`` = delta/R* (at least
+        1e-6)."""
+        Es = 1.0 / (2 * (1 - m.nu ** 2) / m.E)
+        force = force + 2 * math.pi * float(m.adhesion_work) * reff
+        ov = (3 * force / (4 * Es * math.sqrt(reff))) ** (2 / 3) / reff
+        return {"max_overlap": max(ov, 1e-6)}
+
     in_scenarios = True
+    #: ``[materials.NAME] law = "hertz-mindlin"``: the HertzMindlin fields, in units
+    spec_keys = (
+        SpecKey("E", "Pa", required=True, lo=0.0, lo_open=True, valid="(0, inf) Pa",
+                meaning="Young's modulus"),
+        SpecKey("nu", None, required=True, lo=-1.0, hi=0.5, lo_open=True, valid="(-1, 0.5]",
+                meaning="Poisson's ratio"),
+        SpecKey("mu", None, required=True, lo=0.0, valid="[0, inf)",
+                meaning="Coulomb friction coefficient"),
+        SpecKey("restitution", None, 0.5, lo=0.0, hi=1.0, lo_open=True, valid="(0, 1]",
+                meaning="restitution of the Hertz damping (1: none)"),
+        SpecKey("rolling_friction", None, 0.0, lo=0.0, valid="[0, inf)",
+                meaning="constant rolling resistance mu_r: torque mu_r R* (F_N + F_0)"),
+        SpecKey("adhesion_work", "J/m^2", 0.0, lo=0.0, valid="[0, inf) J/m^2",
+                meaning="work of adhesion w: constant pull-off force F_0 = 2 pi w R*"),
+        SpecKey("adhesion_range", "m", None, lo=0.0, lo_open=True, valid="(0, inf) m",
+                meaning="range h_0 of the adhesive tail (default 0.97 x 0.4 nm)"),
+    )
+    #: a Tomas (paper) material serves a hertz-mindlin pair: its elastic twin
+    spec_from = ("tomas2007",)
 
     @classmethod
     def from_spec(cls, spec):
-        """E, nu and mu of side 1 of the material's TomasMaterial, with the DEM data."""
-        t = spec.tomas
-        return HertzMindlin(E=t.E1, nu=t.nu1, mu=t.mu_i, restitution=spec.restitution,
-                            rolling_friction=spec.rolling_friction, adhesion_work=spec.adhesion_work,
-                            adhesion_range=spec.adhesion_range, name=spec.name)
+        """A hertz-mindlin material section as it is; a tomas2007 (paper) section: E, nu and mu
+        of side 1 of its TomasMaterial, with its restitution, rolling_friction,
+        adhesion_work and adhesion_range keys (the elastic twin of the Tomas material)."""
+        if spec.law == cls.name:
+            return super().from_spec(spec)
+        if spec.law not in cls.spec_from:
+            return super().from_spec(spec)  # the refusal, naming the law
+        from .tomas2007 import tomas_material
+
+        t = tomas_material(spec)
+        v = spec.values
+        return HertzMindlin(E=t.E1, nu=t.nu1, mu=t.mu_i, restitution=v["restitution"],
+                            rolling_friction=v["rolling_friction"], adhesion_work=v["adhesion_work"],
+                            adhesion_range=v["adhesion_range"], name=spec.name)
 
 
 assert HM_NHIST == HertzMindlinLaw.nhist()

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from ...contact.jkr import (J_E, J_NPARAM, J_W, JH_A, JH_PHI, JH_S, JH_XI, JKR_NHIST,
                             critical_overlap, jkr_parameters, jkr_root, jkr_step, scales)
 from ...errors import ParameterError
-from .base import HEADER, ContactLaw, HistoryField, real
+from .base import HEADER, ContactLaw, HistoryField, SpecKey, real
 
 
 @dataclass(frozen=True)
@@ -148,6 +148,73 @@ class JKRLaw(ContactLaw):
     @classmethod
     def elastic(cls, m):
         return m.E, m.nu
+
+    @classmethod
+    def range_needed(cls, row, reff):
+        """2 |delta_c| at ``reff`` (0 without adhesion): the range :meth:`pack` gives for
+        R* = max_radius."""
+        w = row[J_W]
+        if w <= 0.0:
+            return 0.0
+        return 2.0 * abs(critical_overlap(row[J_E], w, float(reff)))
+
+    range_hint = ("the neck's range is sized for R* = max_radius: give the JKR material a "
+                  "max_radius of at least the largest particle radius")
+
+    @classmethod
+    def timestep_inputs(cls, m, reff, force):
+        """The JKR overlap under ``force`` (the stable branch: (4 E a^3/(3 R*)) - sqrt(8 pi w
+        E a^3) = F solved for a^(3/2), delta = a^2/R* - sqrt(2 pi w a/E), E = E_eff), as
+        ``max_overlap`` = delta/R* (at least 1e-6)."""
+        E, w, R = m.E_eff, float(m.adhesion_work), float(reff)
+        A, b = 4.0 * E / (3.0 * R), math.sqrt(8.0 * math.pi * w * E)
+        u = (b + math.sqrt(b * b + 4.0 * A * max(float(force), 0.0))) / (2.0 * A)
+        a = u ** (2.0 / 3.0)
+        d = a * a / R - math.sqrt(2.0 * math.pi * w * a / E)
+        return {"max_overlap": max(d / R, 1e-6)}
+
+    in_scenarios = True
+    #: ``[materials.NAME] law = "jkr"``: the JKR fields, in units
+    spec_keys = (
+        SpecKey("E", "Pa", required=True, lo=0.0, lo_open=True, valid="(0, inf) Pa",
+                meaning="Young's modulus"),
+        SpecKey("nu", None, required=True, lo=-1.0, hi=0.5, lo_open=True, valid="(-1, 0.5]",
+                meaning="Poisson's ratio"),
+        SpecKey("mu", None, required=True, lo=0.0, valid="[0, inf)",
+                meaning="Coulomb friction on F_N + 3 pi w R*"),
+        SpecKey("restitution", None, 0.5, lo=0.0, hi=1.0, lo_open=True, valid="(0, 1]",
+                meaning="restitution of a non-adhesive impact (1: no damping)"),
+        SpecKey("adhesion_work", "J/m^2", 0.0, lo=0.0, valid="[0, inf) J/m^2",
+                meaning="Dupre's work of adhesion w (pull-off force 3/2 pi w R*)"),
+        SpecKey("rolling_stiffness", "N/m", 0.0, lo=0.0, valid="[0, inf) N/m",
+                meaning="rolling spring k_r on xi = R* theta"),
+        SpecKey("rolling_damping", "N*s/m", 0.0, lo=0.0, valid="[0, inf) N s/m",
+                meaning="rolling dashpot gamma_r"),
+        SpecKey("rolling_friction", None, 0.0, lo=0.0, valid="[0, inf)",
+                meaning="rolling limit mu_r (> 0 needs rolling_stiffness)"),
+        SpecKey("twisting_friction", None, 0.0, lo=0.0, valid="[0, inf)",
+                meaning="twisting limit mu_w (Marshall 2009)"),
+        SpecKey("max_radius", "m", None, lo=0.0, lo_open=True, valid="(0, inf) m",
+                meaning="largest particle radius the range covers (default: the largest "
+                        "particle of the scenario the material meets)"),
+    )
+
+    @classmethod
+    def from_spec(cls, spec):
+        """The JKR material of the section; ``max_radius`` defaults to the largest radius of
+        the particles it meets (``spec.max_radius``), and a smaller one is refused."""
+        if spec.law != cls.name:
+            return super().from_spec(spec)
+        v = dict(spec.values)
+        rmax = getattr(spec, "max_radius", None)
+        if v.get("max_radius") is None:
+            v["max_radius"] = rmax
+        elif rmax is not None and v["max_radius"] < rmax:
+            raise ParameterError("max_radius", v["max_radius"], f">= {rmax:.6g} m",
+                                 "the largest radius of the particles the material meets: "
+                                 "their necks would be cut before they break")
+        kw = {k: x for k, x in v.items() if x is not None}
+        return JKR(**kw, name=spec.name)
 
 
 assert JKR_NHIST == JKRLaw.nhist()

@@ -28,7 +28,7 @@ from ...contact.luding import (LH_DMAX, LH_S, LH_XO, LH_XR, LU_KC, LU_KO, LU_KP,
                                LU_NHIST, LU_NPARAM, STATE_NAMES, luding_parameters, luding_step,
                                luding_stored_energy)
 from ...errors import ParameterError
-from .base import HEADER, ContactLaw, HistoryField, real
+from .base import HEADER, ContactLaw, HistoryField, SpecKey, real
 
 #: E of a Luding material given without a modulus, per unit k_1 [Pa/(N/m)]: a modulus so small
 #: that the time step's Rayleigh limit never applies (the law's own limit is the contact period
@@ -53,8 +53,8 @@ class Luding:
     its dashpot and friction coefficient, |f_r| <= mu_r (F_N + kc delta) (default 0: off);
     ko [N/m], gamma_o [kg/s], mu_o [-] >= 0 -- the same for twisting (default 0: off);
     E [Pa] > 0, nu in (-1, 0.5] -- optional: the particles' elastic constants, used only for the
-    time step's Rayleigh limit and the overlap's split at a deformable wall (default: no
-    Rayleigh limit, the split of the springs' compliances 1/k1).
+    time step's Rayleigh limit (default: none).  The overlap splits at a deformable wall as the
+    springs' compliances 1/k1 (:meth:`LudingLaw.compliance`).
     """
 
     k1: float
@@ -167,10 +167,54 @@ class LudingLaw(ContactLaw):
 
     @classmethod
     def elastic(cls, m):
-        """(E, nu) as given; without E, :data:`NO_MODULUS_PER_K1` k1 and nu = 0."""
+        """(E, nu) as given; without E, :data:`NO_MODULUS_PER_K1` k1 and nu = 0.  The engine
+        uses :meth:`compliance` and :meth:`rayleigh_time`, which the law declares directly."""
         if m.E is None:
             return NO_MODULUS_PER_K1 * float(m.k1), 0.0
         return float(m.E), float(m.nu)
+
+    @classmethod
+    def compliance(cls, m):
+        """1/k1 [m/N]: a material's k1 is a like contact's, two halves 2 k1 in series, so the
+        overlap splits as the halves' compliances (the mixing rule's series springs)."""
+        return 1.0 / float(m.k1)
+
+    @classmethod
+    def rayleigh_time(cls, m, radius, density):
+        """From E, nu where given; inf without them (the springs' contact period is the
+        law's time scale: :meth:`stiffness`)."""
+        if m.E is None:
+            return math.inf
+        return super().rayleigh_time(m, radius, density)
+
+    in_scenarios = True
+    #: ``[materials.NAME] law = "luding"``: the Luding fields, in units
+    spec_keys = (
+        SpecKey("k1", "N/m", required=True, lo=0.0, lo_open=True, valid="(0, inf) N/m",
+                meaning="loading (virgin) stiffness"),
+        SpecKey("k2_max", "N/m", required=True, lo=0.0, lo_open=True, valid="[k1, inf) N/m",
+                meaning="largest unloading stiffness, at the plastic flow limit (k2_max = k1: elastic)"),
+        SpecKey("kc", "N/m", required=True, lo=0.0, valid="[0, inf) N/m",
+                meaning="adhesion stiffness: tensile limit -kc delta"),
+        SpecKey("phi_f", None, required=True, lo=0.0, hi=1.0, lo_open=True, valid="(0, 1]",
+                meaning="plastic flow limit delta_p = k2_max/(k2_max - k1) phi_f 2 R*"),
+        SpecKey("mu", None, required=True, lo=0.0, valid="[0, inf)",
+                meaning="Coulomb friction on F_N + kc delta"),
+        SpecKey("kt", "N/m", None, lo=0.0, valid="[0, inf) N/m",
+                meaning="tangential stiffness (default 2/7 k1)"),
+        SpecKey("gamma_n", "kg/s", 0.0, lo=0.0, valid="[0, inf) kg/s", meaning="normal dashpot"),
+        SpecKey("gamma_t", "kg/s", 0.0, lo=0.0, valid="[0, inf) kg/s", meaning="tangential dashpot"),
+        SpecKey("kr", "N/m", 0.0, lo=0.0, valid="[0, inf) N/m", meaning="rolling spring (0: off)"),
+        SpecKey("gamma_r", "kg/s", 0.0, lo=0.0, valid="[0, inf) kg/s", meaning="rolling dashpot"),
+        SpecKey("mu_r", None, 0.0, lo=0.0, valid="[0, inf)", meaning="rolling friction coefficient"),
+        SpecKey("ko", "N/m", 0.0, lo=0.0, valid="[0, inf) N/m", meaning="twisting spring (0: off)"),
+        SpecKey("gamma_o", "kg/s", 0.0, lo=0.0, valid="[0, inf) kg/s", meaning="twisting dashpot"),
+        SpecKey("mu_o", None, 0.0, lo=0.0, valid="[0, inf)", meaning="twisting friction coefficient"),
+        SpecKey("E", "Pa", None, lo=0.0, lo_open=True, valid="(0, inf) Pa",
+                meaning="optional Young's modulus: a Rayleigh limit on the time step"),
+        SpecKey("nu", None, 0.0, lo=-1.0, hi=0.5, lo_open=True, valid="(-1, 0.5]",
+                meaning="Poisson's ratio with E"),
+    )
 
 
 assert LudingLaw.nhist() == LU_NHIST

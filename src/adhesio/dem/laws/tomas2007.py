@@ -24,8 +24,8 @@ from ...contact import params as P
 from ...contact.kernels import contact_stored_energy_at, limit_adhesion_at, tomas_step
 from ...contact.tangential import coulomb_limit
 from ...errors import ParameterError
-from ...material import TomasMaterial
-from .base import ContactLaw, HistoryField, NoMixingRule, real
+from ...material import TomasMaterial, preset, preset_names
+from .base import ContactLaw, HistoryField, NoMixingRule, SpecKey, real
 
 # ---- engine-side entries of the parameter row, after the kernel's NPARAM
 T_R12REF = P.NPARAM        # r_1,2 the material's size-dependent entries refer to [m]
@@ -209,12 +209,68 @@ class Tomas2007Law(ContactLaw):
     def elastic(cls, m):
         return m.material.E1, m.material.nu1
 
+    @classmethod
+    def timestep_inputs(cls, m, reff, force):
+        """``max_normal_force`` = ``force`` + F_H0 (the adhesion adds to the load)."""
+        return {"max_normal_force": force + m.material.F_H0}
+
+    @classmethod
+    def from_object(cls, obj, damping=0.0):
+        """A TomasMaterial: the law of it, with ``damping`` (normal and tangential); a
+        Tomas2007 as it is."""
+        if isinstance(obj, TomasMaterial):
+            return Tomas2007(obj, damping_normal=damping, damping_tangential=damping)
+        return obj if isinstance(obj, Tomas2007) else None
+
+    @classmethod
+    def reference_diameter(cls, m):
+        """r_1 + r_2 of the TomasMaterial (equal spheres of the pair)."""
+        return m.material.r1 + m.material.r2
+
     in_scenarios = True
+    #: ``[materials.NAME]`` without ``law`` (or ``law = "tomas2007"``): the paper's parameters
+    #: (a preset and/or inline TomasMaterial values), the relaxation damping, and the keys of
+    #: the material's hertz-mindlin twin (used where a hertz-mindlin pair takes it)
+    spec_keys = (
+        SpecKey("preset", kind="string", choices=tuple(preset_names()),
+                meaning="a preset of adhesio.material whose values the other keys override"),
+        *(SpecKey(k, u, meaning=m) for k, u, m in (
+            ("d", "m", "particle diameter the data refer to (equal spheres; the particles' radii are the geometry)"),
+            ("r1", "m", "radius of side 1"), ("r2", "m", "radius of side 2"),
+            ("C_H", "J", "Hamaker constant"), ("a0", "m", "centre separation at contact a_0"),
+            ("p_f", "Pa", "micro-yield strength"), ("E", "Pa", "Young's modulus, both sides"),
+            ("E1", "Pa", "Young's modulus, side 1"), ("E2", "Pa", "Young's modulus, side 2"),
+            ("nu", None, "Poisson's ratio, both sides"), ("nu1", None, "Poisson's ratio, side 1"),
+            ("nu2", None, "Poisson's ratio, side 2"), ("mu_i", None, "internal friction coefficient"),
+            ("kappa_A", None, "elastic-plastic contact area ratio"),
+            ("F_H0", "N", "adhesion force without flattening (default from C_H, a0, r_1,2)"),
+            ("kappa_p", None, "plastic repulsion coefficient (default from p_f, C_H, a0)"))),
+        *(SpecKey(k, kind="string", meaning=m) for k, m in (
+            ("adhesion_in_limits", "adhesion in the friction limits (TomasMaterial option)"),
+            ("tangential_modulus", "tangential stiffness form (TomasMaterial option)"),
+            ("description", "free text"), ("source", "free text: where the data come from"))),
+        SpecKey("damping", None, 0.0, lo=0.0, hi=1.0, valid="[0, 1]",
+                meaning="viscous damping, fraction of critical (quasi-static relaxation)"),
+        SpecKey("restitution", None, 0.5, lo=0.0, hi=1.0, lo_open=True, valid="(0, 1]",
+                meaning="hertz-mindlin twin: restitution"),
+        SpecKey("rolling_friction", None, 0.0, lo=0.0, valid="[0, inf)",
+                meaning="hertz-mindlin twin: rolling resistance mu_r"),
+        SpecKey("adhesion_work", "J/m^2", 0.0, lo=0.0, valid="[0, inf) J/m^2",
+                meaning="hertz-mindlin twin: work of adhesion w"),
+        SpecKey("adhesion_range", "m", None, lo=0.0, lo_open=True, valid="(0, inf) m",
+                meaning="hertz-mindlin twin: range h_0 of the adhesive tail"),
+    )
 
     @classmethod
     def from_spec(cls, spec):
-        return Tomas2007(spec.tomas, damping_normal=spec.damping, damping_tangential=spec.damping,
-                         name=spec.name)
+        """The TomasMaterial of the section (:func:`tomas_material`), refused where its
+        derived contact quantities overflow, with the section's ``damping``."""
+        if spec.law != cls.name:
+            return super().from_spec(spec)
+        tomas = tomas_material(spec)
+        _check_derived(spec)
+        d = spec.values["damping"]
+        return Tomas2007(tomas, damping_normal=d, damping_tangential=d, name=spec.name)
 
     @classmethod
     def migrate(cls, hist, layout):
@@ -223,3 +279,68 @@ class Tomas2007Law(ContactLaw):
 
             return upgrade_layout_1(hist)
         return super().migrate(hist, layout)
+
+
+# ----------------------------------------------------------------------------- scenario sections
+#: the TomasMaterial keys of a tomas2007 section (the rest are the engine's and the twin's)
+_TOMAS_KEYS = tuple(k.name for k in Tomas2007Law.spec_keys
+                    if k.name not in ("preset", "damping", "restitution", "rolling_friction",
+                                      "adhesion_work", "adhesion_range"))
+_UNITS = {k.name: k.unit for k in Tomas2007Law.spec_keys if k.kind == "quantity"}
+
+
+def tomas_material(spec) -> TomasMaterial:
+    """The TomasMaterial of a tomas2007 scenario section: its ``preset`` with the inline values
+    overriding it, or the inline values alone (SI)."""
+    v = spec.values
+    tv = {k: v[k] for k in _TOMAS_KEYS if v.get(k) is not None}
+    if v.get("preset") is not None:
+        return preset(v["preset"], **tv)
+    return TomasMaterial.from_dict(tv, name=spec.name)
+
+
+def _derived_ok(values, pname, name):
+    """None if a Tomas material of ``values`` has finite derived contact quantities, else why."""
+    try:
+        tomas = preset(pname, **values) if pname is not None else TomasMaterial.from_dict(values, name=name)
+        p = np.asarray(P.contact_parameters(tomas), dtype=float)
+    except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
+        return f"a derived contact quantity overflows ({exc})"
+    except ParameterError as exc:
+        return str(exc)
+    if not np.all(np.isfinite(p)):
+        return "a derived contact quantity is not finite"
+    return None
+
+
+def _check_derived(spec):
+    """Refuse a Tomas section whose derived contact quantities overflow, naming the key that
+    does it and the range of that key where they stay finite (bisection towards the preset's,
+    or limestone's, value)."""
+    v = spec.values
+    values = {k: v[k] for k in _TOMAS_KEYS if v.get(k) is not None}
+    pname = v.get("preset")
+    why = _derived_ok(values, pname, spec.name)
+    if why is None:
+        return
+    ref = preset(pname or "limestone")
+    for k in [k for k in values if k in _UNITS]:
+        r = getattr(ref, {"d": "d", "E": "E1", "nu": "nu1"}.get(k, k), None)
+        if not isinstance(r, float) or not r > 0 or not values[k] > 0:
+            continue
+        trial = dict(values, **{k: r})
+        if _derived_ok(trial, pname, spec.name) is not None:
+            continue
+        lo, hi = math.log(values[k]), math.log(r)       # bad ... good, bisect the boundary
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if _derived_ok(dict(values, **{k: math.exp(mid)}), pname, spec.name) is None:
+                hi = mid
+            else:
+                lo = mid
+        b = math.exp(hi)
+        unit = _UNITS[k] or ""
+        rng = f">= {b:.3g} {unit}" if values[k] < r else f"<= {b:.3g} {unit}"
+        raise ParameterError(k, values[k], rng.strip(), why)
+    raise ParameterError("", {k: values[k] for k in values if k in _UNITS},
+                         "values whose derived contact quantities are finite", why)
