@@ -1,0 +1,802 @@
+"""Two-body case files, one per registered contact law (LAMMPS unittest/granular style).
+
+Each file ``tests/dem/cases/<case>.toml`` holds the two materials, the two spheres and a scripted
+sequence of stages driving ONE contact through the ENGINE with prescribed kinematics (a
+:class:`~adhesio.dem.Simulation` of two particles whose positions, velocities and spins are set by
+hand before every ``sim.compute_forces(dt)``; forces read with ``sim.contact_arrays()``): approach,
+load, shear, slide past Coulomb, roll, twist, unload, pull-off and separation.  For each stage the
+file holds the reference values at its end (F_N, |F_T|, |M_R|, M_to, the law's named history
+fields, the energy ledger terms), compared at rel 1e-10, and the closed-form checks that apply
+there (Hertz force, Mindlin stiffness, Coulomb's limit, JKR's curve and pull-off, Luding's
+branches, Tomas' Eqs. 1, 3, 7, 12-13, 16-17, 25, 37, 46, the rolling and twisting limits) with
+their own, loose tolerance.  Every case is a closed loop (apart -> contact -> apart): the work
+done on the contact, integrated here from the forces the engine applied, equals the dissipation
+plus the stored energy the engine books at every stage end, and the dissipation is >= 0.
+
+Kinematics: i sits at the origin at rest; j lies along the case's unit normal n at the distance
+r_i + r_j - overlap.  A stage moves the overlap linearly to its end value in ``steps`` steps
+(v_j = the displacement / dt), shears j's contact point by ``shear`` (the tangential velocity
+shear / (steps dt), components along the in-plane unit vectors t1, t2), rolls by ``roll`` (the
+in-plane relative rotation omega_j - omega_i, spins set so that the contact point does not slip:
+a_i omega_i + a_j omega_j = 0 in the plane) and twists by ``twist`` (omega_j - omega_i along n).
+The normal never turns: the tangential displacement is the integral of the tangential velocity.
+
+Regenerate the reference values after a deliberate physics change (review the diff):
+
+    python -m tests.dem.test_two_body --generate [CASE ...]
+
+which rewrites the block after the ``# ---- reference values`` line of each case file (the
+LAMMPS ``-g`` idea); the materials, kinematics and checks above it are the file's author's.
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import functools
+import math
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CASE_DIR = Path(__file__).resolve().parent / "cases"
+MARKER = "# ---- reference values"
+#: relative tolerance of the regression values (and, times each quantity's scale over the
+#: case, the absolute one: a value that is zero to rounding compares against that scale)
+REL = 1e-10
+FORCE_KEYS = ("F_N", "F_T", "F_N_min", "F_T_vec")
+MOMENT_KEYS = ("M_R", "M_to", "M_R_vec")
+ENERGY_KEYS = ("W_in", "elastic", "dissipated", "dissipated_damping", "dissipated_friction",
+               "dissipated_rolling", "dissipated_twisting", "dissipated_plasticity",
+               "contact_work_normal", "contact_work_tangential", "contact_work_rolling",
+               "contact_work_twisting")
+
+
+def case_paths() -> list[Path]:
+    return sorted(CASE_DIR.glob("*.toml"))
+
+
+def load_case(path: Path) -> dict:
+    with open(path, "rb") as f:
+        case = tomllib.load(f)
+    case["_path"] = Path(path)
+    return case
+
+
+# ------------------------------------------------------------------------------------ building
+def _material(spec: dict):
+    from adhesio.dem import laws
+    from adhesio.material import preset
+
+    spec = dict(spec)
+    law = laws.by_name(spec.pop("law"))
+    if law.name == "tomas2007":
+        pair = spec.pop("pair")
+        name = pair.pop("preset")
+        return law.material(preset(name, **pair), **spec)
+    return law.material(**spec)
+
+
+def build(case: dict):
+    """(simulation, materials, unit normal, in-plane unit vectors t1 t2) of a case."""
+    from adhesio.dem import ContactModel, ParticleState, Simulation
+
+    mats = [_material(m) for m in case["material"]]
+    sph = case["sphere"]
+    n = np.asarray(case["kinematics"]["normal"], float)
+    n /= np.linalg.norm(n)
+    # t1: the in-plane direction closest to the axis least aligned with n; t2 = n x t1
+    e = np.eye(3)[int(np.argmin(np.abs(n)))]
+    t1 = e - (e @ n) * n
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(n, t1)
+    r = np.array([s["radius"] for s in sph])
+    h0 = case["kinematics"]["initial_overlap"]
+    x = np.array([[0.0, 0.0, 0.0], (r[0] + r[1] - h0) * n])
+    st = ParticleState.spheres(x, r, [s["density"] for s in sph],
+                               material=[s["material"] for s in sph])
+    sim = Simulation(st, ContactModel(mats), dt=case["kinematics"]["dt"], gravity=(0, 0, 0),
+                     sort_every=0, energy_every=0, force=True, threads=1)
+    return sim, mats, n, t1, t2
+
+
+def _pair_values(sim) -> dict:
+    """F_N, F_T, M_R, M_to and the history of the one particle-particle row (zeros if none)."""
+    ca = sim.contact_arrays()
+    if len(ca["i"]) == 0:
+        return {"live": False, "F_N": 0.0, "F_T_vec": np.zeros(3), "M_R_vec": np.zeros(3),
+                "M_to": 0.0, "state": 0, "history": {}}
+    assert len(ca["i"]) == 1 and len(ca["wall_i"]) == 0
+    law = int(ca["law"][0])
+    hist = {}
+    for key, v in ca["history"].items():
+        if np.all(np.isnan(v[0])):
+            continue  # another law's field
+        name = key.split(".", 1)[1]
+        hist[name] = v[0].tolist() if np.ndim(v[0]) else float(v[0])
+    return {"live": True, "law": law, "F_N": float(ca["force_normal"][0]),
+            "F_T_vec": ca["force_tangential"][0].copy(), "M_R_vec": ca["moment_rolling"][0].copy(),
+            "M_to": float(ca["moment_twisting"][0]), "state": int(ca["branch"][0]), "history": hist}
+
+
+def _ledger(sim) -> dict:
+    """The engine's energy ledger now: one sample of ``sim.energy``."""
+    sim.sample_energy()
+    e = {k: float(v[-1]) for k, v in sim.energy.items()
+         if k in ENERGY_KEYS or k.startswith(("elastic", "dissipated", "contact_work"))}
+    e["dissipated"] = (e["dissipated_damping"] + e["dissipated_friction"] + e["dissipated_rolling"]
+                       + e["dissipated_twisting"] + e["dissipated_plasticity"])
+    return e
+
+
+def run_case(case: dict) -> dict:
+    """Drive the case's contact through its stages.  Returns {"stages": [values at each stage's
+    end], "trace": per-step arrays} (SI)."""
+    sim, mats, n, t1, t2 = build(case)
+    st = sim.state
+    kin = case["kinematics"]
+    dt = float(kin["dt"])
+    r = st.radius.copy()
+    mi, mj = int(st.material[0]), int(st.material[1])
+    arm_i, arm_j = sim.model.arm[mi, mj], sim.model.arm[mj, mi]
+    h = float(kin["initial_overlap"])
+    sim.compute_forces(dt)  # the initial state (the pair at rest)
+    prev = _pair_values(sim)
+    w_in = w_abs = 0.0
+    stages, trace = [], {"h": [], "F_N": [], "stage": []}
+    for k, stage in enumerate(case["stage"]):
+        steps = int(stage["steps"])
+        h_end = float(stage.get("overlap", h))
+        shear = np.asarray(stage.get("shear", (0.0, 0.0)), float)
+        roll = np.asarray(stage.get("roll", (0.0, 0.0)), float)
+        twist = float(stage.get("twist", 0.0))
+        vt = (shear[0] * t1 + shear[1] * t2) / (steps * dt)
+        wr = (roll[0] * t1 + roll[1] * t2) / (steps * dt)
+        wn = twist / (steps * dt)
+        h_start = h
+        fmin = math.inf
+        for s in range(1, steps + 1):
+            h_new = h_start + (h_end - h_start) * s / steps
+            x_new = (r[0] + r[1] - h_new) * n
+            st.v[0] = 0.0
+            st.v[1] = -(h_new - h) / dt * n + vt
+            st.x[1] = x_new
+            ai, aj = r[0] - arm_i * h_new, r[1] - arm_j * h_new
+            st.omega[0] = -aj / (ai + aj) * wr - 0.5 * wn * n
+            st.omega[1] = ai / (ai + aj) * wr + 0.5 * wn * n
+            sim.compute_forces(dt)
+            cur = _pair_values(sim)
+            # the work done on the contact over the step: the trapezoid of the applied forces;
+            # none on the step a row starts to interact (the engine's convention: a fresh row
+            # has no force before it, the force it gets acts from the next step on)
+            dw = 0.0 if not prev["live"] else (0.5 * (prev["F_N"] + cur["F_N"]) * (h_new - h)
+                     + 0.5 * (prev["F_T_vec"] + cur["F_T_vec"]) @ (vt * dt)
+                     + 0.5 * (prev["M_R_vec"] + cur["M_R_vec"]) @ (wr * dt)
+                     + 0.5 * (prev["M_to"] + cur["M_to"]) * wn * dt)
+            w_in += dw
+            w_abs += abs(dw)
+            h = h_new
+            prev = cur
+            fmin = min(fmin, cur["F_N"])
+            trace["h"].append(h)
+            trace["F_N"].append(cur["F_N"])
+            trace["stage"].append(k)
+        out = {"name": stage["name"], "overlap": h, "live": cur["live"], "state": cur["state"],
+               "F_N": cur["F_N"], "F_N_min": fmin, "F_T": float(np.linalg.norm(cur["F_T_vec"])),
+               "F_T_vec": cur["F_T_vec"].tolist(), "M_R": float(np.linalg.norm(cur["M_R_vec"])),
+               "M_R_vec": cur["M_R_vec"].tolist(), "M_to": cur["M_to"], "W_in": w_in, "W_abs": w_abs,
+               "history": cur["history"]}
+        out.update(_ledger(sim))
+        stages.append(out)
+    return {"stages": stages, "trace": {k: np.array(v) for k, v in trace.items()},
+            "sim": sim, "materials": mats, "normal": n, "t1": t1, "t2": t2}
+
+
+@functools.lru_cache(maxsize=None)
+def _run_path(path: str) -> dict:
+    return run_case(load_case(Path(path)))
+
+
+# ------------------------------------------------------------------------------------ references
+def reference_of(stage_result: dict) -> dict:
+    """What a case file stores for one stage end."""
+    keys = ("live", "state", "F_N", "F_T", "M_R", "M_to", "F_N_min", "F_T_vec", "M_R_vec") + ENERGY_KEYS
+    ref = {k: stage_result[k] for k in keys}
+    ref["history"] = dict(stage_result["history"])
+    return ref
+
+
+def _scales(refs: list[dict]) -> dict:
+    """Scale of each quantity over the case: the absolute part of its tolerance."""
+    def mag(v):
+        return float(np.max(np.abs(v))) if np.size(v) else 0.0
+
+    sc = {}
+    for group in (FORCE_KEYS, MOMENT_KEYS, ENERGY_KEYS):
+        s = max(mag(r[k]) for r in refs for k in group)
+        for k in group:
+            sc[k] = s
+    for r in refs:
+        for name, v in r["history"].items():
+            sc["history." + name] = max(sc.get("history." + name, 0.0), mag(v))
+    return sc
+
+
+def compare(results: list[dict], refs: list[dict], rel: float = REL) -> list[str]:
+    """Mismatches between a run's stage ends and the case file's reference values (empty: all
+    agree to ``rel`` of the value plus ``rel`` of the quantity's scale over the case)."""
+    bad = []
+    if len(results) != len(refs):
+        return [f"{len(results)} stages run, {len(refs)} in the references"]
+    sc = _scales(refs)
+    for res, ref in zip(results, refs):
+        name = res["name"]
+        for k in ("live", "state"):
+            if res[k] != ref[k]:
+                bad.append(f"{name}.{k}: {res[k]!r} != reference {ref[k]!r}")
+        items = [(k, res[k], ref[k], sc[k]) for k in FORCE_KEYS + MOMENT_KEYS + ENERGY_KEYS]
+        if set(res["history"]) != set(ref["history"]):
+            bad.append(f"{name}.history fields {sorted(res['history'])} != {sorted(ref['history'])}")
+        else:
+            items += [("history." + f, res["history"][f], ref["history"][f], sc["history." + f])
+                      for f in ref["history"]]
+        for k, got, want, s in items:
+            got, want = np.asarray(got, float), np.asarray(want, float)
+            if got.shape != want.shape or not np.all(np.abs(got - want) <= rel * (np.abs(want) + s)):
+                bad.append(f"{name}.{k}: {got.tolist()} != reference {want.tolist()}")
+    return bad
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(type(v))
+
+
+def reference_block(results: list[dict]) -> str:
+    lines = [MARKER + " (written by `python -m tests.dem.test_two_body --generate`; "
+             "do not edit by hand)", ""]
+    for res in results:
+        ref = reference_of(res)
+        lines.append("[[reference]]")
+        lines.append(f"stage = {_toml_value_str(res['name'])}")
+        for k, v in ref.items():
+            if k != "history":
+                lines.append(f"{k} = {_toml_value(v)}")
+        lines.append("[reference.history]")
+        for k, v in ref["history"].items():
+            lines.append(f"{k} = {_toml_value(v)}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _toml_value_str(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def generate(path: Path) -> None:
+    """Rewrite the reference block of one case file from a run of the engine."""
+    text = path.read_text()
+    head = text.split(MARKER, 1)[0].rstrip() + "\n\n"
+    results = run_case(load_case(path))["stages"]
+    new = head + reference_block(results)
+    check = tomllib.loads(new)  # the file must read back to what was written
+    assert compare(results, check["reference"], rel=0.0) == [], path
+    tmp = path.with_suffix(".toml.tmp")
+    tmp.write_text(new)
+    tmp.replace(path)
+
+
+# ------------------------------------------------------------------------------------ closed forms
+def _hm_pair(case, res):
+    """E_eff, G_eff, R*, m*, mu, mu_r, F_0, h_0, damping factor of the HM/JKR pair of a case."""
+    a, b = res["materials"]
+    E = 1.0 / ((1 - a.nu ** 2) / a.E + (1 - b.nu ** 2) / b.E)
+    G = 1.0 / ((2 - a.nu) / a.G + (2 - b.nu) / b.G)
+    sim = res["sim"]
+    r, m = sim.state.radius, sim.state.mass
+    return E, G, r[0] * r[1] / (r[0] + r[1]), m[0] * m[1] / (m[0] + m[1]), a, b
+
+
+def _overlap(s):
+    """The overlap the engine computed from the positions (history), else the stage's."""
+    return s["history"].get("overlap", s["overlap"])
+
+
+def _beta(e):
+    return 0.0 if e >= 1.0 else -math.log(e) / math.sqrt(math.log(e) ** 2 + math.pi ** 2)
+
+
+def _speed(case, k):
+    """The approach speed of stage k's steps (> 0 closing)."""
+    h = case["kinematics"]["initial_overlap"]
+    for st in case["stage"][:k]:
+        h = st.get("overlap", h)
+    st = case["stage"][k]
+    return (st.get("overlap", h) - h) / (st["steps"] * case["kinematics"]["dt"])
+
+
+def _shear_since_contact(case, res, k):
+    """The tangential displacement of the spring at stage k's end (in-plane t1, t2
+    components): the prescribed shear summed since the pair last was apart (no sliding)."""
+    s = np.zeros(2)
+    for j, st in enumerate(case["stage"][:k + 1]):
+        s += np.asarray(st.get("shear", (0.0, 0.0)), float)
+        if not res["stages"][j]["live"] or res["stages"][j]["state"] == 0:
+            s[:] = 0.0
+    return s
+
+
+def check_hertz(case, res, k, p):
+    """Hertz (HM): F_N = 4/3 E_eff sqrt(R*) d^3/2 + eta_n v_n - F_0 (LIGGGHTS damping)."""
+    E, G, R, m, a, b = _hm_pair(case, res)
+    d = _overlap(res["stages"][k])
+    e = 0.5 * (a.restitution + b.restitution)
+    eta = 2.0 * math.sqrt(5.0 / 6.0) * _beta(e) * math.sqrt(2.0 * E * math.sqrt(R * d) * m)
+    w = math.sqrt(a.adhesion_work * b.adhesion_work)
+    want = 4.0 / 3.0 * E * math.sqrt(R) * d ** 1.5 + eta * _speed(case, k) - 2 * math.pi * w * R
+    return res["stages"][k]["F_N"], want
+
+
+def check_hm_tail(case, res, k, p):
+    """HM adhesive tail apart: F_N = -F_0 (1 + d/h_0), F_0 = 2 pi sqrt(w_a w_b) R*."""
+    E, G, R, m, a, b = _hm_pair(case, res)
+    d = _overlap(res["stages"][k])
+    F0 = 2 * math.pi * math.sqrt(a.adhesion_work * b.adhesion_work) * R
+    h0 = 0.5 * (a.range + b.range)
+    return res["stages"][k]["F_N"], -F0 * (1 + d / h0) if d > -h0 else 0.0
+
+
+def _friction_load(case, res, k):
+    law = case["material"][0]["law"]
+    s = res["stages"][k]
+    if law == "hertz-mindlin":
+        E, G, R, m, a, b = _hm_pair(case, res)
+        return s["F_N"] + 2 * math.pi * math.sqrt(a.adhesion_work * b.adhesion_work) * R
+    if law == "jkr":
+        E, G, R, m, a, b = _hm_pair(case, res)
+        return s["F_N"] + 3 * math.pi * math.sqrt(a.adhesion_work * b.adhesion_work) * R
+    if law == "luding":
+        lu = _luding_pair(res)
+        return s["F_N"] + lu["kc"] * _overlap(s)
+    raise KeyError(law)
+
+
+def check_mindlin(case, res, k, p):
+    """Mindlin no-slip spring (HM, JKR): F_T = 8 G_eff a s + eta_t v_t, a = sqrt(R* d) (HM)
+    or the JKR radius, eta_t = eta_n sqrt(4 G_eff/E_eff) (LIGGGHTS); F_T along s."""
+    E, G, R, m, a, b = _hm_pair(case, res)
+    s = res["stages"][k]
+    rad = s["history"].get("contact_radius", math.sqrt(R * _overlap(s)))
+    sv = _shear_since_contact(case, res, k)
+    e = 0.5 * (a.restitution + b.restitution)
+    eta_t = 2.0 * math.sqrt(5.0 / 6.0) * _beta(e) * math.sqrt(2.0 * E * rad * m) * math.sqrt(4 * G / E)
+    st = case["stage"][k]
+    vt = np.asarray(st.get("shear", (0.0, 0.0)), float) / (st["steps"] * case["kinematics"]["dt"])
+    want = (8 * G * rad * (sv[0] * res["t1"] + sv[1] * res["t2"])
+            + eta_t * (vt[0] * res["t1"] + vt[1] * res["t2"]))
+    return np.asarray(s["F_T_vec"]), want
+
+
+def check_coulomb(case, res, k, p):
+    """Coulomb's limit on the total tangential force: |F_T| = mu F_load (the law's load)."""
+    law = case["material"][0]["law"]
+    if law == "tomas2007":
+        t = _tomas(res)
+        s = res["stages"][k]
+        return s["F_T"], t["mu"] * (s["F_N"] + _tomas_FH(res, s))
+    a, b = res["materials"]
+    mu = 0.5 * (a.mu + b.mu)
+    return res["stages"][k]["F_T"], mu * _friction_load(case, res, k)
+
+
+def check_rolling_limit(case, res, k, p):
+    """Rolling limit: HM |M_R| = mu_r R* F_load (constant directional torque), JKR sds
+    |M_R| = R* mu_r F_load, Luding |M_R| = R* mu_r F_load; Tomas M_R,C,H = (F_N + F_H) r_K (Eq. 37)."""
+    law = case["material"][0]["law"]
+    s = res["stages"][k]
+    if law == "tomas2007":
+        t = _tomas(res)
+        fl = s["F_N"] + _tomas_FH(res, s)
+        return s["M_R"], fl * math.sqrt(fl / (math.pi * t["kappa_A"] * t["p_f"]))
+    if law == "luding":
+        lu = _luding_pair(res)
+        return s["M_R"], lu["mu_r"] * lu["R"] * _friction_load(case, res, k)
+    E, G, R, m, a, b = _hm_pair(case, res)
+    mur = 0.5 * (a.rolling_friction + b.rolling_friction)
+    return s["M_R"], mur * R * _friction_load(case, res, k)
+
+
+def check_twisting_limit(case, res, k, p):
+    """Twisting limit: JKR (Marshall) |M_to| = mu_w (2/3) a F_load; Luding R* mu_o F_load;
+    Tomas M_to,C,H = (2/3) mu_i (F_N + F_H) r_K (Eq. 46)."""
+    law = case["material"][0]["law"]
+    s = res["stages"][k]
+    if law == "tomas2007":
+        t = _tomas(res)
+        fl = s["F_N"] + _tomas_FH(res, s)
+        return abs(s["M_to"]), 2.0 / 3.0 * t["mu"] * fl * math.sqrt(fl / (math.pi * t["kappa_A"] * t["p_f"]))
+    if law == "luding":
+        lu = _luding_pair(res)
+        return abs(s["M_to"]), lu["R"] * lu["mu_o"] * _friction_load(case, res, k)
+    E, G, R, m, a, b = _hm_pair(case, res)
+    muw = 0.5 * (a.twisting_friction + b.twisting_friction)
+    return abs(s["M_to"]), muw * 2.0 / 3.0 * s["history"]["contact_radius"] * _friction_load(case, res, k)
+
+
+def check_zero(case, res, k, p):
+    """The named quantity is zero (apart, or a DOF the law does not resist)."""
+    return res["stages"][k][p["quantity"]], 0.0
+
+
+def check_jkr_curve(case, res, k, p):
+    """JKR (J1, J2): the contact radius a of the history gives the overlap,
+    d = a^2/R* - sqrt(2 pi w a/E), and the force, F = 4 E a^3/(3 R*) - sqrt(8 pi w E a^3);
+    the value compared is the pair (d, F)."""
+    E, G, R, m, a, b = _hm_pair(case, res)
+    w = math.sqrt(a.adhesion_work * b.adhesion_work)
+    s = res["stages"][k]
+    rad = s["history"]["contact_radius"]
+    d = rad * rad / R - math.sqrt(2 * math.pi * w * rad / E)
+    F = 4 * E * rad ** 3 / (3 * R) - math.sqrt(8 * math.pi * w * E * rad ** 3)
+    return np.array([_overlap(s), s["F_N"]]), np.array([d, F])
+
+
+def check_jkr_pull_off(case, res, k, p):
+    """JKR pull-off: the least force of the stage is F_c = -(3/2) pi w R* (J3)."""
+    E, G, R, m, a, b = _hm_pair(case, res)
+    w = math.sqrt(a.adhesion_work * b.adhesion_work)
+    return res["stages"][k]["F_N_min"], -1.5 * math.pi * w * R
+
+
+def check_jkr_neck(case, res, k, p):
+    """JKR neck: live (state contact) at the stage's end iff the overlap is above the critical
+    overlap d_c = -(3/4)(pi^2 w^2 R*/E^2)^(1/3) (J5); the value is 1 in contact, 0 apart."""
+    E, G, R, m, a, b = _hm_pair(case, res)
+    w = math.sqrt(a.adhesion_work * b.adhesion_work)
+    dc = -0.75 * (math.pi ** 2 * w ** 2 * R / E ** 2) ** (1.0 / 3.0)
+    s = res["stages"][k]
+    return float(s["state"] == 1), float(s["overlap"] > dc)
+
+
+# ---- Luding
+def _luding_pair(res):
+    a, b = res["materials"]
+
+    def H(x, y):
+        return 2 * x * y / (x + y) if x + y > 0 else 0.0
+
+    k1 = H(a.k1, b.k1)
+    kp = max(H(a.k2_max, b.k2_max), k1)
+    sim = res["sim"]
+    r = sim.state.radius
+    R = r[0] * r[1] / (r[0] + r[1])
+    phi = 0.5 * (a.phi_f + b.phi_f)
+    dp = kp / (kp - k1) * phi * 2 * R if kp > k1 else math.inf
+    return {"k1": k1, "kp": kp, "kc": H(a.kc, b.kc), "dp": dp, "mu": 0.5 * (a.mu + b.mu),
+            "mu_r": 0.5 * (a.mu_r + b.mu_r), "mu_o": 0.5 * (a.mu_o + b.mu_o), "R": R,
+            "kt": H(a.k_t, b.k_t)}
+
+
+def _luding_k2(lu, dmax):
+    return lu["kp"] if dmax >= lu["dp"] else lu["k1"] + (lu["kp"] - lu["k1"]) * dmax / lu["dp"]
+
+
+def check_luding_virgin(case, res, k, p):
+    """Luding virgin loading: F = k_1 d, delta_max = d."""
+    lu = _luding_pair(res)
+    s = res["stages"][k]
+    return np.array([s["F_N"], s["history"]["delta_max"]]), np.array([lu["k1"] * _overlap(s), _overlap(s)])
+
+
+def check_luding_unload(case, res, k, p):
+    """Luding unloading: F = k_2 (d - d_0), k_2 = k_1 + (k_p - k_1) d_max/d_p,
+    d_0 = (1 - k_1/k_2) d_max, with d_max the largest overlap of the path (p['delta_max'])."""
+    lu = _luding_pair(res)
+    s = res["stages"][k]
+    dmax = max(_overlap(st) for st in res["stages"][:k + 1])
+    k2 = _luding_k2(lu, dmax)
+    return s["F_N"], k2 * (_overlap(s) - (1 - lu["k1"] / k2) * dmax)
+
+
+def check_luding_adhesive(case, res, k, p):
+    """Luding pull-off: the unloading branch meets the adhesive limit at
+    d_min = (k_2 - k_1)/(k_2 + k_c) d_max, the largest tension -k_c d_min (the stage ends
+    there): the pair (F, least F of the stage)."""
+    lu = _luding_pair(res)
+    s = res["stages"][k]
+    dmax = max(_overlap(st) for st in res["stages"][:k + 1])
+    k2 = _luding_k2(lu, dmax)
+    dmin = (k2 - lu["k1"]) / (k2 + lu["kc"]) * dmax
+    return np.array([s["F_N"], s["F_N_min"]]), np.array([-lu["kc"] * dmin, -lu["kc"] * dmin])
+
+
+def check_luding_adhesive_limit(case, res, k, p):
+    """Luding adhesive limit: F = -k_c d."""
+    lu = _luding_pair(res)
+    s = res["stages"][k]
+    return s["F_N"], -lu["kc"] * _overlap(s)
+
+
+def check_linear_spring(case, res, k, p):
+    """Luding tangential spring: F_T = k_t s (along s) below Coulomb's limit."""
+    lu = _luding_pair(res)
+    sv = _shear_since_contact(case, res, k)
+    return np.asarray(res["stages"][k]["F_T_vec"]), lu["kt"] * (sv[0] * res["t1"] + sv[1] * res["t2"])
+
+
+# ---- Tomas
+def _tomas(res):
+    m = res["materials"][0].material
+    sim = res["sim"]
+    r = sim.state.radius
+    r12 = r[0] * r[1] / (r[0] + r[1])
+    s = r12 / m.r12
+    F_H0 = m.F_H0 * s
+    hf = r12 * (3 * math.pi * m.p_f * (m.kappa_A - m.kappa_p) / (2 * m.E_star)) ** 2
+    return {"r12": r12, "F_H0": F_H0, "E": m.E_star, "a0": m.a0, "p_f": m.p_f, "kappa_A": m.kappa_A,
+            "kappa_p": m.kappa_p, "kappa": m.kappa_p / (m.kappa_A - m.kappa_p), "mu": m.mu_i,
+            "h_f": hf, "linear": m.adhesion_in_limits == "linear"}
+
+
+def _tomas_FH(res, s):
+    """F_H of the friction limits: Eq. 17 at the stored F_N,U (linear) or Eq. 16 (exact)."""
+    t = _tomas(res)
+    hu = s["history"]["unload_overlap"]
+    if hu <= t["h_f"]:
+        return t["F_H0"]
+    if t["linear"]:
+        return (1 + t["kappa"]) * t["F_H0"] + t["kappa"] * s["history"]["unload_force"]
+    return math.pi * t["r12"] * t["kappa_p"] * t["p_f"] * s["history"]["plastic_overlap"] + t["F_H0"]
+
+
+def check_tomas_approach(case, res, k, p):
+    """Tomas Eq. 1: F_N = -F_H0 a0^2/(a0 - h)^2 apart (h < 0)."""
+    t = _tomas(res)
+    h = _overlap(res["stages"][k])
+    return res["stages"][k]["F_N"], -t["F_H0"] * t["a0"] ** 2 / (t["a0"] - h) ** 2
+
+
+def check_tomas_elastic(case, res, k, p):
+    """Tomas Eq. 3 (R1): F_N = 2/3 E* sqrt(r12 h^3) - F_H0 below yield (h <= h_K,f)."""
+    t = _tomas(res)
+    h = _overlap(res["stages"][k])
+    assert 0 < h <= t["h_f"]
+    return res["stages"][k]["F_N"], 2.0 / 3.0 * t["E"] * math.sqrt(t["r12"] * h ** 3) - t["F_H0"]
+
+
+def check_tomas_yield(case, res, k, p):
+    """Tomas Eq. 7: F_N = pi r12 p_f (kappa_A - kappa_p) h - F_H0 on the yield limit."""
+    t = _tomas(res)
+    h = _overlap(res["stages"][k])
+    assert h > t["h_f"]
+    return res["stages"][k]["F_N"], math.pi * t["r12"] * t["p_f"] * (t["kappa_A"] - t["kappa_p"]) * h - t["F_H0"]
+
+
+def check_tomas_unload(case, res, k, p):
+    """Tomas Eqs. 12-13: F_N = 2/3 E* sqrt(r12 (h - h_A)^3) - pi r12 kappa_p p_f h_A - F_H0,
+    with h_A the fixed point h_A = h_U - (h_f (h_U + kappa h_A)^2)^(1/3) of the stored h_U
+    (iterated here from 0); the pair (F_N, h_A of the history)."""
+    t = _tomas(res)
+    s = res["stages"][k]
+    hu = s["history"]["unload_overlap"]
+    ha = 0.0
+    for _ in range(200):
+        ha = hu - np.cbrt(t["h_f"] * (hu + t["kappa"] * ha) ** 2)
+    h = _overlap(s)
+    F = (2.0 / 3.0 * t["E"] * math.sqrt(t["r12"] * (h - ha) ** 3)
+         - math.pi * t["r12"] * t["kappa_p"] * t["p_f"] * ha - t["F_H0"])
+    return np.array([s["F_N"], s["history"]["plastic_overlap"]]), np.array([F, ha])
+
+
+def check_tomas_pull_off(case, res, k, p):
+    """Tomas pull-off at the adhesion limit A (Eqs. 11, 16): the stage ends at h = h_A, where
+    F_N = -F_H = -(pi r12 kappa_p p_f h_A + F_H0), the least force of the unloading."""
+    t = _tomas(res)
+    s = res["stages"][k]
+    ha = s["history"]["plastic_overlap"]
+    want = -(math.pi * t["r12"] * t["kappa_p"] * t["p_f"] * ha + t["F_H0"])
+    return np.array([s["F_N"], s["F_N_min"]]), np.array([want, want])
+
+
+def check_tomas_detachment(case, res, k, p):
+    """Tomas detachment beyond A (Eq. 15 with R2, R3): a = a0 + h_A - h,
+    F_N = -F_H0 a0^2/a^2 - pi r12 kappa_p p_f h_A a0^3/a^3."""
+    t = _tomas(res)
+    s = res["stages"][k]
+    ha = s["history"]["plastic_overlap"]
+    a = t["a0"] + ha - _overlap(s)
+    want = (-t["F_H0"] * t["a0"] ** 2 / a ** 2
+            - math.pi * t["r12"] * t["kappa_p"] * t["p_f"] * ha * t["a0"] ** 3 / a ** 3)
+    return s["F_N"], want
+
+
+def _tomas_limits(res, s):
+    """(F_N + F_H, r_K) of a stage end: r_K^2 = (F_N + F_H)/(pi kappa_A p_f) (Eq. 23)."""
+    t = _tomas(res)
+    fl = s["F_N"] + _tomas_FH(res, s)
+    return fl, math.sqrt(fl / (math.pi * t["kappa_A"] * t["p_f"]))
+
+
+def check_tomas_tangential(case, res, k, p):
+    """Tomas first tangential loading (Eq. 28): F_T = F_T,C,H [1 - (1 - d/d_C,H)^(3/2)],
+    F_T,C,H = mu_i (F_N + F_H) (Eq. 25), d_C,H = 3 F_T,C,H/(8 G_T r_K) (Eq. 26); along d."""
+    t = _tomas(res)
+    s = res["stages"][k]
+    m = res["materials"][0].material
+    fl, rk = _tomas_limits(res, s)
+    ftc = t["mu"] * fl
+    dc = 3.0 * ftc / (8.0 * m.G_tangential * rk)
+    sv = _shear_since_contact(case, res, k)
+    d = float(np.hypot(*sv))
+    assert d < dc
+    u = (sv[0] * res["t1"] + sv[1] * res["t2"]) / d
+    return np.asarray(s["F_T_vec"]), ftc * (1.0 - (1.0 - d / dc) ** 1.5) * u
+
+
+CHECKS = {f.__name__[len("check_"):]: f for f in list(globals().values())
+          if callable(f) and getattr(f, "__name__", "").startswith("check_")}
+
+
+def case_checks():
+    out = []
+    for path in case_paths():
+        case = load_case(path)
+        for k, st in enumerate(case["stage"]):
+            for c in st.get("check", ()):
+                marks = [pytest.mark.xfail(reason=c["xfail"], strict=True)] if "xfail" in c else []
+                out.append(pytest.param(str(path), k, c, marks=marks,
+                                        id=f"{path.stem}-{st['name']}-{c['kind']}-{c.get('quantity', '')}".rstrip("-")))
+    return out
+
+
+# ------------------------------------------------------------------------------------ tests
+def test_every_registered_law_has_a_case_file():
+    from adhesio.dem import laws
+
+    laws_of_cases = {load_case(p)["material"][0]["law"] for p in case_paths()}
+    assert set(laws.names()) <= laws_of_cases
+    for p in case_paths():
+        case = load_case(p)
+        assert case.get("reference"), f"{p.name}: no reference values (run --generate)"
+        assert [r["stage"] for r in case["reference"]] == [s["name"] for s in case["stage"]], p.name
+        kinds = {c["kind"] for s in case["stage"] for c in s.get("check", ())}
+        assert kinds <= set(CHECKS), f"{p.name}: unknown checks {kinds - set(CHECKS)}"
+        # every case drives the contact through all the motions and back apart
+        names = " ".join(s["name"] for s in case["stage"])
+        for motion in ("approach", "load", "unload", "slide", "roll", "twist", "pull-off", "separat"):
+            assert motion in names, f"{p.name}: no {motion} stage"
+        assert not case["reference"][-1]["live"] or case["reference"][-1]["state"] == 0
+
+
+@pytest.mark.parametrize("path", [str(p) for p in case_paths()], ids=[p.stem for p in case_paths()])
+def test_reference_values(path):
+    res = _run_path(path)
+    bad = compare(res["stages"], load_case(Path(path))["reference"])
+    assert not bad, "\n".join(bad[:20])
+
+
+@pytest.mark.parametrize("path,k,check", case_checks())
+def test_closed_form(path, k, check):
+    res = _run_path(path)
+    got, want = CHECKS[check["kind"]](load_case(Path(path)), res, k, check)
+    np.testing.assert_allclose(got, want, rtol=check.get("rtol", 1e-9), atol=check.get("atol", 0.0),
+                               err_msg=CHECKS[check["kind"]].__doc__)
+
+
+def _ledger_errors(case, res):
+    """Per stage: (error of the ledger over the stage, its tolerance): the work done on the
+    contact over the stage minus the change of the engine's dissipation plus stored energy,
+    against ``ledger_rtol`` (the stage's, else the case's) of the work turned over in it (the
+    sum of |work| of its steps) plus rounding of the energies involved."""
+    out = []
+    prev = {"W_in": 0.0, "W_abs": 0.0, "dissipated": 0.0, "elastic": 0.0}
+    for st, s in zip(case["stage"], res["stages"]):
+        err = (s["W_in"] - prev["W_in"]) - (s["dissipated"] + s["elastic"]
+                                            - prev["dissipated"] - prev["elastic"])
+        rtol = st.get("ledger_rtol", case["kinematics"]["ledger_rtol"])
+        scale = max(abs(s["W_in"]), abs(s["elastic"]), abs(s["dissipated"]))
+        out.append((err, rtol * (s["W_abs"] - prev["W_abs"]) + 1e-12 * scale))
+        prev = s
+    return out
+
+
+def ledger_params():
+    out = []
+    for path in case_paths():
+        case = load_case(path)
+        for k, st in enumerate(case["stage"]):
+            marks = [pytest.mark.xfail(reason=st["ledger_xfail"], strict=True)] if "ledger_xfail" in st else []
+            out.append(pytest.param(str(path), k, id=f"{path.stem}-{st['name']}", marks=marks))
+    return out
+
+
+@pytest.mark.parametrize("path,k", ledger_params())
+def test_energy_ledger_closes_over_each_stage(path, k):
+    """Over every stage the work done on the contact (integrated here, trapezoid, from the
+    forces the engine applied and the prescribed motion) equals the change of the engine's
+    dissipation plus stored energy; no mechanism's dissipation decreases."""
+    case = load_case(Path(path))
+    res = _run_path(path)
+    err, tol = _ledger_errors(case, res)[k]
+    s = res["stages"][k]
+    assert abs(err) <= tol, (s["name"], err, tol)
+    before = res["stages"][k - 1] if k else {key: 0.0 for key in ENERGY_KEYS}
+    for key in ("dissipated_damping", "dissipated_friction", "dissipated_rolling",
+                "dissipated_twisting", "dissipated_plasticity"):
+        assert s[key] >= before[key] - tol, (s["name"], key, s[key], before[key])
+
+
+@pytest.mark.parametrize("path", [str(p) for p in case_paths()], ids=[p.stem for p in case_paths()])
+def test_closed_loop_dissipates(path):
+    """The path ends apart with nothing stored; over the whole loop the work done on the
+    contact equals the dissipation (the stages' tolerances summed; a stage with a known law
+    defect, ``ledger_xfail``, counted with its error) and the dissipation is > 0."""
+    case = load_case(Path(path))
+    res = _run_path(path)
+    end = res["stages"][-1]
+    errs = _ledger_errors(case, res)
+    known = sum(e for (e, _), st in zip(errs, case["stage"]) if "ledger_xfail" in st)
+    assert end["elastic"] == pytest.approx(0.0, abs=1e-12 * end["W_abs"])
+    assert end["dissipated"] > 0.0
+    assert abs(end["W_in"] - known - end["dissipated"]) <= sum(t for _, t in errs)
+
+
+def test_a_perturbed_reference_or_kinematics_fails():
+    """The comparison can fail: a reference value off by 1e-8 relative, a history field off,
+    a missing stage, or a load stage driven 1e-6 deeper are all caught."""
+    path = case_paths()[0]
+    case = load_case(path)
+    res = _run_path(str(path))
+    refs = case["reference"]
+    assert compare(res["stages"], refs) == []
+    k = next(i for i, r in enumerate(refs) if r["live"] and r["F_N"] != 0.0)
+    for key in ("F_N", "W_in", "elastic"):
+        bad = copy.deepcopy(refs)
+        bad[k][key] *= 1 + 1e-8
+        if bad[k][key] != refs[k][key]:
+            assert any(f".{key}:" in m for m in compare(res["stages"], bad)), key
+    bad = copy.deepcopy(refs)
+    field = next(iter(bad[k]["history"]))
+    v = bad[k]["history"][field]
+    bad[k]["history"][field] = [x * (1 + 1e-8) + 1e-30 for x in v] if isinstance(v, list) else v * (1 + 1e-8) + 1e-30
+    assert any(f"history.{field}" in m for m in compare(res["stages"], bad))
+    assert compare(res["stages"], refs[:-1])
+    moved = load_case(path)
+    st = next(s for s in moved["stage"] if s["name"].startswith("load"))
+    st["overlap"] *= 1 + 1e-6
+    assert compare(run_case(moved)["stages"], refs)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m tests.dem.test_two_body",
+                                 description="Run the two-body case files, or regenerate their "
+                                             "reference values (--generate).")
+    ap.add_argument("cases", nargs="*", help="case names (default: all)")
+    ap.add_argument("--generate", action="store_true", help="rewrite the reference values")
+    a = ap.parse_args(argv)
+    paths = [p for p in case_paths() if not a.cases or p.stem in a.cases]
+    if a.cases and len(paths) != len(a.cases):
+        known = ", ".join(p.stem for p in case_paths())
+        print(f"cases: {a.cases!r} not all found; valid: {known}", file=sys.stderr)
+        return 2
+    for p in paths:
+        if a.generate:
+            generate(p)
+            print(f"{p.name}: reference values written")
+        else:
+            bad = compare(run_case(load_case(p))["stages"], load_case(p).get("reference", []))
+            print(f"{p.name}: {'ok' if not bad else chr(10).join(bad)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
