@@ -479,3 +479,18 @@ def test_examples_cover_every_law_with_a_scenario_form():
 
     have = {sc.load(p).materials["beads"].law for p in EXAMPLES}
     assert have == {law.name for law in laws.REGISTRY if law.in_scenarios} - {"tomas2007"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+def test_example_of_each_law_reaches_its_servo_target(tmp_path, path, capsys):
+    """Each law's example settles a bed and servoes its lid to 500 Pa (a few seconds each)."""
+    import re
+
+    from adhesio.dem.runner import main
+
+    assert main([str(path), "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    m = re.search(r"wall lid: .*stress ([0-9.e+-]+) Pa against the servo's target ([0-9.e+-]+) Pa",
+                  capsys.readouterr().out)
+    assert m and float(m.group(2)) == 500.0
+    assert float(m.group(1)) == pytest.approx(500.0, rel=0.02)
