@@ -259,23 +259,3 @@ def test_unlike_tomas_pair_error_says_how_and_the_advice_works():
         ContactModel([HM, Tomas2007(stiff)])
 
 
-def test_checkpoint_without_servo_spec_still_restores(tmp_path):
-    """Checkpoints written before ``_servo_spec`` existed restore; the engine row drives the wall."""
-    import h5py
-
-    from adhesio.dem import io
-
-    sim, servo, _ = _lid_sim()
-    sim.set_wall_servo(1, servo)
-    sim.run(50)
-    io.save_checkpoint(tmp_path / "c.h5", sim)
-    with h5py.File(tmp_path / "c.h5", "a") as f:
-        del f["state/_servo_spec"]
-        for k in (0, 1):
-            del f[f"state/walls/{k}/_servo_spec"]
-    fresh, _, _ = _lid_sim()
-    io.restore_checkpoint(fresh, tmp_path / "c.h5")
-    np.testing.assert_array_equal(fresh._servo, sim._servo)
-    sim.run(50)
-    fresh.run(50)
-    np.testing.assert_array_equal(fresh.state.x, sim.state.x)

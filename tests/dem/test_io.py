@@ -1,7 +1,8 @@
 """Outputs, checkpoints and operations, on a small fake simulation (fast, engine-independent).
 
 The fake has what the engine exposes (state arrays, a contact list with history, walls with a
-servo state, an RNG, an energy dict) and a deterministic step that uses all of it, so a restore
+servo state, an RNG, an energy dict), each declaring its checkpoint schema as the engine's
+components do (adhesio.dem.schema), and a deterministic step that uses all of it, so a restore
 that forgets any of it changes the continued trajectory.  The same restart test on the real
 engine is in test_io_engine.py.
 """
@@ -18,12 +19,14 @@ import pytest
 
 from adhesio.contact import history as H
 from adhesio.dem import io
+from adhesio.dem.schema import Schema
 from adhesio.dem.operations import (Checkpointer, EnergyLogger, Every, Guard, ProgressBar,
                                     SimulationError, TrajectoryWriter, VTKWriter, read_energy_csv)
 
 
 class FakeState:
-    _checkpoint = True  # outside adhesio: opt in to the checkpoint walk
+    checkpoint = Schema("state", 1, state=("x", "v", "omega", "force", "torque", "time", "step"),
+                        setup=("radius", "mass", "inertia", "material"))
 
     def __init__(self, n, rng):
         self.x = rng.uniform(0, 1e-5, (n, 3))
@@ -40,7 +43,7 @@ class FakeState:
 
 
 class FakeContacts:
-    _checkpoint = True  # outside adhesio: opt in to the checkpoint walk
+    checkpoint = Schema("contacts", 1, state=("i", "j", "hist", "n_active"))
 
     def __init__(self, cap):
         self.i = np.full(cap, -1, np.int32)
@@ -50,7 +53,7 @@ class FakeContacts:
 
 
 class FakeWall:
-    _checkpoint = True  # outside adhesio: opt in to the checkpoint walk
+    checkpoint = Schema("walls", 1, state=("point", "velocity", "servo_integral"), setup=("normal",))
 
     def __init__(self):
         self.point = np.zeros(3)
@@ -61,6 +64,17 @@ class FakeWall:
 
 class FakeSim:
     """Deterministic chaotic-ish dynamics touching every piece of state."""
+
+    checkpoint = Schema("engine", 1, state=("rng", "x_ref", "dt", "energy"))
+
+    class model:        # no contact laws: no history layouts to record
+        @staticmethod
+        def laws():
+            return ()
+
+    def checkpoint_components(self):
+        return [(self.checkpoint, self), (self.state.checkpoint, self.state),
+                (self.contacts.checkpoint, self.contacts), (self.walls[0].checkpoint, self.walls[0])]
 
     def __init__(self, n=20, seed=1):
         rng = np.random.default_rng(seed)
@@ -209,9 +223,39 @@ def test_checkpoint_of_another_engine_layout_is_refused(tmp_path):
     a = FakeSim()
     path = io.save_checkpoint(tmp_path / "cp.h5", a)
     b = FakeSim()
-    b.extra_state = np.zeros(3)
+    b.extra_state = np.zeros(3)     # a field the file does not hold
+    b.checkpoint = Schema("engine", 1, state=FakeSim.checkpoint.state + ("extra_state",))
+    x0 = b.state.x.copy()
     with pytest.raises(ParameterError, match="extra_state"):
         io.restore_checkpoint(b, path)
+    np.testing.assert_array_equal(b.state.x, x0)    # refused before anything changed
+    c = FakeSim()
+    c.walls[0].normal = np.array([0.0, 1.0, 0.0])   # another set-up
+    with pytest.raises(ParameterError, match="walls.normal differs"):
+        io.restore_checkpoint(c, path)
+
+
+def test_older_component_version_is_migrated(tmp_path):
+    a = FakeSim()
+    a.run(5)
+    path = io.save_checkpoint(tmp_path / "cp.h5", a)
+    calls = []
+
+    class NewWall(FakeWall):
+        # version 2 renamed servo_integral to integral
+        checkpoint = Schema("walls", 2, state=("point", "velocity", "integral"), setup=("normal",))
+
+        @classmethod
+        def migrate_checkpoint(cls, fields, version):
+            calls.append(version)
+            fields = dict(fields)
+            fields["integral"] = fields.pop("servo_integral")
+            return fields
+
+    b = FakeSim()
+    b.walls = [NewWall()]
+    io.restore_checkpoint(b, path)
+    assert calls == [1] and b.walls[0].integral == a.walls[0].servo_integral
 
 
 # ----------------------------------------------------------------------------- VTK

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import json
+
 import numpy as np
 import pytest
 
@@ -137,10 +139,24 @@ def test_checkpoint_of_history_layout_1_resumes(tmp_path):
         f.attrs["history_layout"] = 2    # the old stacks read as if they were layout 2
     c, _ = resumed(raw)
     assert np.abs(c.state.omega - old["omega"]).max() > 1e-3 * np.abs(old["omega"]).max()
-    # and the checkpoints written now say which layout they hold
+    # and the checkpoints written now say which layout each law's rows hold, per component
     path = io.save_checkpoint(tmp_path / "new.h5", b)
     with h5py.File(path) as f:
-        assert int(f.attrs["history_layout"]) == H.LAYOUT == 2
+        assert f.attrs["format"] == io.CHECKPOINT_FORMAT
+        assert json.loads(f["contacts"].attrs["law_layouts"]) == {"tomas2007": H.LAYOUT}
+        assert H.LAYOUT == 2
+        assert {k: int(f[k].attrs["schema_version"]) for k in f} == {
+            "contacts": 1, "engine": 1, "frame": 1, "ledger": 1, "model": 1, "state": 1, "walls": 1}
+    # which resumes bitwise as the converted one did
+    d = _sim()
+    io.restore_checkpoint(d, path)
+    for name in ("x", "v", "omega"):
+        np.testing.assert_array_equal(getattr(d.state, name), getattr(b.state, name))
+    np.testing.assert_array_equal(d.contacts.hist[:d.contacts.n_active],
+                                  b.contacts.hist[:b.contacts.n_active])
+    d.run(50)
+    b.run(50)
+    np.testing.assert_array_equal(d.state.x, b.state.x)
 
 
 def test_checkpoint_of_a_newer_layout_is_refused(tmp_path):
@@ -149,9 +165,44 @@ def test_checkpoint_of_a_newer_layout_is_refused(tmp_path):
     a = _sim()
     a.run(20)
     path = io.save_checkpoint(tmp_path / "cp.h5", a)
+    with h5py.File(path, "r+") as f:     # as a newer adhesio would write it (checksums valid)
+        f["contacts"].attrs["law_layouts"] = json.dumps({"tomas2007": 99})
+        f.attrs["attrs_crc32"] = io._attrs_crc(f)
+    with pytest.raises(ParameterError, match="tomas2007 history layout.*layout 99"):
+        io.restore_checkpoint(_sim(), path)
+    with h5py.File(path, "r+") as f:     # a newer schema of one component
+        f["contacts"].attrs["law_layouts"] = json.dumps({"tomas2007": 2})
+        f["frame"].attrs["schema_version"] = 7
+        f.attrs["attrs_crc32"] = io._attrs_crc(f)
+    with pytest.raises(ParameterError, match="frame schema version.*version 7"):
+        io.restore_checkpoint(_sim(), path)
+    with h5py.File(path, "r+") as f:     # the same without fixing the checksum: damaged
+        f["frame"].attrs["schema_version"] = 1
+    with pytest.raises(ParameterError, match="checksum"):
+        io.restore_checkpoint(_sim(), path)
+
+
+def test_checkpoint_of_another_set_up_is_refused_by_field(tmp_path):
+    import h5py
+    from adhesio.errors import ParameterError
+    a = _sim()
+    a.run(20)
+    path = io.save_checkpoint(tmp_path / "cp.h5", a)
     with h5py.File(path, "r+") as f:
-        f.attrs["history_layout"] = 99
-    with pytest.raises(ParameterError, match="layout 99"):
+        p = f["model/params"][()]
+        p.flat[0] *= 1.5
+        del f["model/params"]
+        ds = f["model"].create_dataset("params", data=p)
+        ds.attrs["crc32"] = io._crc(p)
+    b = _sim()
+    x0 = b.state.x.copy()
+    with pytest.raises(ParameterError, match="model.params differs"):
+        io.restore_checkpoint(b, path)
+    np.testing.assert_array_equal(b.state.x, x0)       # nothing restored
+    with h5py.File(path, "r+") as f:                    # a component missing
+        del f["ledger"]
+        f.attrs["attrs_crc32"] = io._attrs_crc(f)
+    with pytest.raises(ParameterError, match="lacks the component 'ledger'|model.params"):
         io.restore_checkpoint(_sim(), path)
 
 
@@ -167,3 +218,24 @@ def test_corrupt_layout_1_checkpoint_is_refused_by_name(tmp_path):
         f["state/contacts/hist"][0, H.ROLLING + H.MS_N] = 7.0   # no such stack depth
     with pytest.raises(ParameterError, match="checkpoint.*depth"):
         io.restore_checkpoint(_sim(), bad)
+
+
+def test_format_1_checkpoint_without_newer_fields_restores(tmp_path):
+    """Format-1 files older than the servo's spec (and the frame, the contact point split)
+    restore: the fresh simulation's values are kept, and the run continues as from the
+    complete file (the spec is informative; the engine row drives the wall)."""
+    import shutil
+
+    import h5py
+    data = Path(__file__).parent / "data"
+    raw = tmp_path / "old.h5"
+    shutil.copy(data / "checkpoint_layout1.h5", raw)
+    with h5py.File(raw, "r+") as f:
+        for k in ("state/_servo_spec", "state/walls/0/_servo_spec", "state/walls/1/_servo_spec"):
+            del f[k]
+    a, b = _sim(), _sim()
+    io.restore_checkpoint(a, data / "checkpoint_layout1.h5")
+    io.restore_checkpoint(b, raw)
+    a.run(50)
+    b.run(50)
+    np.testing.assert_array_equal(a.state.x, b.state.x)

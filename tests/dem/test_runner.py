@@ -56,7 +56,7 @@ def test_run_writes_outputs_and_summary(full_run, capsys):
     values, meta = io.read_checkpoint(io.latest_checkpoint(out))
     assert meta["step"] == 350 and values["state/step"] == 350
     # the lid moved down in stage 2 and was servo-controlled in stage 3
-    assert values["_wp"][1, 2] < 4.2e-3 - 0.29 * 150 * values["dt"]
+    assert values["walls/wp"][1, 2] < 4.2e-3 - 0.29 * 150 * values["engine/dt"]
 
 
 def test_summary_is_printed(tmp_path, capsys):
@@ -77,7 +77,7 @@ def test_resume_continues_exactly(full_run, tmp_path, resume_at):
             f.unlink()
     assert main([str(full_run / "s.toml"), "--out", str(out), "--quiet", "--resume"]) == 0
     final = io.read_checkpoint(out / "checkpoint_000000000350.h5")[0]
-    for k in ("state/x", "state/v", "state/omega", "contacts/hist", "contacts/i", "_wp", "_wv"):
+    for k in ("state/x", "state/v", "state/omega", "contacts/hist", "contacts/i", "walls/wp", "walls/wv"):
         np.testing.assert_array_equal(final[k], final_ref[k], err_msg=k)
     e = read_energy_csv(out / "energy.csv")  # resumed series: no gaps, no duplicates
     np.testing.assert_array_equal(e["step"], np.arange(0, 351, 25))

@@ -57,7 +57,7 @@ def assert_same_state(a: dict, b: dict):
     on demand, and a resumed run allocates its spare buffer afresh; the rows in use are
     compared)."""
     assert set(a) == set(b)
-    for k in set(a) - {"wall_time", "contacts/capacity"}:
+    for k in set(a) - {"engine/wall_time", "contacts/capacity"}:
         va, vb = a[k], b[k]
         if isinstance(va, np.ndarray):
             np.testing.assert_array_equal(va, vb, err_msg=k)

@@ -31,7 +31,7 @@ def _copy(reference, tmp_path, upto):
 
 def _flip_byte_in(path, dataset):
     with h5py.File(path, "r") as f:
-        off = f["state"][dataset].id.get_offset()
+        off = f[dataset].id.get_offset()
     with open(path, "r+b") as fh:
         fh.seek(off + 3)
         b = fh.read(1)
@@ -65,7 +65,7 @@ def test_disk_full_while_checkpointing(reference, tmp_path, capsys, monkeypatch)
     assert_same_outputs(outputs(out), outputs(reference / "out"))
 
 
-@pytest.mark.parametrize("dataset", ["state/x", "contacts/hist", "tally"])
+@pytest.mark.parametrize("dataset", ["state/x", "contacts/hist", "ledger/tally"])
 def test_damaged_newest_checkpoint_falls_back_to_the_one_before(reference, tmp_path, capsys, dataset):
     out = _copy(reference, tmp_path, 250)
     _flip_byte_in(out / "checkpoint_000000000250.h5", dataset)

@@ -34,12 +34,15 @@ import numpy as np
 
 from ..contact import history as H
 from ..errors import ParameterError
+from .schema import Schema
 
 
 class ContactList:
     """Contacts of a simulation (see the module docstring for the layout)."""
 
-    _checkpoint_skip = ("jsum", "_spare")
+    #: what a checkpoint holds: :meth:`state_dict` (the live rows, without spare capacity or
+    #: the per-step scratch jsum); each law's history layout is recorded beside it
+    checkpoint = Schema("contacts", 1)
 
     def __init__(self, n_particles: int, nhist: int, capacity: int = 0):
         self.nhist = int(nhist)

@@ -15,18 +15,21 @@
   refuse a folder holding another run (or anything else) before any file is touched, then
   clear it (``overwrite``) or remove the temp files of killed writes.
 
-What a checkpoint holds is found by walking the simulation object: every numpy array, number,
-string and RNG state reachable through instance attributes of adhesio objects (state, contact
-list with its history and pair arrays, neighbour-list reference positions, walls with their
-servo state, step, time).  Restoring walks a freshly built simulation of the same scenario the
-same way and copies the saved values into it *in place*, so arrays that the engine aliases
-elsewhere stay aliased, and the continued run is bitwise the uninterrupted one.  An engine
-object may instead define ``state_dict() -> dict`` and ``load_state_dict(dict)``; the walk then
-uses those.
+What a checkpoint holds is declared by the engine's components (:mod:`adhesio.dem.schema`):
+each of the particle state, the contact list, the periodic frame, the walls, the energy
+ledger, the simulation's own counters and the contact model names its group, a schema version
+and its fields.  A file has one group per component (``/state``, ``/contacts``, ``/frame``,
+``/walls``, ``/ledger``, ``/engine``, ``/model``) with the version in its attributes, and the
+contact list's group records the history ``layout`` of every contact law.  Restoring reads
+and verifies the whole file, migrates older component versions and law layouts, compares
+the set-up fields (a checkpoint of another model or wall set is refused, naming the field),
+and only then copies the values into a freshly built simulation of the same scenario *in
+place*, so arrays the engine aliases stay aliased and the continued run is bitwise the
+uninterrupted one.  Files of the earlier format (``adhesio-checkpoint-1``: one flat group
+found by walking the simulation's attributes) are converted on reading.
 """
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import re
@@ -39,25 +42,30 @@ import h5py
 import numpy as np
 
 from ..contact import history as H
-from ..contact.masing import upgrade_layout_1
 from ..errors import ParameterError
 
-CHECKPOINT_FORMAT = "adhesio-checkpoint-1"
+CHECKPOINT_FORMAT = "adhesio-checkpoint-2"
+#: the earlier format: one flat group of attribute paths (read, converted)
+CHECKPOINT_FORMAT_1 = "adhesio-checkpoint-1"
 TRAJECTORY_FORMAT = "adhesio-trajectory-1"
 
 _SCALARS = (bool, int, float, str, np.bool_, np.integer, np.floating)
-# per-thread scratch of the engine, sized by the process's thread count: neither state nor safe
-# to restore into a process with another thread count
-_SCRATCH = ("_sc_p",)
-# attributes newer than some checkpoints: a checkpoint without them restores the rest (the
-# servo's stress/area split is informative; the engine row ``_servo`` drives the wall; the
-# contact list's ``fo``, the last pass's force on j per row, is rewritten by the next step and
-# read before it only by analyses such as powder.analysis.love_weber: zeros from an old file;
-# ``bstart``, the start of each particle's far rows, is absent from files older than the
-# near/far split: they hold every row in the first part; ``_pbc`` and ``_box_servo``, the
-# periodic frame with its Lees-Edwards shift and the box drive, are absent from files older
-# than them: still images, a box that does not move)
-_OPTIONAL = ("_servo_spec", "fo", "bstart", "_pbc", "_box_servo", "_geo", "arm")
+
+# format 1 (a flat walk of the simulation's attributes): where each of its paths went.  Paths
+# not listed under a component were derived from the model (_cut, _cutmax, _ptab, _geo) or
+# duplicated other arrays (box_length, walls/k/*: views): dropped.  Format-1 files older than
+# some fields lack them (the servo's spec, the contact list's fo and bstart, the periodic
+# frame, the contact-point split): the freshly built simulation's values are kept.
+_FORMAT_1 = {"_pbc": "frame/pbc", "_box_servo": "frame/box_servo", "box_lo": "frame/box_lo",
+             "box_hi": "frame/box_hi", "_wp": "walls/wp", "_wn": "walls/wn", "_wv": "walls/wv",
+             "_wf": "walls/wf", "_wmat": "walls/wmat", "_wdisp": "walls/wdisp",
+             "_servo": "walls/servo", "_servo_spec": "walls/servo_spec", "tally": "ledger/tally",
+             "_e0": "ledger/e0", "_x0": "engine/_x0", "dt": "engine/dt",
+             "gravity": "engine/gravity", "skin": "engine/skin", "sort_every": "engine/sort_every",
+             "energy_every": "engine/energy_every", "threads": "engine/threads",
+             "rebuilds": "engine/rebuilds", "sorts": "engine/sorts", "_resume": "engine/_resume",
+             "_ready": "engine/_ready", "wall_time": "engine/wall_time"}
+_FORMAT_1_PREFIX = {"state/": "state/", "contacts/": "contacts/", "model/": "model/"}
 
 #: checkpoint files of a run folder: regular ones (rotated), pinned healthy ones (kept)
 _CKPT_RE = re.compile(r"^checkpoint_(healthy_)?(\d+)\.h5$")
@@ -72,13 +80,15 @@ def _crc(a) -> int:
 
 
 def _attrs_crc(f) -> int:
-    """CRC-32 of a checkpoint's attributes: the file's meta, format, layout and the state
-    group's string attributes (RNG states, strings), in name order."""
+    """CRC-32 of a checkpoint's attributes: the file's meta, format, layout and every group's
+    attributes (versions, layouts, strings), in name order."""
     items = [("meta", str(f.attrs.get("meta", ""))), ("format", str(f.attrs.get("format", ""))),
              ("history_layout", str(f.attrs.get("history_layout", "")))]
-    g = f.get("state")
-    if g is not None:
-        items += sorted((str(k), str(v)) for k, v in g.attrs.items())
+    for name in sorted(f.keys()):
+        g = f[name]
+        if isinstance(g, h5py.Group):
+            items += sorted((f"{name}/{k}", str(v)) for k, v in g.attrs.items()
+                            if k != "crc32")
     return zlib.crc32(json.dumps(items).encode())
 
 
@@ -297,76 +307,25 @@ def _first_line(exc) -> str:
     return lines[0] if lines else type(exc).__name__
 
 
-# ----------------------------------------------------------------------------- state walk
-def _is_engine_object(v) -> bool:
-    mod = type(v).__module__ or ""
-    if dataclasses.is_dataclass(v) and v.__dataclass_params__.frozen:
-        return False  # immutable set-up (materials, parameters): rebuilt identically from the scenario
-    return hasattr(v, "__dict__") and (mod.startswith("adhesio") or getattr(v, "_checkpoint", False))
-
-
-def _walk(obj, prefix, seen, out):
-    """Collect (path -> value) of the data reachable from ``obj`` (see module docstring)."""
-    if id(obj) in seen:
-        return
-    seen.add(id(obj))
+# ----------------------------------------------------------------------------- components
+def _component_values(schema, obj) -> dict:
+    """The fields of one component (its ``state_dict`` when it has one)."""
     if hasattr(obj, "state_dict") and callable(obj.state_dict):
-        for k, v in obj.state_dict().items():
-            out[f"{prefix}{k}"] = v
-        return
-    for name, v in sorted(vars(obj).items()):
-        if name.startswith("__") or name in getattr(obj, "_checkpoint_skip", ()) or name in _SCRATCH:
-            continue
-        key = f"{prefix}{name}"
-        if isinstance(v, np.ndarray):
-            if v.dtype.kind in "biuf c":
-                out[key] = v
-        elif isinstance(v, _SCALARS):
-            out[key] = v
-        elif isinstance(v, np.random.Generator):
-            out[key] = ("rng", v)
-        elif isinstance(v, (list, tuple)):
-            for k, item in enumerate(v):
-                if _is_engine_object(item):
-                    _walk(item, f"{key}/{k}/", seen, out)
-                elif isinstance(item, np.ndarray) and item.dtype.kind in "biuf":
-                    out[f"{key}/{k}"] = item
-        elif isinstance(v, dict):
-            for k, item in v.items():
-                if not isinstance(k, str):
-                    continue
-                if isinstance(item, np.ndarray) and item.dtype.kind in "biuf":
-                    out[f"{key}/{k}"] = item
-                elif isinstance(item, _SCALARS):
-                    out[f"{key}/{k}"] = item
-                elif isinstance(item, list) and all(isinstance(e, (int, float)) for e in item):
-                    ints = all(isinstance(e, int) for e in item) and item
-                    out[f"{key}/{k}"] = ("list", np.asarray(item, dtype=np.int64 if ints else float))
-        elif _is_engine_object(v):
-            _walk(v, f"{key}/", seen, out)
+        return dict(obj.state_dict())
+    return {f: getattr(obj, f) for f in schema.fields()}
 
 
 def collect_state(sim) -> dict:
-    """Every value that determines the next step of ``sim``, keyed by attribute path."""
+    """Every value a checkpoint of ``sim`` holds, keyed ``component/field``."""
     out: dict = {}
-    _walk(sim, "", set(), out)
+    for schema, obj in sim.checkpoint_components():
+        for k, v in _component_values(schema, obj).items():
+            out[f"{schema.name}/{k}"] = v
     return out
 
 
-def _resolve(root, path):
-    """(parent object or container, last name) of an attribute path."""
-    parts = path.split("/")
-    obj = root
-    for p in parts[:-1]:
-        if isinstance(obj, (list, tuple)):
-            obj = obj[int(p)]
-        elif isinstance(obj, dict):
-            obj = obj[p]
-        elif hasattr(obj, "state_dict") and not hasattr(obj, p):
-            return obj, "/".join(parts[parts.index(p):])
-        else:
-            obj = getattr(obj, p)
-    return obj, parts[-1]
+def _law_layouts(sim) -> dict:
+    return {law.name: int(law.layout) for law in sim.model.laws()}
 
 
 # ----------------------------------------------------------------------------- checkpoints
@@ -383,37 +342,56 @@ def _fsync_dir(folder):
         os.close(fd)
 
 
+def _write_value(g, key, v):
+    if v is None:
+        g.attrs[key] = "none:"
+    elif isinstance(v, np.random.Generator):
+        g.attrs[key] = "rng:" + json.dumps(v.bit_generator.state)
+    elif isinstance(v, str):
+        g.attrs[key] = "str:" + v
+    elif isinstance(v, tuple) and all(isinstance(e, (bool, np.bool_)) for e in v):
+        g.attrs[key] = "bools:" + json.dumps([bool(e) for e in v])
+    elif isinstance(v, dict):
+        sub = g.create_group(key)
+        for k, item in v.items():
+            _write_value(sub, k, item)
+    elif isinstance(v, list):
+        ints = bool(v) and all(isinstance(e, (int, np.integer)) and not isinstance(e, bool) for e in v)
+        a = np.asarray(v, dtype=np.int64 if ints else float)
+        ds = g.create_dataset(key, data=a)
+        ds.attrs["as_list"] = True
+        ds.attrs["crc32"] = _crc(a)
+    elif isinstance(v, np.ndarray):
+        ds = g.create_dataset(key, data=v)
+        ds.attrs["crc32"] = _crc(np.asarray(v, dtype=ds.dtype))
+    elif isinstance(v, _SCALARS):
+        ds = g.create_dataset(key, data=v)
+        ds.attrs["scalar_type"] = type(v).__name__ if isinstance(v, (bool, int, float)) else \
+            {"b": "bool", "i": "int", "u": "int", "f": "float"}[np.asarray(v).dtype.kind]
+        ds.attrs["crc32"] = _crc(np.asarray(v, dtype=ds.dtype))
+    else:
+        raise TypeError(f"checkpoint: {key!r} of type {type(v).__name__} is not storable")
+
+
 def save_checkpoint(path, sim, meta: dict | None = None) -> Path:
     """Write a checkpoint of ``sim`` atomically; ``meta`` (JSON-able) is stored alongside
     (the runner keeps its stage position and the scenario text there)."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     folder.mkdir(parents=True, exist_ok=True)
-    values = collect_state(sim)
+    parts = [(schema, _component_values(schema, obj)) for schema, obj in sim.checkpoint_components()]
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=folder)
     os.close(fd)
     try:
         with h5py.File(tmp, "w") as f:
             f.attrs["format"] = CHECKPOINT_FORMAT
-            f.attrs["history_layout"] = H.LAYOUT
             f.attrs["meta"] = json.dumps(meta or {})
-            g = f.create_group("state")
-            for key, v in values.items():
-                if isinstance(v, tuple) and v[0] == "rng":
-                    g.attrs[key.replace("/", "|")] = "rng:" + json.dumps(v[1].bit_generator.state)
-                elif isinstance(v, tuple) and v[0] == "list":
-                    ds = g.create_dataset(key, data=v[1])
-                    ds.attrs["as_list"] = True
-                    ds.attrs["crc32"] = _crc(np.asarray(v[1], dtype=ds.dtype))
-                elif isinstance(v, np.ndarray):
-                    ds = g.create_dataset(key, data=v)
-                    ds.attrs["crc32"] = _crc(np.asarray(v, dtype=ds.dtype))
-                elif isinstance(v, str):
-                    g.attrs[key.replace("/", "|")] = "str:" + v
-                else:
-                    ds = g.create_dataset(key, data=v)
-                    ds.attrs["scalar_type"] = type(v).__name__
-                    ds.attrs["crc32"] = _crc(np.asarray(v, dtype=ds.dtype))
+            for schema, fields in parts:
+                g = f.create_group(schema.name)
+                g.attrs["schema_version"] = int(schema.version)
+                for k, v in fields.items():
+                    _write_value(g, k, v)
+            f["contacts"].attrs["law_layouts"] = json.dumps(_law_layouts(sim))
             f.attrs["attrs_crc32"] = _attrs_crc(f)
             f.flush()
         with open(tmp, "rb+") as fh:
@@ -433,9 +411,10 @@ class CheckpointError(ParameterError):
 
 
 def read_checkpoint(path) -> tuple[dict, dict]:
-    """(values keyed by attribute path, meta) of a checkpoint file, every checksum verified
+    """(values keyed ``component/field``, meta) of a checkpoint file, every checksum verified
     (files written before checksums existed are read without); CheckpointError naming the
-    file and the damaged part otherwise."""
+    file and the damaged part otherwise.  ``values["_versions"]`` holds each component's
+    schema version, ``values["_layouts"]`` each law's history layout."""
     path = Path(path)
     try:
         return _read_checkpoint(path)
@@ -453,6 +432,42 @@ def verify_checkpoint(path) -> dict:
     return read_checkpoint(path)[1]
 
 
+def _read_group(g, path, checked, values, prefix=""):
+    """Datasets and string/None attributes of group ``g`` into ``values`` (sub-groups as dicts)."""
+    for name, obj in g.items():
+        key = prefix + name
+        if isinstance(obj, h5py.Group):
+            sub: dict = {}
+            _read_group(obj, path, checked, sub)
+            values[key] = sub
+            continue
+        v = obj[()]
+        crc = obj.attrs.get("crc32")
+        if checked and (crc is None or int(crc) != _crc(np.asarray(v))):
+            raise CheckpointError("checkpoint", str(path), "an intact adhesio checkpoint",
+                                  f"dataset '{g.name.strip('/')}/{name}' fails its checksum: damaged")
+        st = obj.attrs.get("scalar_type")
+        if obj.attrs.get("as_list"):
+            v = [int(e) for e in v] if v.dtype.kind == "i" else [float(e) for e in v]
+        elif st is not None:
+            v = {"bool": bool, "int": int, "float": float}.get(st, lambda a: a)(v)
+            if isinstance(v, np.ndarray) and v.ndim == 0:
+                v = v[()]
+        values[key] = v
+    for k, a in g.attrs.items():
+        if not isinstance(a, str):
+            continue
+        key = prefix + k.replace("|", "/")
+        if a.startswith("str:"):
+            values[key] = a[4:]
+        elif a.startswith("rng:"):
+            values[key] = ("rng", json.loads(a[4:]))
+        elif a == "none:":
+            values[key] = None
+        elif a.startswith("bools:"):
+            values[key] = tuple(json.loads(a[6:]))
+
+
 def _read_checkpoint(path: Path) -> tuple[dict, dict]:
     try:
         f = h5py.File(path, "r")
@@ -460,102 +475,204 @@ def _read_checkpoint(path: Path) -> tuple[dict, dict]:
         raise CheckpointError("checkpoint", str(path), "a readable adhesio checkpoint (HDF5)",
                               _first_line(exc)) from None
     with f:
-        if f.attrs.get("format") != CHECKPOINT_FORMAT:
+        fmt = f.attrs.get("format")
+        if fmt not in (CHECKPOINT_FORMAT, CHECKPOINT_FORMAT_1):
             raise CheckpointError("checkpoint", str(path), f"a file of format {CHECKPOINT_FORMAT}")
-        layout = int(f.attrs.get("history_layout", 1))
-        if layout > H.LAYOUT:
-            raise CheckpointError("checkpoint", str(path),
-                                  f"a contact-history layout <= {H.LAYOUT} (this adhesio)",
-                                  f"it has layout {layout}: written by a newer adhesio")
         checked = "attrs_crc32" in f.attrs
         if checked and int(f.attrs["attrs_crc32"]) != _attrs_crc(f):
             raise CheckpointError("checkpoint", str(path), "an intact adhesio checkpoint",
-                                  "its attributes (meta, RNG states) fail their checksum: damaged")
+                                  "its attributes (meta, versions, layouts) fail their checksum: damaged")
         meta = json.loads(f.attrs["meta"])
-        values: dict = {}
-        g = f["state"]
-
-        def visit(name, obj):
-            if isinstance(obj, h5py.Dataset):
-                v = obj[()]
-                crc = obj.attrs.get("crc32")
-                if checked and (crc is None or int(crc) != _crc(np.asarray(v))):
-                    raise CheckpointError("checkpoint", str(path), "an intact adhesio checkpoint",
-                                          f"dataset {name!r} fails its checksum: damaged")
-                st = obj.attrs.get("scalar_type")
-                if obj.attrs.get("as_list"):
-                    v = [int(e) for e in v] if v.dtype.kind == "i" else [float(e) for e in v]
-                elif st is not None:
-                    v = {"bool": bool, "int": int, "float": float}.get(st, lambda a: a)(v)
-                    if isinstance(v, np.ndarray) and v.ndim == 0:
-                        v = v[()]
-                values[name] = v
-
-        g.visititems(visit)
-        # a checkpoint without a layout number predates layout 2 (its Masing stacks were
-        # stored oldest first): convert the history rows, so old runs resume exactly
-        layout = int(f.attrs.get("history_layout", 1))
-        if layout > H.LAYOUT:
-            raise CheckpointError("checkpoint", str(path),
-                                 f"a contact-history layout <= {H.LAYOUT} (this adhesio)",
-                                 f"it has layout {layout}: written by a newer adhesio")
-        if layout == 1 and isinstance(values.get("contacts/hist"), np.ndarray):
-            try:
-                upgrade_layout_1(values["contacts/hist"])
-            except ValueError as exc:
-                raise CheckpointError("checkpoint", str(path), "a readable adhesio checkpoint",
-                                      str(exc)) from None
-        for k, a in g.attrs.items():
-            key = k.replace("|", "/")
-            if a.startswith("rng:"):
-                values[key] = ("rng", json.loads(a[4:]))
-            elif a.startswith("str:"):
-                values[key] = a[4:]
+        if fmt == CHECKPOINT_FORMAT_1:
+            return _read_format_1(f, path, checked), meta
+        values: dict = {"_format": 2, "_versions": {}}
+        for name, g in f.items():
+            if not isinstance(g, h5py.Group):
+                continue
+            values["_versions"][name] = int(g.attrs.get("schema_version", 1))
+            fields: dict = {}
+            _read_group(g, path, checked, fields)
+            fields.pop("law_layouts", None)
+            for k, v in fields.items():
+                values[f"{name}/{k}"] = v
+        try:
+            values["_layouts"] = {str(k): int(v) for k, v in
+                                  json.loads(f["contacts"].attrs["law_layouts"]).items()}
+        except (KeyError, ValueError, TypeError, AttributeError):
+            raise CheckpointError("checkpoint", str(path), "a readable adhesio checkpoint",
+                                  "its contact list records no law layouts") from None
     return values, meta
+
+
+def _read_format_1(f, path, checked) -> dict:
+    """A format-1 file (one flat group of attribute paths) as component values."""
+    flat: dict = {}
+    _read_group(f["state"], path, checked, flat)
+    g = f["state"]
+
+    def nested(prefix, d):   # the flat reader returns sub-groups as dicts: flatten them back
+        for k, v in d.items():
+            if isinstance(v, dict):
+                nested(f"{prefix}{k}/", v)
+            else:
+                out[f"{prefix}{k}"] = v
+
+    out: dict = {}
+    nested("", flat)
+    values: dict = {"_format": 1, "_versions": {}, "_absent_ok": True}
+    energy: dict = {}
+    names = {}
+    for key, v in out.items():
+        if key in _FORMAT_1:
+            values[_FORMAT_1[key]] = v
+        elif key.startswith("energy/"):
+            energy[key[len("energy/"):]] = v
+        elif key.startswith("walls/") and key.endswith("/name"):
+            names[int(key.split("/")[1])] = v
+        else:
+            for pre, new in _FORMAT_1_PREFIX.items():
+                if key.startswith(pre):
+                    values[new + key[len(pre):]] = v
+    if energy:
+        values["ledger/energy"] = energy
+    if names:
+        values["walls/names"] = ",".join(names[k] for k in sorted(names))
+    _ = g
+    # format 1 recorded one history layout number: it versioned the Tomas rows, the only law
+    # with more than one layout; a law's layout in such a file is min(that, its current one)
+    values["_layouts_format_1"] = int(f.attrs.get("history_layout", 1))
+    return values
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        return a.shape == b.shape and bool(np.array_equal(a, b))
+    return a == b
+
+
+def _row_laws(sim, values, n) -> np.ndarray:
+    """Registry law id of each of the first n rows of the checkpoint's contact list."""
+    mat = np.asarray(values.get("state/material", sim.state.material))
+    wmat = np.asarray(values.get("walls/wmat", sim.walls.wmat))
+    i = np.asarray(values["contacts/i"][:n]).astype(np.int64)
+    j = np.asarray(values["contacts/j"][:n]).astype(np.int64)
+    mj = np.where(j >= 0, mat[np.maximum(j, 0)], wmat[np.maximum(-1 - j, 0)] if len(wmat) else 0)
+    return sim.model.model_id[mat[i], mj]
+
+
+def _migrate_history(sim, values, path) -> None:
+    """Rows of laws whose history layout in the file is older than the law's: through the
+    law's ``migrate`` (in the values, before anything in ``sim`` changes)."""
+    hist = values.get("contacts/hist")
+    if not isinstance(hist, np.ndarray) or hist.ndim != 2 or not len(hist):
+        return
+    n = int(values.get("contacts/n_active", len(hist)))
+    old1 = values.get("_layouts_format_1")
+    layouts = values.get("_layouts", {})
+    ids = None
+    for law in sim.model.laws():
+        have = min(old1, law.layout) if old1 is not None else layouts.get(law.name, law.layout)
+        if have > law.layout:
+            raise CheckpointError("checkpoint", str(path),
+                                  f"a {law.name} history layout <= {law.layout} (this adhesio)",
+                                  f"it has layout {have}: written by a newer adhesio")
+        if have == law.layout:
+            continue
+        if ids is None:
+            ids = _row_laws(sim, values, n)
+        rows = np.flatnonzero(ids == law.id)
+        w = law.nhist()
+        block = np.ascontiguousarray(hist[rows, :w])
+        try:
+            block = law.migrate(block, have)
+        except ValueError as exc:
+            raise CheckpointError("checkpoint", str(path), "a readable adhesio checkpoint",
+                                  f"{law.name} history: {exc}") from None
+        hist[rows, :w] = block
 
 
 def restore_checkpoint(sim, path, values: tuple[dict, dict] | None = None) -> dict:
     """Load a checkpoint into ``sim`` (built from the same scenario) in place; returns meta.
 
-    Arrays whose shape did not change are overwritten in place (aliases stay valid), others
-    are replaced; objects with ``load_state_dict`` receive their part as one dict.  The file
-    is read and verified completely before anything in ``sim`` changes (``values``: what
-    :func:`read_checkpoint` returned for it, to avoid a second read).
+    The file is read and verified completely, its component versions and law layouts
+    migrated and its set-up fields compared with ``sim``'s before anything in ``sim``
+    changes (``values``: what :func:`read_checkpoint` returned for it, to avoid a second
+    read).  Arrays whose shape did not change are overwritten in place (aliases stay valid),
+    others are replaced; a component with ``load_state_dict`` receives its part as one dict.
     """
     values, meta = values if values is not None else read_checkpoint(path)
-    current = collect_state(sim)
-    missing = sorted(k for k in set(current) - set(values) if k.rsplit("/", 1)[-1] not in _OPTIONAL)
-    if missing:
-        raise ParameterError("checkpoint", str(path), "a checkpoint of this scenario's engine",
-                             f"it lacks {missing[0]!r}")
-    grouped: dict = {}
-    for key, v in values.items():
-        parent, name = _resolve(sim, key)
-        if hasattr(parent, "load_state_dict") and hasattr(parent, "state_dict"):
-            grouped.setdefault(id(parent), (parent, {}))[1][name] = v
+    values = dict(values)
+    if isinstance(values.get("contacts/hist"), np.ndarray):
+        values["contacts/hist"] = values["contacts/hist"].copy()   # (migrated in the copy)
+    absent_ok = bool(values.get("_absent_ok"))
+    versions = values.get("_versions", {})
+    plan = []
+    for schema, obj in sim.checkpoint_components():
+        ver = versions.get(schema.name, schema.version)
+        if ver > schema.version:
+            raise CheckpointError("checkpoint", str(path),
+                                  f"a {schema.name} schema version <= {schema.version} (this adhesio)",
+                                  f"it has version {ver}: written by a newer adhesio")
+        pre = schema.name + "/"
+        fields = {k[len(pre):]: v for k, v in values.items() if k.startswith(pre)}
+        if ver < schema.version:
+            migrate = getattr(type(obj), "migrate_checkpoint", None)
+            if migrate is None:
+                raise CheckpointError("checkpoint", str(path),
+                                      f"a {schema.name} schema version {schema.version}",
+                                      f"it has version {ver} and {schema.name} has no migration")
+            fields = migrate(fields, ver)
+        if not fields and not absent_ok:
+            raise ParameterError("checkpoint", str(path), "a checkpoint of this scenario's engine",
+                                 f"it lacks the component {schema.name!r}")
+        for f in schema.setup:
+            if f not in fields:
+                if absent_ok:
+                    continue
+                raise ParameterError("checkpoint", str(path), "a checkpoint of this scenario's engine",
+                                     f"it lacks {schema.name}/{f}")
+            if not _same(fields[f], getattr(obj, f)):
+                raise CheckpointError("checkpoint", str(path), "a checkpoint of this scenario's set-up",
+                                      f"its {schema.name}.{f} differs from this simulation's")
+        if not hasattr(obj, "load_state_dict"):
+            missing = [f for f in schema.state if f not in fields]
+            if missing and not absent_ok:
+                raise ParameterError("checkpoint", str(path), "a checkpoint of this scenario's engine",
+                                     f"it lacks {schema.name}/{missing[0]}")
+        plan.append((schema, obj, fields))
+    _migrate_history(sim, values, path)
+    for schema, obj, fields in plan:
+        if schema.name == "contacts":
+            fields["hist"] = values.get("contacts/hist", fields.get("hist"))
+        if hasattr(obj, "load_state_dict"):
+            if fields:
+                obj.load_state_dict(fields)
             continue
-        cur = parent[name] if isinstance(parent, dict) else getattr(parent, name, None)
-        if isinstance(v, tuple) and v[0] == "rng":
-            cur.bit_generator.state = v[1]
-        elif isinstance(v, np.ndarray):
-            if isinstance(cur, np.ndarray) and cur.shape == v.shape and cur.dtype == v.dtype \
-                    and cur.flags.writeable:
-                cur[...] = v
-            elif isinstance(parent, dict):
-                parent[name] = v.copy()
-            elif isinstance(parent, list):
-                parent[int(name)] = v.copy()
-            else:
-                setattr(parent, name, np.ascontiguousarray(v))
-        elif cur is not None and type(cur) is type(v) and cur == v:
-            continue  # unchanged set-up value: leave the object (it may be read-only) alone
-        elif isinstance(parent, dict):
-            parent[name] = v
-        else:
-            setattr(parent, name, v)
-    for parent, d in grouped.values():
-        parent.load_state_dict(d)
+        for f in schema.state:
+            if f in fields:
+                _assign(obj, f, fields[f])
     return meta
+
+
+def _assign(obj, name, v) -> None:
+    """Set ``obj.name`` to ``v``: arrays of the same shape and dtype in place, a dict's
+    entries replaced in the same dict, other values set."""
+    cur = getattr(obj, name, None)
+    if isinstance(v, tuple) and len(v) == 2 and v[0] == "rng" and isinstance(cur, np.random.Generator):
+        cur.bit_generator.state = v[1]
+    elif isinstance(v, np.ndarray):
+        if isinstance(cur, np.ndarray) and cur.shape == v.shape and cur.dtype == v.dtype \
+                and cur.flags.writeable:
+            cur[...] = v
+        else:
+            setattr(obj, name, np.ascontiguousarray(v))
+    elif isinstance(cur, dict) and isinstance(v, dict):
+        for k in list(cur):
+            if k in v:
+                cur[k] = list(v[k]) if isinstance(cur[k], list) else v[k]
+    else:
+        setattr(obj, name, v)
 
 
 def checkpoint_step(path) -> int | None:

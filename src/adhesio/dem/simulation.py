@@ -25,36 +25,21 @@ import numpy as np
 from ..errors import ParameterError
 from . import timestep as _ts
 from .contacts import ContactList
-from .forces import (NTALLY, TL_DAMPING, TL_ELASTIC, TL_FRICTION, TL_ROLLING, TL_TOUCHING, TL_WORK_N,
-                     TL_WORK_R, TL_WORK_T, TL_WORK_W, contact_forces, sampled_energy)
-from .integrate import (BOX_RATE, BOX_SERVO, NPBC, NTALLY_ALL, PBC_LDOT, PBC_LZ_BUILD, PBC_RATE, PBC_SHIFT,
-                        PBC_SHIFT_BUILD, PBC_U, TL_GRAVITY, TL_WALLS, advance, cell_stress,
-                        gather_kick, wall_update)
+from .forces import NTALLY, TL_ELASTIC, TL_TOUCHING, contact_forces, sampled_energy
+from .frame import Frame
+from .integrate import advance, cell_stress, gather_kick, wall_update
+from .ledger import ENERGY_KEYS, EnergyLedger
 from .laws import NSCRATCH
 from .laws.base import H_FORCE, H_STATE
 from .models import ContactModel
 from .neighbors import cell_sort, count_candidates, fill_candidates, index_j, make_grid
 from .state import ParticleState
-from .walls import PlaneWall, Servo, _vec3
+from .schema import Schema
+from .walls import Servo, WallSet
 
 #: systems smaller than this run on one thread unless ``threads`` is given
 SERIAL_BELOW = 2000
 
-#: keys of ``sim.energy`` (each a list of samples) [J, except time, step]
-ENERGY_KEYS = ("step", "time", "kinetic_translational", "kinetic_rotational", "kinetic",
-               "work_gravity", "work_walls", "elastic",
-               "elastic_normal", "elastic_tangential", "elastic_rolling", "elastic_twisting",
-               "dissipated_damping", "dissipated_friction", "dissipated_rolling",
-               "dissipated_twisting", "dissipated_plasticity", "contact_work_normal", "contact_work_tangential", "contact_work_rolling",
-               "contact_work_twisting", "dissipated_contacts", "balance_error")
-
-
-def _finite(name: str, value, what: str) -> float:
-    """``value`` as a float, or ParameterError naming ``name`` if it is not a finite number."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
-            or not math.isfinite(value):
-        raise ParameterError(name, value, what)
-    return float(value)
 
 
 def _padded(n_floats: int) -> int:
@@ -129,39 +114,11 @@ class Simulation:
                 bad = int(np.flatnonzero(state.material == m)[0])
                 raise ParameterError(f"material[{bad}]", int(m), "a particle material (a Rigid "
                                      "material is for walls)")
-        self.walls = list(walls)
-        for k, w in enumerate(self.walls):
-            if not isinstance(w, PlaneWall):
-                raise ParameterError(f"walls[{k}]", type(w).__name__, "a PlaneWall")
-            if w.material >= model.n_materials:
-                raise ParameterError(f"walls[{k}].material", w.material, f"[0, {model.n_materials})")
-        self.periodic = tuple(bool(p) for p in periodic)
-        if len(self.periodic) != 3:
-            raise ParameterError("periodic", periodic, "three booleans")
-        if box is None:
-            if any(self.periodic):
-                raise ParameterError("box", None, "(lo, hi) corners when an axis is periodic")
-            self.box_lo = np.zeros(3)
-            self.box_hi = np.zeros(3)
-        else:
-            self.box_lo = np.array(box[0], dtype=np.float64).reshape(3)
-            self.box_hi = np.array(box[1], dtype=np.float64).reshape(3)
-            if not (np.all(np.isfinite(self.box_lo)) and np.all(np.isfinite(self.box_hi))
-                    and np.all(self.box_hi > self.box_lo)):
-                raise ParameterError("box", (self.box_lo.tolist(), self.box_hi.tolist()),
-                                     "finite corners with hi > lo")
-        # the periodic frame the kernels read (integrate.PBC_*): the box lengths Lx, Ly, Lz,
-        # the Lees-Edwards shift of the images across z along x and its speed U = shear_rate
-        # Lz, the rate of change of Lz (a box deformed along z), the shift and Lz at the last
-        # rebuild, the shear rate.  box_length is a view of its first three entries.
-        self._pbc = np.zeros(NPBC)
-        self._pbc[:3] = np.where(self.periodic, self.box_hi - self.box_lo, 0.0)
-        self._pbc[PBC_LZ_BUILD] = self._pbc[2]
-        self.box_length = self._pbc[:3]
-        # how the period along z is driven (integrate.BOX_*): (mode, target sigma_zz [Pa] or
-        # strain rate [1/s], gain [1/(Pa s)], max |strain rate| [1/s])
-        self._box_servo = np.zeros(4)
-        self.set_shear_rate(shear_rate)
+        # the components: walls controller, periodic frame, energy ledger (each declares its
+        # checkpoint schema); the engine arrays the kernels read are theirs (properties below)
+        self.walls = WallSet(walls, model.n_materials)
+        self.frame = Frame(periodic, box, shear_rate)
+        self.ledger = EnergyLedger(state, self._sampled_or_none if model.samples_energy else None)
         self.gravity = np.array(gravity, dtype=np.float64).reshape(3)
         if not np.all(np.isfinite(self.gravity)):
             raise ParameterError("gravity", gravity, "a finite 3-vector")
@@ -183,22 +140,6 @@ class Simulation:
                                  f"above the stable limit: {self.timestep}; pass force=True to run anyway")
         self.dt = float(dt)
 
-        # ---- engine arrays (walls as views so PlaneWall objects stay current)
-        nw = len(self.walls)
-        self._wp = np.zeros((nw, 3))
-        self._wn = np.zeros((nw, 3))
-        self._wv = np.zeros((nw, 3))
-        self._wf = np.zeros((nw, 3))
-        self._wmat = np.zeros(nw, np.int32)
-        self._wdisp = np.zeros(nw)
-        self._servo = np.zeros((nw, 4))       # engine rows: see walls.servo_rows
-        self._servo_spec = np.zeros((nw, 3))  # what the Servo was made of (stress, area, gain)
-        for k, w in enumerate(self.walls):
-            self._wp[k], self._wn[k], self._wv[k] = w.point, w.normal, w.velocity
-            self._wmat[k] = w.material
-            self._servo[k], self._servo_spec[k] = w._servo, w._servo_spec
-            w.point, w.velocity, w.force = self._wp[k], self._wv[k], self._wf[k]
-            w._servo, w._servo_spec = self._servo[k], self._servo_spec[k]
         self._ptab = np.ascontiguousarray(model.params.reshape(model.n_materials ** 2, -1))
         self._cut = np.ascontiguousarray(model.cutoff)
         # per pair: (interaction range, share of the overlap on the first side: the arms)
@@ -206,18 +147,15 @@ class Simulation:
         self._cutmax = model.max_cutoff
         self._x0 = state.x.copy()
         self.contacts = ContactList(n, model.nhist, capacity)
-        self.tally = np.zeros(NTALLY_ALL)
         nt = numba.config.NUMBA_NUM_THREADS
         # per-thread scratch, written at every Tomas contact: each thread's row is padded to
         # whole cache lines plus one spare line, so two threads never write the same line
         # (false sharing made two threads slower than one)
         self._sc_p = np.zeros((nt, _padded(NSCRATCH)))
-        self.energy: dict[str, list] = {k: [] for k in ENERGY_KEYS}
         self.rebuilds = 0
         self.sorts = 0
         self._resume = False
         self._ready = False
-        self._e0 = None
         self.wall_time = 0.0
         self.stop_check = None
 
@@ -262,55 +200,73 @@ class Simulation:
                 numba.set_num_threads(old_threads)
         return self
 
-    # ------------------------------------------------------------------ Lees-Edwards
+    # ------------------------------------------------------------------ components
+    checkpoint = Schema("engine", 1, state=("_x0", "dt", "gravity", "skin", "sort_every",
+                                            "energy_every", "threads", "rebuilds", "sorts",
+                                            "_resume", "_ready", "wall_time"))
+    #: what a checkpoint compares of the contact model (set-up: a checkpoint of another
+    #: model is refused)
+    model_checkpoint = Schema("model", 1, setup=("model_id", "params", "cutoff", "arm"))
+
+    def checkpoint_components(self) -> list[tuple[Schema, object]]:
+        """The components a checkpoint holds, with their schemas (:mod:`adhesio.dem.schema`)."""
+        return [(self.checkpoint, self), (self.state.checkpoint, self.state),
+                (self.contacts.checkpoint, self.contacts), (self.frame.checkpoint, self.frame),
+                (self.walls.checkpoint, self.walls), (self.ledger.checkpoint, self.ledger),
+                (self.model_checkpoint, self.model)]
+
+    # the engine arrays of the components, as the kernel calls use them
+    _pbc = property(lambda self: self.frame.pbc)
+    _box_servo = property(lambda self: self.frame.box_servo)
+    _wp = property(lambda self: self.walls.wp)
+    _wn = property(lambda self: self.walls.wn)
+    _wv = property(lambda self: self.walls.wv)
+    _wf = property(lambda self: self.walls.wf)
+    _wmat = property(lambda self: self.walls.wmat)
+    _wdisp = property(lambda self: self.walls.wdisp)
+    _servo = property(lambda self: self.walls.servo)
+    tally = property(lambda self: self.ledger.tally, doc="The engine's tallies (ledger.py).")
+    energy = property(lambda self: self.ledger.energy,
+                      doc="Energy samples: dict of lists, keys ENERGY_KEYS (ledger.py).")
+
+    # ------------------------------------------------------------------ the periodic frame
+    periodic = property(lambda self: self.frame.periodic, doc="Periodic axes (three booleans).")
+    box_lo = property(lambda self: self.frame.box_lo, doc="Lower box corner [m].")
+    box_hi = property(lambda self: self.frame.box_hi, doc="Upper box corner [m].")
+    box_length = property(lambda self: self.frame.box_length,
+                          doc="Periods Lx, Ly, Lz [m] (0 on open axes).")
+
     @property
     def shear_rate(self) -> float:
         """The Lees-Edwards shear rate [1/s] (0: plain periodic images)."""
-        return float(self._pbc[PBC_RATE])
+        return self.frame.shear_rate
 
     @property
     def image_shift(self) -> float:
         """Offset along x of the images across z [m], in [0, Lx) after each rebuild."""
-        return float(self._pbc[PBC_SHIFT])
+        return self.frame.image_shift
 
     def set_shear_rate(self, rate: float) -> None:
         """Set the Lees-Edwards shear rate [1/s] for the next steps (the shift reached so far
         is kept, so the images move on without a jump)."""
-        rate = _finite("shear_rate", rate, "a finite number [1/s]")
-        if rate != 0.0 and not (self.periodic[0] and self.periodic[2]):
-            raise ParameterError("shear_rate", rate, "0 unless x and z are periodic",
-                                 f"periodic = {self.periodic}: Lees-Edwards images shear x "
-                                 "along z")
-        self._pbc[PBC_RATE] = rate
-        self._pbc[PBC_U] = rate * self._pbc[2]
+        self.frame.set_shear_rate(rate)
 
-    # ------------------------------------------------------------------ box deformed along z
     @property
     def box_height(self) -> float:
         """The period along z, L_z [m] (it changes under :meth:`set_box_rate` or a box servo)."""
-        return float(self._pbc[2])
+        return self.frame.box_height
 
     @property
     def box_rate(self) -> float:
         """The current strain rate of the box along z, dL_z/dt / L_z [1/s] (< 0: compression)."""
-        return float(self._pbc[PBC_LDOT] / self._pbc[2]) if self._pbc[2] > 0 else 0.0
-
-    def _need_periodic_z(self, name, value, all_axes=False):
-        need = self.periodic if all_axes else (self.periodic[2],)
-        if not all(need):
-            raise ParameterError(name, value, "a box periodic along " + ("x, y and z" if all_axes else "z"),
-                                 f"periodic = {self.periodic}")
+        return self.frame.box_rate
 
     def set_box_rate(self, strain_rate: float) -> None:
         """Deform the periodic box along z at a prescribed strain rate dL_z/dt / L_z [1/s]
         (< 0 compresses; 0 stops it).  Switches a box servo off.  The images across z move at
         dL_z/dt: the particles feel the deformation through the contacts with them (boundary
         driven, as a wall would), not by an affine remap."""
-        strain_rate = _finite("strain_rate", strain_rate, "a finite number [1/s]")
-        if strain_rate != 0.0:
-            self._need_periodic_z("strain_rate", strain_rate)
-        self._box_servo[:] = (BOX_RATE, strain_rate, 0.0, 0.0) if strain_rate else 0.0
-        self._pbc[PBC_LDOT] = strain_rate * self._pbc[2]
+        self.frame.set_box_rate(strain_rate)
 
     def set_box_servo(self, stress: float | None, gain: float | None = None,
                       max_rate: float = 0.0) -> None:
@@ -322,21 +278,7 @@ class Simulation:
         of half the target); sigma_zz is the Love-Weber stress of the whole cell (contacts
         minus the kinetic part, over Lx Ly Lz: :meth:`box_stress`).  Needs a box periodic along
         x, y and z (the cell volume is the box)."""
-        if stress is None:
-            self._box_servo[:] = 0.0
-            self._pbc[PBC_LDOT] = 0.0
-            return
-        stress = _finite("stress", stress, "a finite number [Pa]")
-        if not _finite("max_rate", max_rate, "(0, inf)") > 0.0:
-            raise ParameterError("max_rate", max_rate, "(0, inf)")
-        if gain is None:
-            if not stress > 0.0:
-                raise ParameterError("gain", None, "(0, inf), given for a target stress <= 0")
-            gain = max_rate / (0.5 * stress)
-        if not _finite("gain", gain, "(0, inf)") > 0.0:
-            raise ParameterError("gain", gain, "(0, inf)")
-        self._need_periodic_z("stress", stress, all_axes=True)
-        self._box_servo[:] = (BOX_SERVO, stress, float(gain), float(max_rate))
+        self.frame.set_box_servo(stress, gain, max_rate)
 
     def cell_stress(self, z0: float | None = None) -> np.ndarray:
         """Love-Weber stress tensor of the fully periodic cell [Pa] (3 x 3, compression
@@ -344,7 +286,7 @@ class Simulation:
         the branch vector l from i to the image of j (walls: from the particle to its contact
         point), f the force on j of the last contact pass, and u the velocity less the
         Lees-Edwards streaming profile shear_rate (z - z0) e_x (z0: default the box centre)."""
-        self._need_periodic_z("cell_stress", None, all_axes=True)
+        self.frame.need_periodic_z("cell_stress", None, all_axes=True)
         self.setup()
         cl, st = self.contacts, self.state
         if z0 is None:
@@ -362,10 +304,7 @@ class Simulation:
     def image_offset(self, img) -> np.ndarray:
         """Offsets of the periodic images ``img`` (n x 3 integers, as in the contact list):
         ``x[j] + image_offset(img) - x[i]`` is the branch vector of a row [m]."""
-        img = np.asarray(img)
-        off = img * self.box_length
-        off[:, 0] += img[:, 2] * self._pbc[PBC_SHIFT]
-        return off
+        return self.frame.image_offset(img)
 
     def setup(self) -> None:
         """Build the contact list and evaluate the initial forces (done by the first run)."""
@@ -382,33 +321,7 @@ class Simulation:
         st = self.state
         cl = self.contacts
         n = st.n
-        pbc = self._pbc
-        if self.periodic[2]:
-            self.box_hi[2] = self.box_lo[2] + pbc[2]   # (the box may deform along z)
-        if pbc[PBC_U] != 0.0 or pbc[PBC_SHIFT] != 0.0 or pbc[PBC_LDOT] != 0.0:
-            # moving images: a particle that left through z by k periods comes back shifted by
-            # -k shift along x, slower by k U along x and by k dLz/dt along z; the kinetic
-            # energy this changes is work of the moving images (energy balance, TL_WALLS)
-            k = np.floor((st.x[:, 2] - self.box_lo[2]) / pbc[2])
-            moved = np.flatnonzero(k)
-            if moved.size:
-                km = k[moved]
-                v0 = st.v[moved].copy()
-                st.x[moved, 0] -= km * pbc[PBC_SHIFT]
-                st.v[moved, 0] -= km * pbc[PBC_U]
-                st.v[moved, 2] -= km * pbc[PBC_LDOT]
-                v1 = st.v[moved]
-                self.tally[TL_WALLS] += float(np.sum(0.5 * st.mass[moved]
-                                                     * (np.sum(v1 * v1, axis=1) - np.sum(v0 * v0, axis=1))))
-            if pbc[0] > 0:
-                # the shift modulo Lx (the rows' x images are found again below)
-                pbc[PBC_SHIFT] -= math.floor(pbc[PBC_SHIFT] / pbc[0]) * pbc[0]
-        pbc[PBC_SHIFT_BUILD] = pbc[PBC_SHIFT]
-        pbc[PBC_LZ_BUILD] = pbc[2]
-        for ax in range(3):  # wrap periodic positions into the box
-            if self.periodic[ax]:
-                L = self.box_length[ax]
-                st.x[:, ax] -= np.floor((st.x[:, ax] - self.box_lo[ax]) / L) * L
+        self.frame.wrap(st, self.tally)   # into the box; moving images re-enter
         rc = 2.0 * float(st.radius.max()) + self._cutmax + self.skin
         grid = make_grid(st.x, rc, self.box_lo, self.box_hi, self.periodic, max(8 * n, 1000))
         cstart, order = cell_sort(st.x, grid.lo, grid.inv, grid.nc)
@@ -459,57 +372,41 @@ class Simulation:
         self.rebuilds += 1
 
     # ------------------------------------------------------------------ walls
-    def _wall(self, k) -> int:
-        nw = len(self.walls)
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < nw:
-            raise ParameterError("k", k, f"a wall index in [0, {nw})" if nw else "no index: the simulation has no walls")
-        return int(k)
-
     def wall_index(self, name: str) -> int:
         """Index of the wall called ``name``."""
-        names = [w.name for w in self.walls]
-        if name not in names:
-            raise ParameterError("name", name, "one of the wall names " + ", ".join(map(repr, names)))
-        return names.index(name)
+        return self.walls.index_of(name)
 
     def set_wall_velocity(self, k: int, velocity) -> None:
         """Move wall ``k`` at ``velocity`` (3-vector) [m/s] from the next step on; switches off
         any servo of that wall."""
-        k = self._wall(k)
-        v = _vec3("velocity", velocity)
-        self.walls[k].servo = None
-        self._wv[k] = v
+        self.walls.set_velocity(k, velocity)
 
     def set_wall_servo(self, k: int, servo: Servo | None) -> None:
         """Servo-control wall ``k`` (a :class:`~adhesio.dem.walls.Servo`), or ``None`` to switch
         the servo off.  Either way the wall's velocity is set to zero: the servo sets it from the
         wall force at the next force evaluation; switched off, the wall stops until
         :meth:`set_wall_velocity`."""
-        k = self._wall(k)
-        if servo is not None and not isinstance(servo, Servo):
-            raise ParameterError("servo", type(servo).__name__, "a Servo or None")
-        self.walls[k].servo = servo
-        self._wv[k] = 0.0
+        self.walls.set_servo(k, servo)
 
     def wall_servo(self, k: int) -> Servo | None:
         """The servo setting of wall ``k`` (None: prescribed velocity)."""
-        return self.walls[self._wall(k)].servo
+        return self.walls.servo_of(k)
 
     def wall_force(self, k: int) -> np.ndarray:
         """Force the particles exert on wall ``k`` at the last evaluation [N] (a copy)."""
-        return self._wf[self._wall(k)].copy()
+        return self.walls.force(k)
 
     def wall_position(self, k: int) -> np.ndarray:
         """A point of wall ``k`` [m] (a copy of ``walls[k].point``; it moves with the wall)."""
-        return self._wp[self._wall(k)].copy()
+        return self.walls.position(k)
 
     def wall_normal(self, k: int) -> np.ndarray:
         """Unit normal of wall ``k``, towards the particles (a copy)."""
-        return self._wn[self._wall(k)].copy()
+        return self.walls.normal(k)
 
     def wall_velocity(self, k: int) -> np.ndarray:
         """Current velocity of wall ``k`` [m/s] (a copy; a servo updates it every step)."""
-        return self._wv[self._wall(k)].copy()
+        return self.walls.velocity(k)
 
     def contact_arrays(self) -> dict:
         """The interacting contacts, rows in current particle order [SI].
@@ -584,66 +481,23 @@ class Simulation:
 
     # ------------------------------------------------------------------ energy
     def stored_energy(self) -> tuple[float, float, float, float, float]:
-        """(total, normal, tangential, rolling, twisting) elastic energy of the contacts [J].
-
-        Hertz-Mindlin contacts count in total (normal + tangential, not split); Tomas contacts
-        through :func:`adhesio.contact.kernels.contact_stored_energy`."""
-        e_hm = float(self.tally[TL_ELASTIC])
-        parts = np.zeros(4)
-        if self.model.samples_energy and self.contacts.n_active:
-            parts = _sampled_stored(self)
-        return e_hm + float(parts.sum()), *[float(v) for v in parts]
+        """(total, normal, tangential, rolling, twisting) elastic energy of the contacts [J]
+        (:meth:`adhesio.dem.ledger.EnergyLedger.stored_energy`)."""
+        return self.ledger.stored_energy()
 
     def sample_energy(self) -> None:
         """Append one sample to ``sim.energy``."""
-        st = self.state
-        et, er = st.kinetic_energy()
-        tl = self.tally
-        el, en, etn, erl, etw = self.stored_energy()
-        wc = float(tl[TL_WORK_N] + tl[TL_WORK_T] + tl[TL_WORK_R] + tl[TL_WORK_W])
-        e = self.energy
-        wn, wt, wr, ww = (float(tl[k]) for k in (TL_WORK_N, TL_WORK_T, TL_WORK_R, TL_WORK_W))
-        vals = {"step": int(st.step), "time": float(st.time), "kinetic_translational": et,
-                "kinetic_rotational": er, "kinetic": et + er, "work_gravity": float(tl[TL_GRAVITY]),
-                "work_walls": float(tl[TL_WALLS]), "elastic": el, "elastic_normal": en,
-                "elastic_tangential": etn, "elastic_rolling": erl, "elastic_twisting": etw,
-                "dissipated_damping": float(tl[TL_DAMPING]),
-                # what the laws report, plus work minus sampled stored energy (laws with stored_energy)
-                "dissipated_friction": float(tl[TL_FRICTION]) + wt - etn,
-                "dissipated_rolling": float(tl[TL_ROLLING]) + wr - erl,
-                "dissipated_twisting": ww - etw,
-                "dissipated_plasticity": wn - en,  # Tomas normal: plastic flattening, detachment
-                "contact_work_normal": wn, "contact_work_tangential": wt,
-                "contact_work_rolling": wr, "contact_work_twisting": ww,
-                "dissipated_contacts": wc - (en + etn + erl + etw)}
-        total, _ = self._balance(et, er)
-        if self._e0 is None:
-            self._e0 = total
-        vals["balance_error"] = total - self._e0
-        for k in ENERGY_KEYS:
-            e[k].append(vals[k])
-
-    def _balance(self, et: float, er: float) -> tuple[float, float]:
-        """(total, turnover) of the energy balance: KE + stored + dissipated - W_gravity -
-        W_walls (constant in an exact integration), and the sum of the magnitudes of its terms."""
-        tl = self.tally
-        wc = float(tl[TL_WORK_N] + tl[TL_WORK_T] + tl[TL_WORK_R] + tl[TL_WORK_W])
-        el = float(tl[TL_ELASTIC])
-        dd, df, dr = float(tl[TL_DAMPING]), float(tl[TL_FRICTION]), float(tl[TL_ROLLING])
-        total = (et + er + el + wc + float(tl[TL_DAMPING] + tl[TL_FRICTION] + tl[TL_ROLLING])
-                 - float(tl[TL_GRAVITY]) - float(tl[TL_WALLS]))
-        turnover = (et + er + abs(el) + abs(wc) + abs(dd) + abs(df)
-                    + abs(dr) + abs(float(tl[TL_GRAVITY])) + abs(float(tl[TL_WALLS])))
-        return total, turnover
+        self.ledger.sample()
 
     def energy_balance(self) -> tuple[float, float]:
         """(balance error, turnover) now [J], without taking a sample: the error is what
         :meth:`sample_energy` records as ``balance_error``; the turnover (the sum of the
         magnitudes of the balance's terms, plus that of the initial total) is its scale."""
-        et, er = self.state.kinetic_energy()
-        total, turnover = self._balance(et, er)
-        e0 = total if self._e0 is None else self._e0
-        return total - e0, turnover + abs(e0)
+        return self.ledger.energy_balance()
+
+    def _sampled_or_none(self) -> np.ndarray:
+        # the ledger's source of sampled stored energy (laws with stored_energy)
+        return _sampled_stored(self) if self.contacts.n_active else np.zeros(4)
 
     # ------------------------------------------------------------------ internals
     def _check_before_rebuild(self) -> None:

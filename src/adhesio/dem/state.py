@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from ..errors import ParameterError
+from .schema import Schema
 
 #: arrays of the state, in the order the engine permutes them
 ARRAYS = ("x", "v", "omega", "force", "torque", "radius", "mass", "inertia", "material", "id")
@@ -53,6 +54,10 @@ class ParticleState:
     id: np.ndarray = field(default=None)
     time: float = 0.0
     step: int = 0
+
+    #: what a checkpoint holds of the state (:mod:`adhesio.dem.schema`)
+    checkpoint = Schema("state", 1, state=("x", "v", "omega", "force", "torque", "radius", "mass",
+                                            "inertia", "material", "id", "time", "step"))
 
     def __post_init__(self):
         n = len(self.radius)

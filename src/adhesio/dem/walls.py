@@ -6,6 +6,9 @@ points into the half-space where the particles are.  Once a wall belongs to a
 :class:`~adhesio.dem.simulation.Simulation`, ``point``, ``velocity``, ``force`` and the servo
 setting are views of the engine's wall arrays (updated in place every step); change a wall's
 motion through ``sim.set_wall_velocity(k, v)`` / ``sim.set_wall_servo(k, servo)``.
+
+:class:`WallSet` is the walls controller of a simulation: the walls in order, the engine's wall
+arrays the kernels read and write, and the steering and read-out by wall index.
 """
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
+from .schema import Schema
 
 
 def _vec3(name, v):
@@ -125,6 +129,108 @@ class PlaneWall:
                 f"velocity={self.velocity.tolist()}, servo={self.servo}, material={self.material})")
 
 
+class WallSet:
+    """The walls of a simulation and the engine's wall arrays (one row per wall).
+
+    ``wp``, ``wn``, ``wv``, ``wf`` (n x 3): point, unit normal, velocity, force of the particles
+    on the wall [SI]; ``wmat`` (n,) int32: material index; ``wdisp`` (n,): displacement since the
+    last neighbour rebuild [m]; ``servo`` (n x 4): the engine rows of the servos
+    (:func:`servo_rows`); ``servo_spec`` (n x 3): what each Servo was made of.  Each wall's
+    ``point``, ``velocity``, ``force`` and servo rows become views of these arrays, so a
+    :class:`PlaneWall` stays current.  Indexing and iteration give the PlaneWall objects.
+    """
+
+    checkpoint = Schema("walls", 1, state=("wp", "wv", "wf", "wdisp", "servo", "servo_spec"),
+                        setup=("wn", "wmat", "names"))
+
+    def __init__(self, walls=(), n_materials: int | None = None):
+        self._walls = list(walls)
+        for k, w in enumerate(self._walls):
+            if not isinstance(w, PlaneWall):
+                raise ParameterError(f"walls[{k}]", type(w).__name__, "a PlaneWall")
+            if n_materials is not None and w.material >= n_materials:
+                raise ParameterError(f"walls[{k}].material", w.material, f"[0, {n_materials})")
+        nw = len(self._walls)
+        self.wp = np.zeros((nw, 3))
+        self.wn = np.zeros((nw, 3))
+        self.wv = np.zeros((nw, 3))
+        self.wf = np.zeros((nw, 3))
+        self.wmat = np.zeros(nw, np.int32)
+        self.wdisp = np.zeros(nw)
+        self.servo = np.zeros((nw, 4))
+        self.servo_spec = np.zeros((nw, 3))
+        for k, w in enumerate(self._walls):
+            self.wp[k], self.wn[k], self.wv[k] = w.point, w.normal, w.velocity
+            self.wmat[k] = w.material
+            self.servo[k], self.servo_spec[k] = w._servo, w._servo_spec
+            w.point, w.velocity, w.force = self.wp[k], self.wv[k], self.wf[k]
+            w._servo, w._servo_spec = self.servo[k], self.servo_spec[k]
+
+    # ------------------------------------------------------------------ the walls
+    def __len__(self) -> int:
+        return len(self._walls)
+
+    def __getitem__(self, k):
+        return self._walls[k]
+
+    def __iter__(self):
+        return iter(self._walls)
+
+    def __repr__(self):
+        return f"WallSet({self._walls!r})"
+
+    @property
+    def names(self) -> str:
+        """The wall names, comma-joined (a set-up field of checkpoints)."""
+        return ",".join(w.name for w in self._walls)
+
+    def index(self, k) -> int:
+        """``k`` checked as a wall index."""
+        nw = len(self._walls)
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < nw:
+            raise ParameterError("k", k, f"a wall index in [0, {nw})" if nw else "no index: the simulation has no walls")
+        return int(k)
+
+    def index_of(self, name: str) -> int:
+        """Index of the wall called ``name``."""
+        names = [w.name for w in self._walls]
+        if name not in names:
+            raise ParameterError("name", name, "one of the wall names " + ", ".join(map(repr, names)))
+        return names.index(name)
+
+    # ------------------------------------------------------------------ steering
+    def set_velocity(self, k: int, velocity) -> None:
+        """Move wall ``k`` at ``velocity`` [m/s] from the next step on; switches its servo off."""
+        k = self.index(k)
+        v = _vec3("velocity", velocity)
+        self._walls[k].servo = None
+        self.wv[k] = v
+
+    def set_servo(self, k: int, servo: Servo | None) -> None:
+        """Servo-control wall ``k`` (None: off); either way its velocity is set to zero."""
+        k = self.index(k)
+        if servo is not None and not isinstance(servo, Servo):
+            raise ParameterError("servo", type(servo).__name__, "a Servo or None")
+        self._walls[k].servo = servo
+        self.wv[k] = 0.0
+
+    # ------------------------------------------------------------------ read-out (copies)
+    def servo_of(self, k: int) -> Servo | None:
+        return self._walls[self.index(k)].servo
+
+    def force(self, k: int) -> np.ndarray:
+        return self.wf[self.index(k)].copy()
+
+    def position(self, k: int) -> np.ndarray:
+        return self.wp[self.index(k)].copy()
+
+    def normal(self, k: int) -> np.ndarray:
+        return self.wn[self.index(k)].copy()
+
+    def velocity(self, k: int) -> np.ndarray:
+        return self.wv[self.index(k)].copy()
+
+
 def box_walls(lo, hi, material: int = 0, faces=("x-", "x+", "y-", "y+", "z-", "z+")) -> list[PlaneWall]:
     """Walls on the faces of the box [lo, hi], normals inwards; ``faces`` picks some of them."""
     lo, hi = _vec3("lo", lo), _vec3("hi", hi)
@@ -138,4 +244,4 @@ def box_walls(lo, hi, material: int = 0, faces=("x-", "x+", "y-", "y+", "z-", "z
     return out
 
 
-__all__ = ["PlaneWall", "Servo", "box_walls", "servo_rows"]
+__all__ = ["PlaneWall", "Servo", "WallSet", "box_walls", "servo_rows"]

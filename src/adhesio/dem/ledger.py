@@ -1,0 +1,112 @@
+"""The energy ledger of a simulation: the engine's tallies and the sampled energy balance.
+
+``tally`` (``integrate.NTALLY_ALL`` floats) is what the kernels add to every step: energy
+dissipated by damping, Coulomb sliding and rolling friction, the laws' elastic energy at the
+step, the work done on the contacts of laws whose stored energy is sampled (normal,
+tangential, rolling, twisting), the count of touching rows (``forces.TL_*``), and the work of
+gravity and of the walls and moving images (``integrate.TL_GRAVITY``, ``TL_WALLS``).
+
+``energy`` (a dict of lists, keys :data:`ENERGY_KEYS`) is one row per sample: kinetic energy,
+stored energy split by degree of freedom, dissipation by mechanism, and ``balance_error``:
+KE + stored + dissipated - W_gravity - W_walls less its value at the first sample (zero for an
+exact integration).  For laws with sampled stored energy the dissipation of a degree of
+freedom is its work minus its stored energy (plastic flattening and detachment for the normal
+one).
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .forces import TL_DAMPING, TL_ELASTIC, TL_FRICTION, TL_ROLLING, TL_WORK_N, TL_WORK_R, TL_WORK_T, TL_WORK_W
+from .integrate import NTALLY_ALL, TL_GRAVITY, TL_WALLS
+from .schema import Schema
+
+#: keys of ``sim.energy`` (each a list of samples) [J, except time, step]
+ENERGY_KEYS = ("step", "time", "kinetic_translational", "kinetic_rotational", "kinetic",
+               "work_gravity", "work_walls", "elastic",
+               "elastic_normal", "elastic_tangential", "elastic_rolling", "elastic_twisting",
+               "dissipated_damping", "dissipated_friction", "dissipated_rolling",
+               "dissipated_twisting", "dissipated_plasticity", "contact_work_normal",
+               "contact_work_tangential", "contact_work_rolling",
+               "contact_work_twisting", "dissipated_contacts", "balance_error")
+
+
+class EnergyLedger:
+    """Tallies and energy samples of one simulation (module docstring).
+
+    Parameters
+    ----------
+    state : the ParticleState (its kinetic energy, step and time)
+    sampled : callable returning the sampled stored energy of the contacts per degree of
+        freedom (normal, tangential, rolling, twisting) [J], or None if no law of the model
+        samples its energy
+    """
+
+    checkpoint = Schema("ledger", 1, state=("tally", "energy", "e0"))
+
+    def __init__(self, state, sampled: Callable[[], np.ndarray] | None = None):
+        self.state = state
+        self.sampled = sampled
+        self.tally = np.zeros(NTALLY_ALL)
+        self.energy: dict[str, list] = {k: [] for k in ENERGY_KEYS}
+        self.e0: float | None = None
+
+    def stored_energy(self) -> tuple[float, float, float, float, float]:
+        """(total, normal, tangential, rolling, twisting) elastic energy of the contacts [J]:
+        the laws' per-step elastic energy counts in the total only; sampled laws by degree of
+        freedom."""
+        e_step = float(self.tally[TL_ELASTIC])
+        parts = self.sampled() if self.sampled is not None else np.zeros(4)
+        return e_step + float(parts.sum()), *[float(v) for v in parts]
+
+    def sample(self) -> None:
+        """Append one sample to ``energy``."""
+        st = self.state
+        et, er = st.kinetic_energy()
+        tl = self.tally
+        el, en, etn, erl, etw = self.stored_energy()
+        wn, wt, wr, ww = (float(tl[k]) for k in (TL_WORK_N, TL_WORK_T, TL_WORK_R, TL_WORK_W))
+        wc = wn + wt + wr + ww
+        vals = {"step": int(st.step), "time": float(st.time), "kinetic_translational": et,
+                "kinetic_rotational": er, "kinetic": et + er, "work_gravity": float(tl[TL_GRAVITY]),
+                "work_walls": float(tl[TL_WALLS]), "elastic": el, "elastic_normal": en,
+                "elastic_tangential": etn, "elastic_rolling": erl, "elastic_twisting": etw,
+                "dissipated_damping": float(tl[TL_DAMPING]),
+                "dissipated_friction": float(tl[TL_FRICTION]) + wt - etn,
+                "dissipated_rolling": float(tl[TL_ROLLING]) + wr - erl,
+                "dissipated_twisting": ww - etw,
+                "dissipated_plasticity": wn - en,
+                "contact_work_normal": wn, "contact_work_tangential": wt,
+                "contact_work_rolling": wr, "contact_work_twisting": ww,
+                "dissipated_contacts": wc - (en + etn + erl + etw)}
+        total, _ = self.balance(et, er)
+        if self.e0 is None:
+            self.e0 = total
+        vals["balance_error"] = total - self.e0
+        for k in ENERGY_KEYS:
+            self.energy[k].append(vals[k])
+
+    def balance(self, et: float, er: float) -> tuple[float, float]:
+        """(total, turnover): KE + stored + dissipated - W_gravity - W_walls (constant in an
+        exact integration), and the sum of the magnitudes of its terms."""
+        tl = self.tally
+        wc = float(tl[TL_WORK_N] + tl[TL_WORK_T] + tl[TL_WORK_R] + tl[TL_WORK_W])
+        el = float(tl[TL_ELASTIC])
+        dd, df, dr = float(tl[TL_DAMPING]), float(tl[TL_FRICTION]), float(tl[TL_ROLLING])
+        total = (et + er + el + wc + float(tl[TL_DAMPING] + tl[TL_FRICTION] + tl[TL_ROLLING])
+                 - float(tl[TL_GRAVITY]) - float(tl[TL_WALLS]))
+        turnover = (et + er + abs(el) + abs(wc) + abs(dd) + abs(df)
+                    + abs(dr) + abs(float(tl[TL_GRAVITY])) + abs(float(tl[TL_WALLS])))
+        return total, turnover
+
+    def energy_balance(self) -> tuple[float, float]:
+        """(balance error, turnover + |initial total|) now [J], without taking a sample."""
+        et, er = self.state.kinetic_energy()
+        total, turnover = self.balance(et, er)
+        e0 = total if self.e0 is None else self.e0
+        return total - e0, turnover + abs(e0)
+
+
+__all__ = ["EnergyLedger", "ENERGY_KEYS"]
