@@ -78,3 +78,20 @@ def test_invalid_and_unsteady_loci_are_excluded_with_reasons():
     # 95 % CI half width: t_{0.975, 2} s / sqrt(3) = 4.303 * 2000 / 1.732
     assert r["sigma_1_ci95"] == pytest.approx(4.302653 * 2e3 / math.sqrt(3), rel=1e-6)
     assert "d: pre-shear point above its locus" in ensemble.format_table([r])
+
+
+def test_loci_beyond_the_validated_quasi_static_range_are_excluded():
+    from adhesio.powder import quasistatic as qs
+
+    runs = {"a": [_locus(2e3, 4e3, 1e3, I_max=9e-4)],
+            "b": [_locus(2e3, 6e3, 2e3, I_max=3e-3, I_flag="I = 0.003 above target 0.001")],
+            "c": [_locus(2e3, 8e3, 2e3, I_max=2.5e-2, I_flag="I = 0.025 above target 0.001")],
+            "d": [_locus(2e3, 8e3, 2e3)]}          # no I recorded: counts
+    (r,) = ensemble.summarize(runs)
+    # a: quasi-static; b: above its target but within the rate check's range: flagged, counted;
+    # c: beyond it: excluded, with the reason
+    assert r["valid_runs"] == ["a", "b", "d"] and r["n_I_flag"] == 2
+    assert list(r["excluded"]) == ["c"] and "above 0.01" in r["excluded"]["c"][0]
+    assert r["sigma_1_mean"] == pytest.approx(6e3)
+    assert qs.beyond_validated(qs.I_VALIDATED) == "" and qs.beyond_validated(1.01 * qs.I_VALIDATED)
+    assert qs.beyond_validated(None) == "" and qs.beyond_validated(math.inf)

@@ -12,8 +12,11 @@ Only valid loci count.  A locus is excluded, with its reasons, when its construc
 invalid (``valid`` False: fewer than three points, a poor fit, the pre-shear point above the
 locus; :mod:`adhesio.powder.analysis`) or its pre-shear did not reach steady state (``steady``
 False).  Each row says how many realisations were valid (``n_valid``), how many were excluded
-(``n_excluded``) and why (``excluded``: label -> reasons).  A non-quasi-static flag (``I_flag``)
-does not exclude a locus; the row counts them (``n_I_flag``).
+(``n_excluded``) and why (``excluded``: label -> reasons).  A locus whose stages reached an
+inertial number above the validated quasi-static range (``I_max`` > 1e-2,
+:data:`adhesio.powder.quasistatic.I_VALIDATED`) is excluded as not quasi-static; one above
+its target but within that range is flagged (``I_flag``) and counted (``n_I_flag``), not
+excluded.
 
 A value that is not finite (ff_c of a sample without cohesion, sigma_c = 0: ff_c = inf) is not
 averaged: the statistics are over the finite values, and ``<key>_n`` says how many there were.
@@ -27,6 +30,8 @@ import csv
 import json
 import math
 from pathlib import Path
+
+from . import quasistatic
 
 #: quantities summarised, as in the loci of :func:`adhesio.powder.shear.evaluate_results` [SI, deg]
 #: plus ``rho_bulk`` [kg/m^3], the bulk density of the steady pre-shear (:func:`add_bulk_density`)
@@ -135,6 +140,9 @@ def exclusion_reasons(locus: dict) -> list[str]:
         out.append("invalid construction")
     if locus.get("steady") is False:
         out.append("pre-shear not steady")
+    why = quasistatic.beyond_validated(locus.get("I_max"))
+    if why:
+        out.append(why)
     return out
 
 

@@ -22,6 +22,11 @@ from ..errors import ParameterError
 
 #: default target inertial number of the shear and compression stages
 I_TARGET = 1e-3
+#: the highest inertial number at which the rate check showed rate-independent stresses
+#: (cohesionless spheres: the same steady-state friction at I = 1e-3 and 1e-2 within the seed
+#: scatter, docs/validation.md (a)); a locus whose stages reached more is excluded from
+#: ensembles (:func:`beyond_validated`), one between the target and this is flagged only
+I_VALIDATED = 1e-2
 
 
 def shear_rate(inertial_number: float, d: float, rho: float, p: float) -> float:
@@ -53,4 +58,19 @@ def flag(reached: float, target: float) -> str:
     return f"I = {reached:.2g} above target {target:.2g}: not quasi-static"
 
 
-__all__ = ["I_TARGET", "shear_rate", "inertial_number", "contact_time_step", "flag"]
+def beyond_validated(reached) -> str:
+    """'' when the reached inertial number is within the validated quasi-static range
+    (<= :data:`I_VALIDATED`; unknown: ''), else the reason a locus is excluded."""
+    try:
+        reached = float(reached)
+    except (TypeError, ValueError):
+        return ""
+    if reached == math.inf:
+        return "not quasi-static: I unbounded (a stage without confining stress)"
+    if math.isnan(reached) or reached <= I_VALIDATED * (1 + 1e-9):
+        return ""
+    return f"not quasi-static: I = {reached:.2g} above {I_VALIDATED:g}, the limit of the rate check"
+
+
+__all__ = ["I_TARGET", "I_VALIDATED", "shear_rate", "inertial_number", "contact_time_step", "flag",
+           "beyond_validated"]
