@@ -7,11 +7,12 @@ hand before every ``sim.compute_forces(dt)``; forces read with ``sim.contact_arr
 load, shear, slide past Coulomb, roll, twist, unload, pull-off and separation.  For each stage the
 file holds the reference values at its end (F_N, |F_T|, |M_R|, M_to, the law's named history
 fields, the energy ledger terms), compared at rel 1e-10, and the closed-form checks that apply
-there (Hertz force, Mindlin stiffness, Coulomb's limit, JKR's curve and pull-off, Luding's
-branches, Tomas' Eqs. 1, 3, 7, 12-13, 16-17, 25, 37, 46, the rolling and twisting limits) with
-their own, loose tolerance.  Every case is a closed loop (apart -> contact -> apart): the work
-done on the contact, integrated here from the forces the engine applied, equals the dissipation
-plus the stored energy the engine books at every stage end, and the dissipation is >= 0.
+there (Hertz force with damping, the HM adhesive tail, Mindlin's spring, Coulomb's limit, JKR's
+curve, pull-off and break, Luding's branches, Tomas' Eqs. 1, 3, 7, 12-13, 15, 16, 25, 28, 37, 46,
+the rolling and twisting limits) with their own tolerance.  Every case is a closed loop
+(apart -> contact -> apart): over every stage the work done on the contact, integrated here from
+the forces the engine applied, equals the change of the dissipation plus the stored energy the
+engine books, and the dissipation is >= 0.
 
 Kinematics: i sits at the origin at rest; j lies along the case's unit normal n at the distance
 r_i + r_j - overlap.  A stage moves the overlap linearly to its end value in ``steps`` steps
@@ -109,14 +110,13 @@ def _pair_values(sim) -> dict:
         return {"live": False, "F_N": 0.0, "F_T_vec": np.zeros(3), "M_R_vec": np.zeros(3),
                 "M_to": 0.0, "state": 0, "history": {}}
     assert len(ca["i"]) == 1 and len(ca["wall_i"]) == 0
-    law = int(ca["law"][0])
     hist = {}
     for key, v in ca["history"].items():
         if np.all(np.isnan(v[0])):
             continue  # another law's field
         name = key.split(".", 1)[1]
         hist[name] = v[0].tolist() if np.ndim(v[0]) else float(v[0])
-    return {"live": True, "law": law, "F_N": float(ca["force_normal"][0]),
+    return {"live": True, "F_N": float(ca["force_normal"][0]),
             "F_T_vec": ca["force_tangential"][0].copy(), "M_R_vec": ca["moment_rolling"][0].copy(),
             "M_to": float(ca["moment_twisting"][0]), "state": int(ca["branch"][0]), "history": hist}
 
