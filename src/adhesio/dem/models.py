@@ -74,12 +74,12 @@ def _no_mixing_rule(a: int, b: int, materials) -> ParameterError:
     """The error for an unlike pair without a rule, saying how to give one."""
     ma, mb = materials[a], materials[b]
     choices = " or ".join(f"pairs={{({a}, {b}): {_template(law.material)}}}" for law in _laws.REGISTRY)
-    hint = ""
-    if isinstance(ma, Tomas2007) or isinstance(mb, Tomas2007):
-        hint = (" (a TomasMaterial describes a pair: give this one explicitly, "
-                f"pairs={{({a}, {b}): Tomas2007(TomasMaterial(r1=..., r2=..., E1=..., nu1=..., "
-                "E2=..., nu2=..., C_H=..., a0=..., p_f=..., mu_i=..., kappa_A=...))}} with the data "
-                "of the contact between the two)")
+    hints = []                       # the laws' own advice (tomas2007: give the pair's data)
+    for m in (ma, mb):
+        h = _laws.law_of(m).no_mixing_hint.format(a=a, b=b)
+        if h and h not in hints:
+            hints.append(h)
+    hint = "".join(f" ({h})" for h in hints)
     return ParameterError(
         f"pairs[({a}, {b})]", None, f"a law for this pair, {choices}",
         f"materials {a} ({getattr(ma, 'name', '')!r}, {type(ma).__name__}) and {b} "

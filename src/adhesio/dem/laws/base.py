@@ -4,7 +4,7 @@ A DEM contact law is one class (a subclass of :class:`ContactLaw`) in one file o
 :mod:`adhesio.dem.laws`, registered by one row of the registry (``laws/__init__.py``, or an
 ``adhesio.contact_laws`` entry point of another package).  It declares, in one place:
 
-* ``name`` -- the registry key (a scenario's ``model = "..."``);
+* ``name`` -- the registry key (a scenario's ``law = "..."`` and ``model = "..."``);
 * ``material`` -- the frozen dataclass a user builds (its fields are the law's parameters, each
   validated with a :class:`adhesio.errors.ParameterError` naming field, value and range);
 * ``history`` -- its named history fields (:class:`HistoryField`): the columns of the contact's
@@ -212,6 +212,9 @@ class ContactLaw:
 
     #: what to change when a contact needs more range than the pair has (the refusal's hint)
     range_hint: ClassVar[str] = ""
+    #: what to do about an unlike pair the law has no mixing rule for (:class:`NoMixingRule`):
+    #: the refusal's hint, formatted with the pair's material indices ``{a}`` and ``{b}``
+    no_mixing_hint: ClassVar[str] = ""
 
     @classmethod
     def timestep_inputs(cls, m, reff: float, force: float) -> dict:

@@ -227,6 +227,11 @@ class Tomas2007Law(ContactLaw):
         """r_1 + r_2 of the TomasMaterial (equal spheres of the pair)."""
         return m.material.r1 + m.material.r2
 
+    no_mixing_hint = ("a TomasMaterial describes a pair: give this one explicitly, "
+                      "pairs={{({a}, {b}): Tomas2007(TomasMaterial(r1=..., r2=..., E1=..., nu1=..., "
+                      "E2=..., nu2=..., C_H=..., a0=..., p_f=..., mu_i=..., kappa_A=...))}} with the "
+                      "data of the contact between the two")
+
     in_scenarios = True
     #: ``[materials.NAME]`` without ``law`` (or ``law = "tomas2007"``): the paper's parameters
     #: (a preset and/or inline TomasMaterial values), the relaxation damping, and the keys of
