@@ -696,15 +696,17 @@ def _ledger_errors(case, res):
     """Per stage: (error of the ledger over the stage, its tolerance): the work done on the
     contact over the stage minus the change of the engine's dissipation plus stored energy,
     against ``ledger_rtol`` (the stage's, else the case's) of the work turned over in it (the
-    sum of |work| of its steps) plus rounding of the energies involved."""
+    sum of |work| of its steps), plus 1e-9 of the work turned over in the whole case (a stage
+    of a few steps at a vanishing force, e.g. letting go at the edge of contact)."""
     out = []
+    floor = 1e-9 * res["stages"][-1]["W_abs"]
     prev = {"W_in": 0.0, "W_abs": 0.0, "dissipated": 0.0, "elastic": 0.0}
     for st, s in zip(case["stage"], res["stages"]):
         err = (s["W_in"] - prev["W_in"]) - (s["dissipated"] + s["elastic"]
                                             - prev["dissipated"] - prev["elastic"])
         rtol = st.get("ledger_rtol", case["kinematics"]["ledger_rtol"])
         scale = max(abs(s["W_in"]), abs(s["elastic"]), abs(s["dissipated"]))
-        out.append((err, rtol * (s["W_abs"] - prev["W_abs"]) + 1e-12 * scale))
+        out.append((err, rtol * (s["W_abs"] - prev["W_abs"]) + 1e-12 * scale + floor))
         prev = s
     return out
 
