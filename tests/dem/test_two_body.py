@@ -232,7 +232,7 @@ def compare(results: list[dict], refs: list[dict], rel: float = REL) -> list[str
         return [f"{len(results)} stages run, {len(refs)} in the references"]
     sc = _scales(refs)
     for res, ref in zip(results, refs):
-        name = res["name"]
+        name = res.get("name", res.get("stage"))
         for k in ("live", "state"):
             if res[k] != ref[k]:
                 bad.append(f"{name}.{k}: {res[k]!r} != reference {ref[k]!r}")
@@ -778,26 +778,50 @@ def test_a_perturbed_reference_or_kinematics_fails():
     assert compare(run_case(moved)["stages"], refs)
 
 
+def test_generate_rewrites_only_the_reference_block(tmp_path):
+    """The generator mode: a case file without references gets them from a run of the engine,
+    equal to the committed ones, and the hand-written part above the marker is kept as it is."""
+    src = next(p for p in case_paths() if p.stem == "luding")
+    head = src.read_text().split(MARKER, 1)[0]
+    path = tmp_path / src.name
+    path.write_text(head + MARKER + "\n")
+    generate(path)
+    text = path.read_text()
+    assert text.startswith(head.rstrip() + "\n\n" + MARKER)
+    assert compare(load_case(path)["reference"], load_case(src)["reference"]) == []
+    assert main([str(path.stem), "--generate", "--dir", str(tmp_path)]) == 0
+    assert path.read_text() == text  # regenerating an unchanged case changes nothing
+    assert main(["no-such-case"]) == 2
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m tests.dem.test_two_body",
-                                 description="Run the two-body case files, or regenerate their "
-                                             "reference values (--generate).")
+                                 description="Run the two-body case files and compare them with "
+                                             "their reference values, or regenerate these (--generate).")
     ap.add_argument("cases", nargs="*", help="case names (default: all)")
     ap.add_argument("--generate", action="store_true", help="rewrite the reference values")
+    ap.add_argument("--dir", default=str(CASE_DIR), help="folder of the case files (default: %(default)s)")
     a = ap.parse_args(argv)
-    paths = [p for p in case_paths() if not a.cases or p.stem in a.cases]
-    if a.cases and len(paths) != len(a.cases):
-        known = ", ".join(p.stem for p in case_paths())
-        print(f"cases: {a.cases!r} not all found; valid: {known}", file=sys.stderr)
+    paths = sorted(Path(a.dir).glob("*.toml"))
+    known = {p.stem for p in paths}
+    unknown = [c for c in a.cases if c not in known]
+    if unknown:
+        print(f"cases: {unknown[0]!r} is not a case file; valid: {', '.join(sorted(known))}",
+              file=sys.stderr)
         return 2
+    failed = 0
     for p in paths:
+        if a.cases and p.stem not in a.cases:
+            continue
         if a.generate:
             generate(p)
             print(f"{p.name}: reference values written")
-        else:
-            bad = compare(run_case(load_case(p))["stages"], load_case(p).get("reference", []))
-            print(f"{p.name}: {'ok' if not bad else chr(10).join(bad)}")
-    return 0
+            continue
+        case = load_case(p)
+        bad = compare(run_case(case)["stages"], case.get("reference", []))
+        failed += bool(bad)
+        print(f"{p.name}: " + ("agrees with its reference values" if not bad else "\n  ".join(["MISMATCH"] + bad)))
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
