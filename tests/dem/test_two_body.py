@@ -133,7 +133,7 @@ def _ledger(sim) -> dict:
 
 def run_case(case: dict) -> dict:
     """Drive the case's contact through its stages.  Returns {"stages": [values at each stage's
-    end], "trace": per-step arrays} (SI)."""
+    end], "sim", "materials", "normal", "t1", "t2"} (SI)."""
     sim, mats, n, t1, t2 = build(case)
     st = sim.state
     kin = case["kinematics"]
@@ -145,8 +145,8 @@ def run_case(case: dict) -> dict:
     sim.compute_forces(dt)  # the initial state (the pair at rest)
     prev = _pair_values(sim)
     w_in = w_abs = 0.0
-    stages, trace = [], {"h": [], "F_N": [], "stage": []}
-    for k, stage in enumerate(case["stage"]):
+    stages = []
+    for stage in case["stage"]:
         steps = int(stage["steps"])
         h_end = float(stage.get("overlap", h))
         shear = np.asarray(stage.get("shear", (0.0, 0.0)), float)
@@ -180,9 +180,6 @@ def run_case(case: dict) -> dict:
             h = h_new
             prev = cur
             fmin = min(fmin, cur["F_N"])
-            trace["h"].append(h)
-            trace["F_N"].append(cur["F_N"])
-            trace["stage"].append(k)
         out = {"name": stage["name"], "overlap": h, "live": cur["live"], "state": cur["state"],
                "F_N": cur["F_N"], "F_N_min": fmin, "F_T": float(np.linalg.norm(cur["F_T_vec"])),
                "F_T_vec": cur["F_T_vec"].tolist(), "M_R": float(np.linalg.norm(cur["M_R_vec"])),
@@ -190,8 +187,7 @@ def run_case(case: dict) -> dict:
                "history": cur["history"]}
         out.update(_ledger(sim))
         stages.append(out)
-    return {"stages": stages, "trace": {k: np.array(v) for k, v in trace.items()},
-            "sim": sim, "materials": mats, "normal": n, "t1": t1, "t2": t2}
+    return {"stages": stages, "sim": sim, "materials": mats, "normal": n, "t1": t1, "t2": t2}
 
 
 @functools.lru_cache(maxsize=None)
@@ -297,7 +293,8 @@ def generate(path: Path) -> None:
 
 # ------------------------------------------------------------------------------------ closed forms
 def _hm_pair(case, res):
-    """E_eff, G_eff, R*, m*, mu, mu_r, F_0, h_0, damping factor of the HM/JKR pair of a case."""
+    """(E_eff, G_eff, R*, m*, material a, material b) of the HM/JKR pair of a case, from the
+    two materials by the Hertz/Mindlin combination (independent of the law's packing)."""
     a, b = res["materials"]
     E = 1.0 / ((1 - a.nu ** 2) / a.E + (1 - b.nu ** 2) / b.E)
     G = 1.0 / ((2 - a.nu) / a.G + (2 - b.nu) / b.G)
