@@ -133,7 +133,20 @@ def _ledger(sim) -> dict:
 
 def run_case(case: dict) -> dict:
     """Drive the case's contact through its stages.  Returns {"stages": [values at each stage's
-    end], "sim", "materials", "normal", "t1", "t2"} (SI)."""
+    end], "sim", "materials", "normal", "t1", "t2"} (SI).  On one thread: ``compute_forces``
+    runs the engine's parallel passes, whose thread wake-up would cost ~100 times the two-body
+    pass itself."""
+    import numba
+
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        return _drive(case)
+    finally:
+        numba.set_num_threads(old)
+
+
+def _drive(case: dict) -> dict:
     sim, mats, n, t1, t2 = build(case)
     st = sim.state
     kin = case["kinematics"]
