@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from adhesio.dem import ContactModel, HertzMindlin, ParticleState, Simulation, Tomas2007, box_walls
+from adhesio.dem import groups
 from adhesio.dem.forces import NTALLY, contact_forces
 from adhesio.dem.integrate import gather_kick
 from adhesio.material import TomasMaterial
@@ -58,13 +59,12 @@ def _pass_one_thread(sim, direct):
     jsum = np.zeros_like(cl.jsum)
     f, t = np.zeros_like(st.force), np.zeros_like(st.torque)
     v, om = st.v.copy(), st.omega.copy()
-    contact_forces(cl.istart, cl.bstart, cl.i, cl.j, cl.img, hist, live, fo, f, t, st.x, v, om, st.radius,
-                   st.mass, st.material, sim._pbc, sim._wp, sim._wn, sim._wv, sim._wmat,
-                   sim.model.model_id, sim._ptab, sim._geo, sim.dt, sim._sc_p, np.zeros(NTALLY),
-                   jsum, direct)
+    P, C, W, F, T = groups.of(sim)
+    P = P._replace(force=f, torque=t, v=v, omega=om)
+    C = C._replace(hist=hist, live=live, fo=fo, jsum=jsum)
+    contact_forces(P, C, W, F, T, sim.dt, np.zeros(NTALLY), direct)
     jsum_after_pass = jsum.copy()
-    gather_kick(cl.jstart, cl.jlist, fo, f, t, v, om, st.mass, st.inertia, sim.gravity, 0.0,
-                jsum, direct)
+    gather_kick(P, C, sim.gravity, 0.0, direct)
     assert np.all(jsum == 0.0)  # the gather clears what it read: zero between steps
     return f, t, jsum_after_pass, fo
 

@@ -34,6 +34,7 @@ import numpy as np
 from numba import get_thread_id, njit, prange
 
 from ._views import _unmanaged, _unmanaged_row
+from .groups import Contacts, Frame, Particles, Tables, Walls
 from .laws import law_energy, law_prepare, law_step
 
 # ---- slots of the contact tallies (TALLY_NAMES)
@@ -88,24 +89,30 @@ def _add6(a, k, f0, f1, f2, f3, f4, f5):
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass,
-                   mat, L,
-                   wp, wn, wv, wmat, model_id, ptab, geo, dt, sc_p, tally, jsum, direct):
+def contact_forces(P: Particles, C: Contacts, W: Walls, F: Frame, T: Tables, dt, tally, direct):
     """Evaluate all rows, particle by particle (rows istart[a]:istart[a+1], then
-    bstart[a]:bstart[a+1], have i = a: :mod:`contacts`).
+    bstart[a]:bstart[a+1], have i = a: :mod:`contacts`).  The groups are those of
+    :mod:`adhesio.dem.groups`; ``dt`` [s] is the step of the increments (0: none).
 
-    ``geo[a, b]`` is the pair's (interaction range beyond contact, share of the overlap on
+    ``T.geo[a, b]`` is the pair's (interaction range beyond contact, share of the overlap on
     side a): the contact-point arms are a_i = r_i - geo[mi, mj, 1] h and a_j = r_j -
     geo[mj, mi, 1] h (a wall row: a_j = 0).
 
-    ``L`` is the periodic frame ``Simulation._pbc`` (``PBC_*``): the image of j is at
+    ``L = F.pbc`` is the periodic frame ``Simulation._pbc`` (``PBC_*``): the image of j is at
     x_j + img L + img_z shift e_x and moves at v_j + img_z (U, 0, dLz/dt) (Lees-Edwards, and a
     box deformed along z).
 
-    The i-side sums go straight into ``force[a]``, ``torque[a]`` (a belongs to one iteration);
-    the j-side (force on j, torque on j) into ``fo[c]`` for the gather pass, and with ``direct``
-    (one thread only: it is a race otherwise) also into ``jsum[j]``.  Adds the step's energy
+    The i-side sums go straight into ``P.force[a]``, ``P.torque[a]`` (a belongs to one
+    iteration); the j-side (force on j, torque on j) into ``C.fo[c]`` for the gather pass, and
+    with ``direct`` (one thread only: it is a race otherwise) also into ``C.jsum[j]``.  Adds the step's energy
     increments to ``tally`` (NTALLY)."""
+    x, v, om, force, torque = P.x, P.v, P.omega, P.force, P.torque
+    rad, mass, mat = P.radius, P.mass, P.material
+    istart, bstart, ci, cj, img, hist, live, fo, jsum = (C.istart, C.bstart, C.i, C.j, C.img, C.hist,
+                                                         C.live, C.fo, C.jsum)
+    wp, wn, wv, wmat = W.point, W.normal, W.velocity, W.material
+    L = F.pbc
+    model_id, ptab, geo, sc_p = T.model_id, T.ptab, T.geo, T.scratch
     nmat = model_id.shape[0]
     e_damp = 0.0
     e_fric = 0.0
@@ -268,9 +275,14 @@ def contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x
 
 
 @njit(cache=True, error_model="numpy")
-def sampled_energy(nrows, ci, cj, live, hist, mat, rad, mass, wmat, model_id, ptab, sc, out):
+def sampled_energy(P: Particles, C: Contacts, W: Walls, T: Tables, sc, out):
     """Elastic energy stored in the live rows of the laws with a ``stored_energy`` (sampled,
-    not reported per step), per DOF (normal, tangential, rolling, twisting), into ``out`` (4) [J]."""
+    not reported per step), per DOF (normal, tangential, rolling, twisting), into ``out`` (4) [J].
+    ``sc`` is a scratch row (NSCRATCH) for the laws' per-size parameters."""
+    mat, rad = P.material, P.radius
+    nrows, ci, cj, live, hist = C.n_rows, C.i, C.j, C.live, C.hist
+    wmat = W.material
+    model_id, ptab = T.model_id, T.ptab
     nmat = model_id.shape[0]
     nh = hist.shape[1]
     row = np.zeros(nh)

@@ -15,6 +15,9 @@ One step (state holds v, omega at integer times and the forces F(t)):
 Inside a chunk, 5 and the next step's 1 run as one pass (:func:`gather_kick_drift`).
 
 Spheres need no orientation for the dynamics, so none is integrated.
+
+The kernels take the engine's arrays in the groups of :mod:`adhesio.dem.groups`: ``P``
+particles, ``C`` contacts, ``W`` walls, ``F`` the periodic frame, ``T`` the model tables.
 """
 from __future__ import annotations
 
@@ -25,6 +28,7 @@ from numba import njit, prange
 
 from .forces import (NPBC, PBC_LDOT, PBC_LZ_BUILD, PBC_RATE, PBC_SHIFT, PBC_SHIFT_BUILD, PBC_U,
                      contact_forces)
+from .groups import Contacts, Frame, Particles, Tables, Walls
 from .stress import cell_stress
 
 # ---- slots of the scalar tally array (besides forces.NTALLY contact tallies)
@@ -53,8 +57,10 @@ def _drift(a, x, x0, vx, vy, vz, dt, lim2):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2):
+def kick_drift(P: Particles, hdt, dt, g, lim2):
     """First half kick and drift; returns (number of particles beyond skin/2, gravity work)."""
+    x, v, om, force, torque = P.x, P.v, P.omega, P.force, P.torque
+    mass, inertia, x0 = P.mass, P.inertia, P.x0
     n = x.shape[0]
     nfar = 0
     wg = 0.0
@@ -116,10 +122,12 @@ def _gather(a, jstart, jlist, fo, force, torque, mass, g, jsum, direct):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def gather_kick(jstart, jlist, fo, force, torque, v, om, mass, inertia, g, hdt, jsum, direct):
+def gather_kick(P: Particles, C: Contacts, g, hdt, direct):
     """Add the j-side rows of every particle (fixed order; ``jsum`` when the contact pass ran
     ``direct``) and gravity to the i-side sums that the contact pass left in force/torque, then
     the second half kick."""
+    force, torque, v, om, mass, inertia = P.force, P.torque, P.v, P.omega, P.mass, P.inertia
+    jstart, jlist, fo, jsum = C.jstart, C.jlist, C.fo, C.jsum
     n = force.shape[0]
     for a in prange(n):
         fx, fy, fz, tx, ty, tz, m = _gather(a, jstart, jlist, fo, force, torque, mass, g, jsum, direct)
@@ -134,10 +142,12 @@ def gather_kick(jstart, jlist, fo, force, torque, v, om, mass, inertia, g, hdt, 
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def gather_kick_drift(jstart, jlist, fo, force, torque, x, v, om, mass, inertia, x0, g, hdt,
-                      dt, lim2, jsum, direct):
+def gather_kick_drift(P: Particles, C: Contacts, g, hdt, dt, lim2, direct):
     """:func:`gather_kick` of this step fused with :func:`kick_drift` of the next one (one pass
     over the particles instead of two); returns what kick_drift returns."""
+    force, torque, x, v, om = P.force, P.torque, P.x, P.v, P.omega
+    mass, inertia, x0 = P.mass, P.inertia, P.x0
+    jstart, jlist, fo, jsum = C.jstart, C.jlist, C.fo, C.jsum
     n = force.shape[0]
     nfar = 0
     wg = 0.0
@@ -165,7 +175,8 @@ def gather_kick_drift(jstart, jlist, fo, force, torque, x, v, om, mass, inertia,
 
 
 @njit(cache=True, error_model="numpy")
-def _move_walls(wp, wv, wdisp, dt, half_skin):
+def _move_walls(W: Walls, dt, half_skin):
+    wp, wv, wdisp = W.point, W.velocity, W.disp
     far = False
     for k in range(wp.shape[0]):
         sp = math.sqrt(wv[k, 0] ** 2 + wv[k, 1] ** 2 + wv[k, 2] ** 2)
@@ -194,10 +205,12 @@ def _shift_images(pbc, dt, half_skin):
 
 
 @njit(cache=True, error_model="numpy")
-def image_work(n_rows, cj, img, fo, pbc, dt):
+def image_work(C: Contacts, F: Frame, dt):
     """Work done on the particles by the moving images in one step [J]: the image of j in a
     row across z moves at img_z (U, 0, dLz/dt) faster than j itself, so its force does
     -img_z (U fo_x + dLz/dt fo_z) dt more work than the particles' kinetic energy shows."""
+    n_rows, cj, img, fo = C.n_rows, C.j, C.img, C.fo
+    pbc = F.pbc
     wx = 0.0
     wz = 0.0
     for c in range(n_rows):
@@ -213,13 +226,14 @@ BOX_RATE = 2     # dLz/dt = Lz * bservo[1]: a prescribed strain rate
 
 
 @njit(cache=True, error_model="numpy")
-def _box_update(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc, bservo, sbuf):
-    """The speed of the period along z for the next step (``bservo``: BOX_* mode and values;
-    ``sbuf``: 3 x 3 scratch for the stress)."""
+def _box_update(P: Particles, C: Contacts, W: Walls, F: Frame, sbuf):
+    """The speed of the period along z for the next step (``F.box_servo``: BOX_* mode and
+    values; ``sbuf``: 3 x 3 scratch for the stress)."""
+    pbc, bservo = F.pbc, F.box_servo
     if bservo[0] == BOX_RATE:
         pbc[PBC_LDOT] = bservo[1] * pbc[2]
     elif bservo[0] == BOX_SERVO:
-        cell_stress(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc, 0.0, sbuf)
+        cell_stress(P, C, W, F, 0.0, sbuf)
         sig = sbuf[2, 2]
         rate = bservo[2] * (sig - bservo[1])
         rate = min(max(rate, -bservo[3]), bservo[3])
@@ -227,10 +241,12 @@ def _box_update(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc, bservo, 
 
 
 @njit(cache=True, error_model="numpy")
-def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
+def wall_update(C: Contacts, W: Walls, dt, tally):
     """Forces of the particles on the walls, work of the walls, servo velocities.
 
     servo[k] = (on, target force [N], gain [m/(N s)], max speed [m/s])."""
+    n_wall, wall_c, cj, live, fo = C.n_wall, C.wall_c, C.j, C.live, C.fo
+    wf, wv, wn, servo = W.force, W.velocity, W.normal, W.servo
     nw = wf.shape[0]
     for k in range(nw):
         wf[k, 0] = 0.0
@@ -255,47 +271,46 @@ def wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally):
 
 
 @njit(cache=True, error_model="numpy")
-def advance(nsteps, resume, dt, g, half_skin, x, v, om, force, torque, rad, mass, inertia, mat,
-            x0, L, ci, cj, img, hist, live, fo, istart, bstart, jstart, jlist, n_rows, wall_c, n_wall,
-            wp, wn, wv, wf, wmat, wdisp, servo, model_id, ptab, geo, sc_p, tally, jsum, direct,
-            bservo):
+def advance(nsteps, resume, dt, g, half_skin, P: Particles, C: Contacts, W: Walls, F: Frame,
+            T: Tables, tally, direct):
     """Run up to ``nsteps`` steps; returns (completed steps, True if a rebuild is needed).
 
-    ``L`` is the periodic frame ``Simulation._pbc`` (``PBC_*``): the Lees-Edwards shift and
-    the period along z advance with the drift; ``bservo`` drives the period along z to a
-    normal stress or at a strain rate (:func:`_box_update`).
+    The groups are those of :mod:`adhesio.dem.groups`.  ``L = F.pbc`` is the periodic frame
+    ``Simulation._pbc`` (``PBC_*``): the Lees-Edwards shift and the period along z advance with
+    the drift; ``F.box_servo`` drives the period along z to a normal stress or at a strain rate
+    (:func:`_box_update`).  ``tally`` (NTALLY_ALL) accumulates the energy terms; ``direct``:
+    the one-thread contact pass sums the j-side rows itself.
 
     When a rebuild is needed the returned step has been drifted but not yet evaluated: call
-    again with ``resume=True`` after the rebuild."""
+    again with ``resume=True`` after the rebuild (and with the groups made after it)."""
+    L = F.pbc
     hdt = 0.5 * dt
-    box_driven = bservo[0] != BOX_FREE
+    box_driven = F.box_servo[0] != BOX_FREE
     sbuf = np.zeros((3, 3))
     drifted = False
     for s in range(nsteps):
         if not drifted and not (resume and s == 0):
             lim2 = _shift_images(L, dt, half_skin)
-            nfar, wg = kick_drift(x, v, om, force, torque, mass, inertia, x0, hdt, dt, g, lim2)
+            nfar, wg = kick_drift(P, hdt, dt, g, lim2)
             tally[TL_GRAVITY] += wg
-            far = _move_walls(wp, wv, wdisp, dt, half_skin)
+            far = _move_walls(W, dt, half_skin)
             if far or nfar > 0:
                 return s, True
         drifted = False
-        contact_forces(istart, bstart, ci, cj, img, hist, live, fo, force, torque, x, v, om, rad, mass, mat,
-                       L, wp, wn, wv, wmat, model_id, ptab, geo, dt, sc_p, tally, jsum, direct)
-        wall_update(n_wall, wall_c, cj, live, fo, wf, wv, wn, servo, dt, tally)
+        contact_forces(P, C, W, F, T, dt, tally, direct)
+        wall_update(C, W, dt, tally)
         if L[PBC_U] != 0.0 or L[PBC_LDOT] != 0.0:
-            tally[TL_WALLS] += image_work(n_rows, cj, img, fo, L, dt)
+            tally[TL_WALLS] += image_work(C, F, dt)
         if box_driven:
             # (the fo of this step with the x of this step: the stress the servo sees)
-            _box_update(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, L, bservo, sbuf)
+            _box_update(P, C, W, F, sbuf)
         if s == nsteps - 1:
-            gather_kick(jstart, jlist, fo, force, torque, v, om, mass, inertia, g, hdt, jsum, direct)
+            gather_kick(P, C, g, hdt, direct)
         else:
             lim2 = _shift_images(L, dt, half_skin)
-            nfar, wg = gather_kick_drift(jstart, jlist, fo, force, torque, x, v, om, mass,
-                                         inertia, x0, g, hdt, dt, lim2, jsum, direct)
+            nfar, wg = gather_kick_drift(P, C, g, hdt, dt, lim2, direct)
             tally[TL_GRAVITY] += wg
-            far = _move_walls(wp, wv, wdisp, dt, half_skin)
+            far = _move_walls(W, dt, half_skin)
             drifted = True
             if far or nfar > 0:
                 return s + 1, True

@@ -23,6 +23,7 @@ from numba import njit, prange
 
 from ..errors import ParameterError
 from .forces import PBC_SHIFT
+from .groups import Build, Contacts, Frame, Particles, Rows, Tables, Walls
 
 
 # ----------------------------------------------------------------------------- grid
@@ -222,11 +223,20 @@ def _emit(c, a, b, sx, sy, sz, ci, cj, img, hist, live, oa, oistart, obstart, oc
 
 
 @njit(cache=True, parallel=True)
-def count_candidates(x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, cpart, lo, inv, nc,
-                     periodic, L, counts, bcounts, ci, cj, img, hist, live, oistart, obstart, ocj,
-                     ohist, olive, old_of_new, new_of_old):
-    """counts[a], bcounts[a] = number of near and far candidate rows of particle a (same
-    arguments as :func:`fill_candidates`, so that one compiled :func:`_scan` serves both)."""
+def count_candidates(P: Particles, C: Contacts, W: Walls, F: Frame, T: Tables, B: Build, counts,
+                     bcounts):
+    """counts[a], bcounts[a] = number of near and far candidate rows of particle a (int32, N).
+
+    ``C`` is the current contact list (its rows are passed on as the rows to write, which are
+    not written when counting: one compiled :func:`_scan` serves both passes)."""
+    x, rad, ids, mat = P.x, P.radius, P.id, P.material
+    cuttab = T.cut
+    wp, wn, wmat = W.point, W.normal, W.material
+    L = F.pbc
+    cstart, cpart, lo, inv, nc, periodic = B.cstart, B.cpart, B.lo, B.inv, B.nc, B.periodic
+    skin, old_of_new, new_of_old = B.skin, B.old_of_new, B.new_of_old
+    ci, cj, img, hist, live = C.i, C.j, C.img, C.hist, C.live
+    oistart, obstart, ocj, ohist, olive = C.istart, C.bstart, C.j, C.hist, C.live
     n = x.shape[0]
     for a in prange(n):
         counts[a], bcounts[a] = _scan(a, False, 0, 0, x, rad, ids, mat, cuttab, skin, wp, wn, wmat,
@@ -236,11 +246,18 @@ def count_candidates(x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, cpart
 
 
 @njit(cache=True, parallel=True)
-def fill_candidates(x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, cpart, lo, inv, nc,
-                    periodic, L, istart, bstart, ci, cj, img, hist, live, oistart, obstart, ocj,
-                    ohist, olive, old_of_new, new_of_old):
-    """Write the near candidates of every particle a into rows istart[a]:istart[a+1] and the
-    far ones into bstart[a]:bstart[a+1]."""
+def fill_candidates(P: Particles, C: Contacts, W: Walls, F: Frame, T: Tables, B: Build, R: Rows):
+    """Write the near candidates of every particle a into rows R.istart[a]:R.istart[a+1] of
+    ``R`` and the far ones into R.bstart[a]:R.bstart[a+1], with the history of the pairs that
+    are in the current list ``C`` (matched through ``B``'s permutation)."""
+    x, rad, ids, mat = P.x, P.radius, P.id, P.material
+    cuttab = T.cut
+    wp, wn, wmat = W.point, W.normal, W.material
+    L = F.pbc
+    cstart, cpart, lo, inv, nc, periodic = B.cstart, B.cpart, B.lo, B.inv, B.nc, B.periodic
+    skin, old_of_new, new_of_old = B.skin, B.old_of_new, B.new_of_old
+    istart, bstart, ci, cj, img, hist, live = R.istart, R.bstart, R.i, R.j, R.img, R.hist, R.live
+    oistart, obstart, ocj, ohist, olive = C.istart, C.bstart, C.j, C.hist, C.live
     n = x.shape[0]
     for a in prange(n):
         _scan(a, True, np.int64(istart[a]), np.int64(bstart[a]), x, rad, ids, mat, cuttab, skin, wp,
@@ -249,11 +266,14 @@ def fill_candidates(x, rad, ids, mat, cuttab, skin, wp, wn, wmat, cstart, cpart,
 
 
 @njit(cache=True)
-def index_j(n, istart, bstart, cj, jstart, jlist, wall_c):
-    """CSR of the rows by j and the list of wall rows; returns n_wall.  The rows of each j
+def index_j(C: Contacts):
+    """CSR of the rows by j (``C.jstart``, ``C.jlist``) and the list of wall rows
+    (``C.wall_c``) from ``C.istart``, ``C.bstart``, ``C.j``; returns n_wall.  The rows of each j
     are listed in the order the contact pass visits them (particle by particle, its near rows
     then its far rows), so that the gather pass adds them in the order in which the one-thread
     pass adds them itself: the same bits."""
+    istart, bstart, cj, jstart, jlist, wall_c = C.istart, C.bstart, C.j, C.jstart, C.jlist, C.wall_c
+    n = istart.shape[0] - 1
     visit = np.empty(bstart[n], np.int64)   # all rows, in the contact pass's order
     k = 0
     for a in range(n):

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from . import timestep as _ts
+from . import groups
 from .contacts import ContactList
 from .forces import NTALLY, TL_ELASTIC, TL_TOUCHING, contact_forces, sampled_energy
 from .frame import Frame
@@ -288,12 +289,11 @@ class Simulation:
         Lees-Edwards streaming profile shear_rate (z - z0) e_x (z0: default the box centre)."""
         self.frame.need_periodic_z("cell_stress", None, all_axes=True)
         self.setup()
-        cl, st = self.contacts, self.state
         if z0 is None:
             z0 = float(self.box_lo[2] + 0.5 * self._pbc[2])
         out = np.zeros((3, 3))
-        cell_stress(cl.n_active, cl.i, cl.j, cl.img, cl.live, cl.fo, st.x, st.v, st.mass,
-                    self._wp, self._wn, self._pbc, float(z0), out)
+        g = groups.of(self)
+        cell_stress(g.particles, g.contacts, g.walls, g.frame, float(z0), out)
         return out
 
     def box_stress(self) -> float:
@@ -344,13 +344,12 @@ class Simulation:
             old_of_new = np.full(n, -1, np.int32)
         counts = np.zeros(n, np.int32)
         bcounts = np.zeros(n, np.int32)
-        args = (st.x, st.radius, st.id, st.material, self._cut, self.skin, self._wp, self._wn,
-                self._wmat, cstart, cpart, grid.lo, grid.inv, grid.nc, grid.periodic, self._pbc)
-        oi = cl.istart.copy()
-        ob = cl.bstart.copy()
-        olds = (cl.i, cl.j, cl.img, cl.hist, cl.live, oi, ob, cl.j, cl.hist, cl.live, old_of_new,
-                new_of_old)
-        count_candidates(*args, counts, bcounts, *olds)
+        # the current list is the old one: its rows (and istart, bstart: replaced only after
+        # the fill) give the new rows their history
+        P, C, W, F, T = groups.of(self)
+        B = groups.Build(cstart, cpart, grid.lo, grid.inv, grid.nc, grid.periodic, old_of_new,
+                         new_of_old, float(self.skin))
+        count_candidates(P, C, W, F, T, B, counts, bcounts)
         # near rows (interacting now) of all particles first, then the far ones: the contact
         # pass streams the history of the near rows without the far rows' in between
         istart = np.zeros(n + 1, np.int32)
@@ -361,12 +360,12 @@ class Simulation:
         bstart[1:] += istart[-1]
         total = int(bstart[-1])
         sp = cl.spare(total)  # grows when needed: no contact is ever dropped
-        fill_candidates(*args, istart, bstart, sp["i"], sp["j"], sp["img"], sp["hist"], sp["live"],
-                        oi, ob, cl.j, cl.hist, cl.live, old_of_new, new_of_old)
+        fill_candidates(P, C, W, F, T, B, groups.Rows(istart, bstart, sp["i"], sp["j"], sp["img"],
+                                                      sp["hist"], sp["live"]))
         cl.swap(total)
         cl.istart[...] = istart
         cl.bstart[...] = bstart
-        cl.n_wall = index_j(n, istart, bstart, cl.j, cl.jstart, cl.jlist, cl.wall_c)
+        cl.n_wall = index_j(groups.contacts(self))   # (the swapped arrays)
         self._x0[...] = st.x
         self._wdisp[...] = 0.0
         self.rebuilds += 1
@@ -534,36 +533,23 @@ class Simulation:
 
     def _evaluate(self, dt: float = 0.0) -> None:
         """Forces of the current state without moving (initial evaluation)."""
-        st, cl = self.state, self.contacts
+        P, C, W, F, T = groups.of(self)
         tl = np.zeros(NTALLY)
         direct = _direct()  # the same for both passes
-        contact_forces(cl.istart, cl.bstart, cl.i, cl.j, cl.img, cl.hist, cl.live, cl.fo, st.force,
-                       st.torque,
-                       st.x, st.v, st.omega, st.radius, st.mass, st.material, self._pbc,
-                       self._wp, self._wn, self._wv, self._wmat, self.model.model_id, self._ptab,
-                       self._geo, float(dt), self._sc_p, tl, cl.jsum, direct)
+        contact_forces(P, C, W, F, T, float(dt), tl, direct)
         self.tally[:NTALLY] += tl
         self.tally[TL_ELASTIC] = tl[TL_ELASTIC]
         self.tally[TL_TOUCHING] = tl[TL_TOUCHING]
-        gather_kick(cl.jstart, cl.jlist, cl.fo, st.force, st.torque, st.v,
-                    st.omega, st.mass, st.inertia, self.gravity, 0.0, cl.jsum, direct)
-        wall_update(cl.n_wall, cl.wall_c, cl.j, cl.live, cl.fo, self._wf, self._wv, self._wn,
-                    self._servo, 0.0, self.tally)
+        gather_kick(P, C, self.gravity, 0.0, direct)
+        wall_update(C, W, 0.0, self.tally)
 
     def _advance(self, nsteps: int) -> None:
         st = self.state
         done = 0
         while done < nsteps:
-            cl = self.contacts
+            P, C, W, F, T = groups.of(self)   # (again after each rebuild: the list's arrays change)
             k, need = advance(nsteps - done, self._resume, self.dt, self.gravity, 0.5 * self.skin,
-                              st.x, st.v, st.omega, st.force, st.torque, st.radius, st.mass,
-                              st.inertia, st.material, self._x0, self._pbc, cl.i, cl.j, cl.img,
-                              cl.hist, cl.live, cl.fo, cl.istart, cl.bstart, cl.jstart, cl.jlist,
-                              cl.n_active,
-                              cl.wall_c, cl.n_wall, self._wp, self._wn, self._wv, self._wf,
-                              self._wmat, self._wdisp, self._servo, self.model.model_id, self._ptab,
-                              self._geo, self._sc_p, self.tally, cl.jsum, _direct(),
-                              self._box_servo)
+                              P, C, W, F, T, self.tally, _direct())
             done += k
             st.step += k
             # one addition per step, as if every chunk were one step long: the time does not
@@ -590,10 +576,9 @@ def _direct() -> bool:
 def _sampled_stored(sim) -> np.ndarray:
     """Stored energy per DOF of the live contacts of laws whose energy is sampled (evaluated
     at sampling only)."""
-    cl, st = sim.contacts, sim.state
+    P, C, W, _, T = groups.of(sim)
     out = np.zeros(4)
-    sampled_energy(cl.n_active, cl.i, cl.j, cl.live, cl.hist, st.material, st.radius, st.mass,
-                   sim._wmat, sim.model.model_id, sim._ptab, np.zeros(NSCRATCH), out)
+    sampled_energy(P, C, W, T, np.zeros(NSCRATCH), out)
     return out
 
 

@@ -36,15 +36,20 @@ from numba import njit
 
 from ..errors import ParameterError
 from .forces import PBC_RATE, PBC_SHIFT
+from .groups import Contacts, Frame, Particles, Walls
 
 
 @njit(cache=True, error_model="numpy")
-def cell_stress(n_rows, ci, cj, img, live, fo, x, v, mass, wp, wn, pbc, z0, out):
+def cell_stress(P: Particles, C: Contacts, W: Walls, F: Frame, z0, out):
     """Love-Weber stress of a fully periodic cell into ``out`` (3 x 3) [Pa], compression
     positive: (sum over interacting rows of l (x) f - sum of m u (x) u) / (Lx Ly Lz), with l from
     i to the image of j (or from the particle to its wall contact point), f = fo (the force on
     j or on the wall), and u the velocity less the Lees-Edwards streaming profile
-    shear rate (z - z0) e_x."""
+    shear rate (z - z0) e_x [z0 in m].  The groups are those of :mod:`adhesio.dem.groups`."""
+    x, v, mass = P.x, P.v, P.mass
+    n_rows, ci, cj, img, live, fo = C.n_rows, C.i, C.j, C.img, C.live, C.fo
+    wp, wn = W.point, W.normal
+    pbc = F.pbc
     for p in range(3):
         for q in range(3):
             out[p, q] = 0.0
