@@ -259,3 +259,17 @@ def test_unlike_tomas_pair_error_says_how_and_the_advice_works():
         ContactModel([HM, Tomas2007(stiff)])
 
 
+
+
+def test_compute_forces_runs_small_systems_on_one_thread(monkeypatch):
+    """compute_forces applies the simulation's thread rule as run() does (a two-body call on
+    several threads costs more than the evaluation), and restores numba's count after."""
+    seen = []
+    real = numba.set_num_threads
+    monkeypatch.setattr(numba, "set_num_threads", lambda k: (seen.append(int(k)), real(k)))
+    st = ParticleState.spheres([[0, 0, 0], [1.9e-3, 0, 0]], 1e-3, 2500.0)
+    sim = Simulation(st, ContactModel([HertzMindlin(E=7e10, nu=0.25, mu=0.5)]), gravity=(0, 0, 0))
+    before = numba.get_num_threads()
+    sim.compute_forces(1e-7)
+    assert seen[0] == 1 and numba.get_num_threads() == before
+    assert sim.contacts.n_active == 1 and sim.state.force[0, 0] < 0   # the pair repels

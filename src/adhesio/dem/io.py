@@ -60,10 +60,11 @@ _FORMAT_1 = {"_pbc": "frame/pbc", "_box_servo": "frame/box_servo", "box_lo": "fr
              "box_hi": "frame/box_hi", "_wp": "walls/wp", "_wn": "walls/wn", "_wv": "walls/wv",
              "_wf": "walls/wf", "_wmat": "walls/wmat", "_wdisp": "walls/wdisp",
              "_servo": "walls/servo", "_servo_spec": "walls/servo_spec", "tally": "ledger/tally",
-             "_e0": "ledger/e0", "_x0": "engine/_x0", "dt": "engine/dt",
-             "gravity": "engine/gravity", "skin": "engine/skin", "sort_every": "engine/sort_every",
+             "_e0": "ledger/e0", "_x0": "neighbours/x0", "dt": "engine/dt",
+             "gravity": "engine/gravity", "skin": "neighbours/skin",
+             "sort_every": "neighbours/sort_every",
              "energy_every": "engine/energy_every", "threads": "engine/threads",
-             "rebuilds": "engine/rebuilds", "sorts": "engine/sorts", "_resume": "engine/_resume",
+             "rebuilds": "neighbours/rebuilds", "sorts": "neighbours/sorts", "_resume": "engine/_resume",
              "_ready": "engine/_ready", "wall_time": "engine/wall_time"}
 _FORMAT_1_PREFIX = {"state/": "state/", "contacts/": "contacts/", "model/": "model/"}
 

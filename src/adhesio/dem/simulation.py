@@ -33,7 +33,7 @@ from .ledger import ENERGY_KEYS, EnergyLedger
 from .laws import NSCRATCH
 from .laws.base import H_FORCE, H_STATE
 from .models import ContactModel
-from .neighbors import cell_sort, count_candidates, fill_candidates, index_j, make_grid
+from .rebuild import NeighbourBuilder
 from .state import ParticleState
 from .schema import Schema
 from .walls import Servo, WallSet
@@ -124,10 +124,9 @@ class Simulation:
         if not np.all(np.isfinite(self.gravity)):
             raise ParameterError("gravity", gravity, "a finite 3-vector")
         dmean = 2.0 * float(state.radius.mean()) if n else 1.0
-        self.skin = 0.1 * dmean if skin is None else float(skin)
-        if not (math.isfinite(self.skin) and self.skin > 0):
+        skin_ = 0.1 * dmean if skin is None else float(skin)
+        if not (math.isfinite(skin_) and skin_ > 0):
             raise ParameterError("skin", skin, "(0, inf) m")
-        self.sort_every = int(sort_every)
         self.energy_every = int(energy_every)
         self.threads = threads
         self.timestep = _ts.estimate(state, model, self.walls, max_overlap, max_normal_force)
@@ -145,16 +144,13 @@ class Simulation:
         self._cut = np.ascontiguousarray(model.cutoff)
         # per pair: (interaction range, share of the overlap on the first side: the arms)
         self._geo = np.ascontiguousarray(np.stack([model.cutoff, model.arm], axis=-1))
-        self._cutmax = model.max_cutoff
-        self._x0 = state.x.copy()
+        self.neighbours = NeighbourBuilder(state.x, skin_, sort_every, model.max_cutoff)
         self.contacts = ContactList(n, model.nhist, capacity)
         nt = numba.config.NUMBA_NUM_THREADS
         # per-thread scratch, written at every Tomas contact: each thread's row is padded to
         # whole cache lines plus one spare line, so two threads never write the same line
         # (false sharing made two threads slower than one)
         self._sc_p = np.zeros((nt, _padded(NSCRATCH)))
-        self.rebuilds = 0
-        self.sorts = 0
         self._resume = False
         self._ready = False
         self.wall_time = 0.0
@@ -171,13 +167,8 @@ class Simulation:
         for op in ops:
             if int(getattr(op, "trigger", 0)) < 1:
                 raise ParameterError("operation.trigger", getattr(op, "trigger", None), "an int >= 1")
-        old_threads = numba.get_num_threads()
-        threads = self.threads
-        if threads is None and self.state.n < SERIAL_BELOW:
-            threads = 1
-        if threads is not None:
-            numba.set_num_threads(int(threads))
         t0 = _time.perf_counter()
+        old_threads = self._set_threads()
         try:
             self.setup()
             st = self.state
@@ -197,13 +188,22 @@ class Simulation:
             self.sample_energy()
         finally:
             self.wall_time += _time.perf_counter() - t0
-            if threads is not None:
-                numba.set_num_threads(old_threads)
+            numba.set_num_threads(old_threads)
         return self
 
+    def _set_threads(self) -> int:
+        """Set numba's thread count for this simulation's kernels (``threads``; default 1 below
+        :data:`SERIAL_BELOW` particles); returns the previous count, to restore."""
+        old = numba.get_num_threads()
+        threads = self.threads
+        if threads is None and self.state.n < SERIAL_BELOW:
+            threads = 1
+        if threads is not None:
+            numba.set_num_threads(int(threads))
+        return old
+
     # ------------------------------------------------------------------ components
-    checkpoint = Schema("engine", 1, state=("_x0", "dt", "gravity", "skin", "sort_every",
-                                            "energy_every", "threads", "rebuilds", "sorts",
+    checkpoint = Schema("engine", 1, state=("dt", "gravity", "energy_every", "threads",
                                             "_resume", "_ready", "wall_time"))
     #: what a checkpoint compares of the contact model (set-up: a checkpoint of another
     #: model is refused)
@@ -214,6 +214,7 @@ class Simulation:
         return [(self.checkpoint, self), (self.state.checkpoint, self.state),
                 (self.contacts.checkpoint, self.contacts), (self.frame.checkpoint, self.frame),
                 (self.walls.checkpoint, self.walls), (self.ledger.checkpoint, self.ledger),
+                (self.neighbours.checkpoint, self.neighbours),
                 (self.model_checkpoint, self.model)]
 
     # the engine arrays of the components, as the kernel calls use them
@@ -226,6 +227,13 @@ class Simulation:
     _wmat = property(lambda self: self.walls.wmat)
     _wdisp = property(lambda self: self.walls.wdisp)
     _servo = property(lambda self: self.walls.servo)
+    _x0 = property(lambda self: self.neighbours.x0)
+    _cutmax = property(lambda self: self.neighbours.max_cutoff)
+    skin = property(lambda self: self.neighbours.skin, doc="Verlet skin [m].")
+    sort_every = property(lambda self: self.neighbours.sort_every,
+                          doc="Sort the particles at every n-th rebuild (0: never).")
+    rebuilds = property(lambda self: self.neighbours.rebuilds, doc="Neighbour rebuilds so far.")
+    sorts = property(lambda self: self.neighbours.sorts, doc="Spatial sorts so far.")
     tally = property(lambda self: self.ledger.tally, doc="The engine's tallies (ledger.py).")
     energy = property(lambda self: self.ledger.energy,
                       doc="Energy samples: dict of lists, keys ENERGY_KEYS (ledger.py).")
@@ -317,58 +325,8 @@ class Simulation:
 
     def rebuild(self, sort: bool | None = None) -> None:
         """Rebuild the Verlet list now (history is carried over); ``sort`` forces/forbids the
-        spatial sort (default: every ``sort_every``-th rebuild)."""
-        st = self.state
-        cl = self.contacts
-        n = st.n
-        self.frame.wrap(st, self.tally)   # into the box; moving images re-enter
-        rc = 2.0 * float(st.radius.max()) + self._cutmax + self.skin
-        grid = make_grid(st.x, rc, self.box_lo, self.box_hi, self.periodic, max(8 * n, 1000))
-        cstart, order = cell_sort(st.x, grid.lo, grid.inv, grid.nc)
-        if sort is None:
-            sort = self.sort_every > 0 and self.rebuilds % self.sort_every == 0
-        first = self.rebuilds == 0 and cl.n_active == 0
-        if sort:
-            st.permute(order)
-            self._x0[...] = self._x0[order]
-            old_of_new = order.astype(np.int32)
-            new_of_old = np.empty(n, np.int32)
-            new_of_old[order] = np.arange(n, dtype=np.int32)
-            cpart = np.arange(n, dtype=np.int32)
-            self.sorts += 1
-        else:
-            old_of_new = np.arange(n, dtype=np.int32)
-            new_of_old = old_of_new
-            cpart = order
-        if first:
-            old_of_new = np.full(n, -1, np.int32)
-        counts = np.zeros(n, np.int32)
-        bcounts = np.zeros(n, np.int32)
-        # the current list is the old one: its rows (and istart, bstart: replaced only after
-        # the fill) give the new rows their history
-        P, C, W, F, T = groups.of(self)
-        B = groups.Build(cstart, cpart, grid.lo, grid.inv, grid.nc, grid.periodic, old_of_new,
-                         new_of_old, float(self.skin))
-        count_candidates(P, C, W, F, T, B, counts, bcounts)
-        # near rows (interacting now) of all particles first, then the far ones: the contact
-        # pass streams the history of the near rows without the far rows' in between
-        istart = np.zeros(n + 1, np.int32)
-        np.cumsum(counts, out=istart[1:])
-        bstart = np.empty(n + 1, np.int32)
-        bstart[0] = istart[-1]
-        np.cumsum(bcounts, out=bstart[1:])
-        bstart[1:] += istart[-1]
-        total = int(bstart[-1])
-        sp = cl.spare(total)  # grows when needed: no contact is ever dropped
-        fill_candidates(P, C, W, F, T, B, groups.Rows(istart, bstart, sp["i"], sp["j"], sp["img"],
-                                                      sp["hist"], sp["live"]))
-        cl.swap(total)
-        cl.istart[...] = istart
-        cl.bstart[...] = bstart
-        cl.n_wall = index_j(groups.contacts(self))   # (the swapped arrays)
-        self._x0[...] = st.x
-        self._wdisp[...] = 0.0
-        self.rebuilds += 1
+        spatial sort (default: every ``sort_every``-th rebuild): :mod:`adhesio.dem.rebuild`."""
+        self.neighbours.rebuild(self, sort)
 
     # ------------------------------------------------------------------ walls
     def wall_index(self, name: str) -> int:
@@ -506,7 +464,7 @@ class Simulation:
         st = self.state
         d = st.x - self._x0
         d2 = np.einsum("ij,ij->i", d, d)
-        lim = 0.5 * self.skin + self.max_move * st.radius
+        lim = self.neighbours.displacement_limit(st.radius, self.max_move)
         bad = np.flatnonzero(~(d2 <= lim * lim))   # (NaN-safe)
         if bad.size == 0 and np.isfinite(self._wp).all():
             return
@@ -526,10 +484,14 @@ class Simulation:
         Contact increments are taken as velocity x ``dt`` (0: no tangential/rolling/twisting
         increment).  With positions and velocities set by hand this drives contacts along a
         prescribed path (the two-particle lab comparison does so).  Builds the list if needed."""
-        if not self._ready:
-            self.rebuild()
-            self._ready = True
-        self._evaluate(dt)
+        old_threads = self._set_threads()   # (as run() does: small systems on one thread)
+        try:
+            if not self._ready:
+                self.rebuild()
+                self._ready = True
+            self._evaluate(dt)
+        finally:
+            numba.set_num_threads(old_threads)
 
     def _evaluate(self, dt: float = 0.0) -> None:
         """Forces of the current state without moving (initial evaluation)."""
