@@ -90,9 +90,9 @@ class Contacts(NamedTuple):
     n_wall   int       --      --        ``ContactList.n_wall``: entries of wall_c in use
     ======== ========= ======= ========= ===============================================
 
-    ``n_rows`` and ``n_wall`` are plain integers, fixed when the group is made (they change
-    only at a rebuild or a checkpoint load, when the list's arrays are replaced as well, so a
-    group made before is stale either way: make a new one with :func:`of`).
+    ``n_rows`` and ``n_wall`` are plain integers, fixed when the group is made.  They change at
+    a rebuild (which also replaces the row arrays: double buffer) and at a checkpoint load: make
+    the groups anew with :func:`of` after either.
     """
     istart: np.ndarray
     bstart: np.ndarray
@@ -123,7 +123,8 @@ class Walls(NamedTuple):
     force    (K, 3)    float64 N         integrate.wall_update: force of the particles
     material (K,)      int32   --        input: row of the model's material tables
     disp     (K,)      float64 m         integrate: distance moved since the last rebuild
-    servo    (K, 4)    float64 --, N, m/(N s), m/s   (on, target force, gain, max speed)
+    servo    (K, 4)    float64 mixed     the user (set_wall_servo): (on, target force [N],
+                                         gain [m/(N s)], max speed [m/s])
     ======== ========= ======= ========= ===============================================
 
     These are ``Simulation._wp``, ``_wn``, ``_wv``, ``_wf``, ``_wmat``, ``_wdisp``, ``_servo``.
