@@ -82,7 +82,13 @@ def step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn, vtx, vty, v
          wrx, wry, wrz, wrn, dt):
     """The law's step (:mod:`adhesio.dem.laws.base`): touching, :func:`hm_contact`; apart
     (only adhesive pairs reach here: their range is > 0), the tail :func:`hm_tail`.
-    Reports dissipation and stored energy, no work terms."""
+    Reports dissipation and stored energy, no work terms.
+
+    An in-plane relative rotation rate below 1e-12 of the twisting rate is the rounding of
+    the engine's split of w_j - w_i into its normal and in-plane parts (a pure twist): it is
+    passed as zero, so the constant rolling torque does not switch on for it."""
+    if wrx * wrx + wry * wry + wrz * wrz <= 1e-24 * (wrn * wrn):
+        wrx = wry = wrz = 0.0
     if h > 0.0:
         Fn, Ftx, Fty, Ftz, Mrx, Mry, Mrz, wd, wf, wr, ee = hm_contact(
             tab, q, hist, row, h, reff, meff, nx, ny, nz, vn, vtx, vty, vtz, wrx, wry, wrz, dt)
