@@ -15,12 +15,10 @@ peer codes, and so that it can be used without :mod:`adhesio.dem`.
   k_t s + eta_t v_t would exceed the limit (docs/dem.md: LIGGGHTS adds the damping below the
   cap without a bound, LAMMPS ``mindlin`` caps the sum but re-sets the spring from it);
 * rolling (optional, constant directional torque, LIGGGHTS ``cdt``):
-  M_R = mu_r R* F_n^+ w_r/|w_r|, with w_r projected into the contact plane here once more: the
-  in-plane part of a nearly normal relative rotation keeps a normal component of its own
-  (rounding) size, which the direction w_r/|w_r| would make a full-size twisting moment.  (The
-  engine's law step counts an in-plane rate below 1e-12 of the twisting rate as none: that is
-  the rounding of the split, :mod:`adhesio.dem.laws.hertz_mindlin`.)  Like LIGGGHTS' ``cdt``
-  the torque keeps its full size down to |w_r| -> 0 and reverses with w_r;
+  M_R = mu_r R* F_n^+ w_r/|w_r|, w_r the in-plane relative rotation rate.  Like ``cdt`` the
+  torque keeps its full size as |w_r| -> 0 and reverses with w_r; the engine's law step counts
+  an in-plane rate below 1e-12 of the twisting rate as none, since that is the rounding of
+  the split of a pure twist (:mod:`adhesio.dem.laws.hertz_mindlin`);
 * adhesion (optional, DMT-type constant pull-off force): F_0 = 2 pi w R*, independent of the
   load.  Touching (delta > 0): F_N = F_e + F_d - F_0; the friction and rolling limits see the
   adhesion-augmented load F_N + F_0 (as Tomas' F_T,C = mu (F_N + F_H)), so F_n^+ above is
@@ -206,11 +204,6 @@ def hm_contact(p, q, hist, row, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, v
     Mx = My = Mz = 0.0
     w_roll = 0.0
     if p[q, HM_MUR] > 0.0:
-        # (into the plane once more: see the module docstring)
-        wn = wx * nx + wy * ny + wz * nz
-        wx -= wn * nx
-        wy -= wn * ny
-        wz -= wn * nz
         w2 = wx * wx + wy * wy + wz * wz
         if w2 > 0.0:
             m = p[q, HM_MUR] * r_eff * max(Fl, 0.0) / math.sqrt(w2)

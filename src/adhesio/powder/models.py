@@ -1,8 +1,10 @@
 """The contact law of a powder test from a material and a model name (SI; units parsed here).
 
 One place for what ``adhesio test`` and ``adhesio study`` both build: the material (a preset or
-a TOML file, with ``--set`` style overrides) and the engine's law for it -- the Tomas (2007)
-law itself, or its Hertz-Mindlin twin (E, nu of the material, friction ``mu``, rolling friction
+a TOML file, with ``--set`` style overrides) and the engine's law for it, through the law
+registry: every registered law that declares a powder form (``ContactLaw.in_powder``,
+:meth:`~adhesio.dem.laws.base.ContactLaw.powder_twin`) is a model -- the Tomas (2007) law
+itself, or its Hertz-Mindlin twin (E, nu of the material, friction ``mu``, rolling friction
 ``mu_roll``, optional constant DMT-type adhesion ``adhesion_work``).  Errors name the parameter
 through ``name``, so the command line says ``--mu`` and a study file says where the key is.
 """
@@ -12,7 +14,14 @@ import math
 
 from ..errors import ParameterError
 
-MODELS = ("tomas2007", "hertz-mindlin")
+def _powder_laws() -> dict:
+    from ..dem import laws
+
+    return {law.name: law for law in laws.REGISTRY if law.in_powder}
+
+
+#: the model names a powder test takes (tomas2007 first: the default)
+MODELS = tuple(sorted(_powder_laws(), key=lambda n: n != "tomas2007"))
 
 
 def _cli_name(key: str) -> str:
@@ -25,36 +34,21 @@ def build_model(material: str, overrides=(), model: str = "tomas2007", mu=0.5, m
 
     material : preset name or TOML path (``table``: one table of that file);
     overrides : ``"KEY=VALUE"`` strings (units required for dimensional keys);
-    model : "tomas2007" (the law of the material) or "hertz-mindlin" (its elastic twin, whose
-        particle diameter r1 + r2 is returned as d50; None for the Tomas law: the sample takes
-        the material's own d);
+    model : a law of :data:`MODELS`: "tomas2007" (the law of the material) or "hertz-mindlin"
+        (its elastic twin, whose particle diameter r1 + r2 is returned as d50; None for the
+        Tomas law: the sample takes the material's own d): ``ContactLaw.powder_twin``;
     info : the record of the law that results.json keeps (a resumed run is checked against it).
     """
-    from .. import dem
     from ..units import resolve_material
 
-    if model not in MODELS:
+    law = _powder_laws().get(model)
+    if law is None:
         raise ParameterError(name("model"), model, " | ".join(MODELS))
     m = resolve_material(material, list(overrides), table)
     w = adhesion_work_of(adhesion_work, m, name)
-    if model == "hertz-mindlin":
-        for key, v in (("mu", mu), ("mu_roll", mu_roll)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
-                raise ParameterError(name(key), v, "[0, inf)")
-        kw = {"adhesion_work": w} if w > 0 else {}  # engines without the option still run w = 0
-        hm = dem.HertzMindlin(E=m.E1, nu=m.nu1, mu=mu, restitution=0.5,
-                              rolling_friction=mu_roll, **kw)
-        info = {"law": "hertz-mindlin", "material": material, "E": m.E1, "nu": m.nu1,
-                "mu": mu, "mu_roll": mu_roll, "restitution": 0.5,
-                "adhesion_work": w, "adhesion_work_given": str(adhesion_work),
-                "pull_off_force": 2 * math.pi * w * m.r12}
-        return hm, m.r1 + m.r2, info
-    if w > 0:
-        raise ParameterError(name("adhesion_work"), adhesion_work, f"0 with {name('model')} tomas2007",
-                             "the Tomas law has its own adhesion (F_H0, kappa_p)")
-    info = {"law": "tomas2007", "material": material,
-            "F_H0": m.F_H0, "kappa_p": m.kappa_p, "kappa": m.kappa, "set": list(overrides)}
-    return m, None, info
+    options = {"mu": mu, "mu_roll": mu_roll, "adhesion_work": w, "material": material,
+               "set": list(overrides), "adhesion_work_given": str(adhesion_work)}
+    return law.powder_twin(m, options, name)
 
 
 def adhesion_work_of(text, m, name=_cli_name) -> float:

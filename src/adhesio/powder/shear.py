@@ -110,7 +110,9 @@ def _model_info(material) -> dict:
         d = {k: v for k, v in d.items() if isinstance(v, (int, float, str, bool)) or v is None}
     else:  # pragma: no cover
         d = {}
-    d["law"] = "tomas2007" if type(material).__name__ == "TomasMaterial" else "hertz-mindlin"
+    from ..dem import laws, models
+
+    d["law"] = laws.law_of(models.engine_material(material)).name
     return d
 
 

@@ -240,6 +240,22 @@ class ContactLaw:
         pair), None for materials without one (the particles' size is given separately)."""
         return None
 
+    # ---- powder tests (adhesio test, adhesio study)
+    #: whether a powder test can use the law as its model (:meth:`powder_twin` declared)
+    in_powder: ClassVar[bool] = False
+
+    @classmethod
+    def powder_twin(cls, m, options: dict, name) -> tuple:
+        """(engine material or an object :meth:`from_object` takes, d50 [m] or None, info) of
+        the law for a powder test of the Tomas material ``m`` (the powder's data: E, nu, ...,
+        :class:`adhesio.material.TomasMaterial`).  ``options``: the test's ``mu``, ``mu_roll``
+        and ``adhesion_work`` [J/m^2], plus what ``info`` records (``material``, ``set``,
+        ``adhesion_work_given``); ``name(key)`` is how an error names an option (``--mu`` on
+        the command line, the key's place in a study file).  d50: the particle diameter the
+        law's data imply (None: the material's own d).  ``info`` is what results.json keeps
+        of the law (``law`` first; a resumed run is checked against it)."""
+        raise NotImplementedError(f"{cls.name} is not offered for powder tests")
+
     # ---- scenario files
     #: the keys of the law's material section (``[materials.NAME]`` with ``law = name``);
     #: ``density`` (every material) and ``law`` are the scenario's own

@@ -20,6 +20,7 @@ from numba import njit
 
 from ...contact.hertz_mindlin import (HM_E, HM_NHIST, HM_NPARAM, HM_S, hm_contact,
                                       hm_parameters, hm_tail)
+from ...errors import ParameterError
 from .base import HEADER, ContactLaw, HistoryField, SpecKey, real
 
 #: default range h_0 of the Hertz-Mindlin adhesive tail [m]: the Dugdale range h_0 = 0.97 z_0
@@ -86,7 +87,9 @@ def step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn, vtx, vty, v
 
     An in-plane relative rotation rate below 1e-12 of the twisting rate is the rounding of
     the engine's split of w_j - w_i into its normal and in-plane parts (a pure twist): it is
-    passed as zero, so the constant rolling torque does not switch on for it."""
+    passed as zero, so the constant rolling torque does not switch on for it (it acted at full
+    size along the noise, whose direction is mostly normal: a twisting moment whose work the
+    law does not book)."""
     if wrx * wrx + wry * wry + wrz * wrz <= 1e-24 * (wrn * wrn):
         wrx = wry = wrz = 0.0
     if h > 0.0:
@@ -106,6 +109,25 @@ class HertzMindlinLaw(ContactLaw):
     nparam = HM_NPARAM
     step = step
     inline = True  # the peer yardstick and adhesio's own law: inlined into the pass
+
+    in_powder = True
+
+    @classmethod
+    def powder_twin(cls, m, options, name):
+        """The elastic twin of a Tomas material: E, nu of its side 1, the test's friction
+        ``mu``, rolling friction ``mu_roll``, restitution 0.5 and the optional constant
+        DMT-type ``adhesion_work``; d50 = r_1 + r_2 of the material's pair."""
+        mu, mu_roll, w = options["mu"], options["mu_roll"], options["adhesion_work"]
+        for key, v in (("mu", mu), ("mu_roll", mu_roll)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+                raise ParameterError(name(key), v, "[0, inf)")
+        hm = HertzMindlin(E=m.E1, nu=m.nu1, mu=mu, restitution=0.5, rolling_friction=mu_roll,
+                          adhesion_work=w)
+        info = {"law": cls.name, "material": options.get("material"), "E": m.E1, "nu": m.nu1,
+                "mu": mu, "mu_roll": mu_roll, "restitution": 0.5,
+                "adhesion_work": w, "adhesion_work_given": options.get("adhesion_work_given"),
+                "pull_off_force": 2 * math.pi * w * m.r12}
+        return hm, m.r1 + m.r2, info
 
     @classmethod
     def pack(cls, a, b, rigid_b=False):
