@@ -4,7 +4,7 @@ import json
 import pytest
 
 from adhesio.study import cli
-from adhesio.study.spec import differences, load_study
+from adhesio.study.spec import differences, extends, load_study
 from helpers import fake_study
 
 BASE = """[study]
@@ -100,3 +100,31 @@ def test_a_changed_study_is_refused_naming_what_changed(write, tmp_path, capsys)
     assert (out / "study.json").read_text() == json.dumps(rec)
     diffs = differences(rec, json.loads(json.dumps(load_study(p2).record())))
     assert diffs == ["protocol.cohesion: 0.1 -> 0.2", "seeds: [1, 2, 3] -> [1, 2, 4]"]
+
+
+def test_a_study_extended_by_seeds_runs_only_the_new_tasks(write, tmp_path, capsys):
+    """A study file that only adds seeds continues its folder: the finished tasks are kept
+    (not rerun, not rewritten), the new ones run, study.json records the new seeds; dropping
+    or reordering seeds is still a changed study."""
+    from adhesio.study import tasks as T
+
+    out = tmp_path / "out"
+    p = write(fake_study(seeds=(1, 2), protocol="stage_time = 0.0"))
+    assert cli.main([str(p), "--out", str(out), "--workers", "1", "--quiet", "--no-plots"]) == 0
+    first = {s: (out / "tasks" / f"a-seed{s}" / "result.json").read_bytes() for s in (1, 2)}
+    capsys.readouterr()
+    p3 = write(fake_study(seeds=(1, 2, 3), protocol="stage_time = 0.0"), "s3.toml")
+    assert extends(json.loads(json.dumps(load_study(p).record())),
+                   json.loads(json.dumps(load_study(p3).record())))
+    assert cli.main([str(p3), "--out", str(out), "--workers", "1", "--quiet", "--no-plots"]) == 0
+    cap = capsys.readouterr()
+    assert "seeds [1, 2] -> [1, 2, 3]" in cap.err
+    assert "1 task(s) run, 2 finished before" in cap.out
+    for s in (1, 2):
+        assert (out / "tasks" / f"a-seed{s}" / "result.json").read_bytes() == first[s]
+    assert T.read_result(out, "a-seed3")["seed"] == 3
+    assert json.loads((out / "study.json").read_text())["seeds"] == [1, 2, 3]
+    for seeds in ((1, 3), (2, 1, 3), (1, 2)):     # fewer, reordered, or the old study again
+        q = write(fake_study(seeds=seeds, protocol="stage_time = 0.0"), "q.toml")
+        assert cli.main([str(q), "--out", str(out), "--dry-run"]) == 2
+        assert "seeds" in capsys.readouterr().err

@@ -67,9 +67,11 @@ def _check_options(args):
                                  "no value with --scheduler", "give `dask worker --nthreads`")
 
 
-def check_out(out: Path, record: dict) -> bool:
-    """True when DIR already holds this study; refuses another study or a foreign folder."""
-    from .spec import differences
+def check_out(out: Path, record: dict) -> bool | str:
+    """True when DIR already holds this study, ``"extended"`` when it holds it with fewer
+    seeds (the new file adds seeds and changes nothing else: the finished tasks stay valid);
+    refuses another study or a foreign folder."""
+    from .spec import differences, extends
 
     if out.exists() and not out.is_dir():
         raise ParameterError("--out", str(out), "a folder (this is a file)")
@@ -81,6 +83,8 @@ def check_out(out: Path, record: dict) -> bool:
             raise ParameterError("--out", str(out), "a study folder with a readable study.json",
                                  str(exc)) from None
         diffs = differences(old, record)
+        if diffs and extends(old, record):
+            return "extended"
         if diffs:
             more = f" and {len(diffs) - 3} more" if len(diffs) > 3 else ""
             raise ParameterError("--out", str(out), "the folder of this same study, or a new folder",
@@ -146,7 +150,11 @@ def run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     lock = _lock(out)
     try:
-        if not existing:
+        if existing is not True:  # new, or "extended": record the study as it is now
+            if existing == "extended":
+                old = json.loads((out / "study.json").read_text())
+                print(f"study {study.name}: seeds {old['seeds']} -> {record['seeds']}; "
+                      "the finished tasks are kept", file=sys.stderr)
             tmp = out / ".study.json.tmp"
             tmp.write_text(json.dumps(record, indent=1))
             os.replace(tmp, out / "study.json")

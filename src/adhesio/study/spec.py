@@ -383,4 +383,15 @@ def differences(old: dict, new: dict) -> list[str]:
     return out
 
 
-__all__ = ["FORMAT", "Study", "Variant", "StudyError", "load_study", "parse_study", "differences"]
+def extends(old: dict, new: dict) -> bool:
+    """Whether study record ``new`` is ``old`` with more seeds (the old ones kept, in order,
+    nothing else changed): its finished tasks are the old study's, so a folder of the old
+    study can be continued with the new file."""
+    a, b = dict(old), dict(new)
+    sa, sb = a.pop("seeds", None), b.pop("seeds", None)
+    return (not differences(a, b) and isinstance(sa, list) and isinstance(sb, list)
+            and len(sb) > len(sa) and sb[:len(sa)] == sa)
+
+
+__all__ = ["FORMAT", "Study", "Variant", "StudyError", "load_study", "parse_study", "differences",
+           "extends"]
