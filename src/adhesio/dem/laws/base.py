@@ -135,6 +135,13 @@ class NoMixingRule(Exception):
     """Raised by :meth:`ContactLaw.pack` for an unlike pair the law cannot mix."""
 
 
+#: the elastic constants as scenario keys of the laws that need them (hertz-mindlin, jkr)
+YOUNG = SpecKey("E", "Pa", required=True, lo=0.0, lo_open=True, valid="(0, inf) Pa",
+                meaning="Young's modulus")
+POISSON = SpecKey("nu", None, required=True, lo=-1.0, hi=0.5, lo_open=True, valid="(-1, 0.5]",
+                  meaning="Poisson's ratio")
+
+
 class ContactLaw:
     """Base of the engine's contact laws (see the module docstring).  Subclass, set the class
     attributes, implement :meth:`pack` and :meth:`stiffness` and :meth:`elastic`, register."""

@@ -21,7 +21,7 @@ from numba import njit
 from ...contact.hertz_mindlin import (HM_E, HM_NHIST, HM_NPARAM, HM_S, hm_contact,
                                       hm_parameters, hm_tail)
 from ...errors import ParameterError
-from .base import HEADER, ContactLaw, HistoryField, SpecKey, real
+from .base import HEADER, POISSON, YOUNG, ContactLaw, HistoryField, SpecKey, real
 
 #: default range h_0 of the Hertz-Mindlin adhesive tail [m]: the Dugdale range h_0 = 0.97 z_0
 #: that gives the same work of adhesion and peak stress as a Lennard-Jones surface law (Maugis
@@ -164,10 +164,8 @@ class HertzMindlinLaw(ContactLaw):
     in_scenarios = True
     #: ``[materials.NAME] law = "hertz-mindlin"``: the HertzMindlin fields, in units
     spec_keys = (
-        SpecKey("E", "Pa", required=True, lo=0.0, lo_open=True, valid="(0, inf) Pa",
-                meaning="Young's modulus"),
-        SpecKey("nu", None, required=True, lo=-1.0, hi=0.5, lo_open=True, valid="(-1, 0.5]",
-                meaning="Poisson's ratio"),
+        YOUNG,
+        POISSON,
         SpecKey("mu", None, required=True, lo=0.0, valid="[0, inf)",
                 meaning="Coulomb friction coefficient"),
         SpecKey("restitution", None, 0.5, lo=0.0, hi=1.0, lo_open=True, valid="(0, 1]",

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from ...contact.jkr import (J_E, J_NPARAM, J_W, JH_A, JH_PHI, JH_S, JH_XI, JKR_NHIST,
                             critical_overlap, jkr_parameters, jkr_root, jkr_step, scales)
 from ...errors import ParameterError
-from .base import HEADER, ContactLaw, HistoryField, SpecKey, real
+from .base import HEADER, POISSON, YOUNG, ContactLaw, HistoryField, SpecKey, real
 
 
 @dataclass(frozen=True)
@@ -176,10 +176,8 @@ class JKRLaw(ContactLaw):
     in_scenarios = True
     #: ``[materials.NAME] law = "jkr"``: the JKR fields, in units
     spec_keys = (
-        SpecKey("E", "Pa", required=True, lo=0.0, lo_open=True, valid="(0, inf) Pa",
-                meaning="Young's modulus"),
-        SpecKey("nu", None, required=True, lo=-1.0, hi=0.5, lo_open=True, valid="(-1, 0.5]",
-                meaning="Poisson's ratio"),
+        YOUNG,
+        POISSON,
         SpecKey("mu", None, required=True, lo=0.0, valid="[0, inf)",
                 meaning="Coulomb friction on F_N + 3 pi w R*"),
         SpecKey("restitution", None, 0.5, lo=0.0, hi=1.0, lo_open=True, valid="(0, 1]",
