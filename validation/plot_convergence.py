@@ -10,6 +10,7 @@ point above its locus has none).  (The study's own aggregates, ``summary.json``,
 locus out entirely: its sigma_c too.)
 
     python validation/plot_convergence.py          # writes docs/img/validation_convergence.png
+    python validation/plot_convergence.py --table  # the table rows of the study folders
 """
 from __future__ import annotations
 
@@ -73,7 +74,46 @@ def stats(values):
     return m, t_quantile(0.975, len(v) - 1) * s / math.sqrt(len(v)), len(v)
 
 
+def table_rows() -> list[str]:
+    """The table rows of docs/validation.md for the study folders (n >= 2000), same rule."""
+    out = []
+    for folder in sorted((HERE / "results").glob("conv_n*"), key=lambda f: int(f.name[6:])):
+        n = int(folder.name[len("conv_n"):])
+        res = sorted((json.loads(t.read_text()) for t in (folder / "tasks").glob("*/result.json")),
+                     key=lambda r: r["seed"])
+        loci = [(r["seed"], r["loci"][0], r["wall_time"]) for r in res]
+        steady = [(s, d, w) for s, d, w in loci if d.get("steady")]
+        sc = [_f(d["sigma_c"]) / 1e3 for _, d, _ in steady]
+        m, ci, c = stats(sc)
+        sd = math.sqrt(sum((x - m) ** 2 for x in sc) / (len(sc) - 1)) if len(sc) > 1 else math.nan
+
+        def ms(vals, fmt):
+            mm, _, cc = stats(vals)
+            v = [x for x in vals if math.isfinite(x)]
+            s_ = math.sqrt(sum((x - mm) ** 2 for x in v) / (len(v) - 1)) if len(v) > 1 else math.nan
+            return (f"{mm:{fmt}} ± {s_:{fmt}}" + (f" ({cc})" if cc < len(vals) else "")) if mm is not None else "–"
+
+        phi = [_f(d["phi_e"]) for _, d, _ in steady]
+        ff = [_f(d["ff_c_tensor"]) for _, d, _ in steady]
+        mu = [_f(d["tau_pre"]) / _f(d["sigma_pre"]) for _, d, _ in steady]
+        por = [_f(d["porosity_pre"]) for _, d, _ in steady]
+        bw = [_f(d["band_width"]) for _, d, _ in steady]
+        loc = sum(1 for _, d, _ in steady if d.get("localised"))
+        walls = [w for _, _, w in loci]
+        seeds = [s for s, _, _ in loci]
+        excl = [s for s, d, _ in loci if not d.get("steady")]
+        out.append(f"| {n} | {min(seeds)}–{max(seeds)}" + (f" ({', '.join(map(str, excl))} excluded)" if excl else "")
+                   + f" | {m:.2f} ± {sd:.2f} ({100 * sd / m:.0f} %; ±{ci:.2f}) | "
+                   + ", ".join(f"{x:.2f}" for x in sc)
+                   + f" | {ms(phi, '.1f')} | {ms(ff, '.2f')} | {ms(mu, '.2f')} | {ms(por, '.3f')} | "
+                   f"{ms(bw, '.2f')} | {loc} of {len(steady)} | {min(walls):.0f}–{max(walls):.0f} |")
+    return out
+
+
 def main(argv=None) -> int:
+    if argv and argv[0] == "--table":
+        print("\n".join(table_rows()))
+        return 0
     import matplotlib
 
     matplotlib.use("Agg")
@@ -92,6 +132,7 @@ def main(argv=None) -> int:
                             capsize=4, ms=7)
                 print(f"n = {n:5d}  {label:30s} {m:9.4g} ± {ci if ci is not None else float('nan'):.3g} ({c})")
         ax.set_xscale("log")
+        ax.minorticks_off()
         ax.set_xticks(list(data))
         ax.set_xticklabels([str(n) for n in data])
         ax.set_xlabel("n (bulk particles)")
