@@ -642,10 +642,8 @@ def restore_checkpoint(sim, path, values: tuple[dict, dict] | None = None) -> di
                 raise ParameterError("checkpoint", str(path), "a checkpoint of this scenario's engine",
                                      f"it lacks {schema.name}/{missing[0]}")
         plan.append((schema, obj, fields))
-    _migrate_history(sim, values, path)
+    _migrate_history(sim, values, path)   # (in place: the contacts' fields hold that array)
     for schema, obj, fields in plan:
-        if schema.name == "contacts":
-            fields["hist"] = values.get("contacts/hist", fields.get("hist"))
         if hasattr(obj, "load_state_dict"):
             if fields:
                 obj.load_state_dict(fields)
