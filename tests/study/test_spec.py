@@ -128,3 +128,82 @@ def test_a_study_extended_by_seeds_runs_only_the_new_tasks(write, tmp_path, caps
         q = write(fake_study(seeds=seeds, protocol="stage_time = 0.0"), "q.toml")
         assert cli.main([str(q), "--out", str(out), "--dry-run"]) == 2
         assert "seeds" in capsys.readouterr().err
+
+
+def test_a_study_extended_by_variants_runs_only_the_new_variants_tasks(write, tmp_path, capsys):
+    """Adding variants (with or without seeds) continues a folder like appending seeds: the
+    old variants' finished tasks are kept byte for byte and only the new tasks run; a variant
+    removed or changed is a changed study, refused before anything is written.  Tasks are
+    named by variant, so the same variants in another order are the same study."""
+    from adhesio.study import tasks as T
+
+    out = tmp_path / "out"
+    p = write(fake_study(seeds=(1, 2), variants=("a",), protocol="stage_time = 0.0"))
+    assert cli.main([str(p), "--out", str(out), "--workers", "1", "--quiet", "--no-plots"]) == 0
+    first = {s: (out / "tasks" / f"a-seed{s}" / "result.json").read_bytes() for s in (1, 2)}
+    capsys.readouterr()
+    p2 = write(fake_study(seeds=(1, 2, 3), variants=("a", "b"), protocol="stage_time = 0.0"),
+               "s2.toml")
+    assert cli.main([str(p2), "--out", str(out), "--workers", "1", "--quiet", "--no-plots"]) == 0
+    cap = capsys.readouterr()
+    assert "seeds [1, 2] -> [1, 2, 3]; variants added: b; the finished tasks are kept" in cap.err
+    assert "4 task(s) run, 2 finished before" in cap.out
+    for s in (1, 2):
+        assert (out / "tasks" / f"a-seed{s}" / "result.json").read_bytes() == first[s]
+    assert {T.read_result(out, f"b-seed{s}")["seed"] for s in (1, 2, 3)} == {1, 2, 3}
+    assert list(json.loads((out / "study.json").read_text())["variants"]) == ["a", "b"]
+    before = (out / "study.json").read_bytes()
+    changed = fake_study(seeds=(1, 2, 3), variants=("a", "b", "c"),
+                         protocol="stage_time = 0.0").replace(
+        'name = "a"\nmaterial = "limestone"\n', 'name = "a"\nmaterial = "limestone"\n'
+        'set = { kappa_p = 0.1 }\n')
+    same = write(fake_study(seeds=(1, 2, 3), variants=("b", "a"), protocol="stage_time = 0.0"),
+                 "same.toml")
+    assert cli.main([str(same), "--out", str(out), "--workers", "1", "--quiet", "--no-plots"]) == 0
+    assert "0 task(s) run, 6 finished before" in capsys.readouterr().out
+    for text, key in ((fake_study(seeds=(1, 2, 3), variants=("a",),
+                                  protocol="stage_time = 0.0"), "variants.b"),
+                      (changed, "variants.a")):
+        q = write(text, "q.toml")
+        assert cli.main([str(q), "--out", str(out), "--workers", "1", "--quiet"]) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and key in err, err
+    assert (out / "study.json").read_bytes() == before
+    assert sorted(d.name for d in (out / "tasks").iterdir()) == sorted(
+        f"{v}-seed{s}" for v in "ab" for s in (1, 2, 3))
+
+
+def test_report_aggregates_what_is_finished_and_runs_nothing(write, tmp_path, capsys):
+    """--report on a started study: the finished tasks' statistics, the others counted as
+    interrupted or not started, the summary files written; no task is run, no task folder
+    touched.  On a folder that holds no study it is refused in one line, nothing written."""
+    from adhesio.study import tasks as T
+
+    out = tmp_path / "out"
+    p = write(fake_study(seeds=(1, 2), protocol="stage_time = 0.0"))
+    assert cli.main([str(p), "--out", str(out), "--workers", "1", "--quiet", "--no-plots"]) == 0
+    capsys.readouterr()
+    (out / "summary.json").unlink()
+    grown = write(fake_study(seeds=(1, 2, 3, 4), protocol="stage_time = 0.0"), "g.toml")
+    (out / "tasks" / "a-seed3.run-x").mkdir()       # an interrupted attempt
+    listing = sorted(p.name for p in (out / "tasks").iterdir())
+    record = (out / "study.json").read_bytes()
+    assert cli.main([str(grown), "--out", str(out), "--report", "--no-plots"]) == 0
+    text = capsys.readouterr().out
+    assert "a: 2 of 4 realisations finished (missing: a-seed3, a-seed4)" in text
+    assert "2 of 4 task(s) finished, 1 interrupted or running, 1 not started" in text
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["variants"]["a"]["finished"] == 2
+    assert summary["variants"]["a"]["missing"] == ["a-seed3", "a-seed4"]
+    assert sorted(p.name for p in (out / "tasks").iterdir()) == listing
+    assert (out / "study.json").read_bytes() == record        # the folder's study is unchanged
+    assert T.read_result(out, "a-seed3") is None
+    for where in (tmp_path / "nothing", tmp_path / "empty"):
+        if where.name == "empty":
+            where.mkdir()
+        assert cli.main([str(p), "--out", str(where), "--report"]) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and "--out" in err and "study.json" in err
+        assert not where.exists() or not any(where.iterdir())
+    assert cli.main([str(p), "--out", str(out), "--report", "--dry-run"]) == 2
+    assert "--report" in capsys.readouterr().err

@@ -2,6 +2,7 @@
 
     adhesio study STUDY.toml --out DIR [--workers N] [--threads-per-worker T]
                              [--scheduler tcp://HOST:PORT] [--retries R] [--dry-run] [--quiet]
+    adhesio study STUDY.toml --out DIR --report     # the results so far, nothing run
 
 Everything is checked before anything is written: a bad study file or option is one line
 naming the key, its value and what is valid, exit code 2.  A rerun into the same DIR skips
@@ -41,6 +42,9 @@ def _parser():
                         "is rerun elsewhere regardless)")
     p.add_argument("--dry-run", action="store_true",
                    help="check the study and list its tasks; write nothing")
+    p.add_argument("--report", action="store_true",
+                   help="aggregate the tasks of DIR finished so far (summary files, plots, the "
+                        "table) and run nothing; safe while the study runs")
     p.add_argument("--no-plots", action="store_true", help="write the tables only")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -56,6 +60,8 @@ def _check_options(args):
         raise ParameterError("--threads-per-worker", args.threads_per_worker, "an integer >= 1")
     if args.retries < 0:
         raise ParameterError("--retries", args.retries, "an integer >= 0")
+    if args.report and args.dry_run:
+        raise ParameterError("--report", "given with --dry-run", "one of the two")
     if args.scheduler is not None:
         if not SCHEDULER_RE.match(args.scheduler):
             raise ParameterError("--scheduler", args.scheduler, "an address such as tcp://10.0.0.5:8786")
@@ -69,8 +75,8 @@ def _check_options(args):
 
 def check_out(out: Path, record: dict) -> bool | str:
     """True when DIR already holds this study, ``"extended"`` when it holds it with fewer
-    seeds (the new file adds seeds and changes nothing else: the finished tasks stay valid);
-    refuses another study or a foreign folder."""
+    seeds or variants (the new file appends seeds or variants and changes nothing else: the
+    finished tasks stay valid); refuses another study or a foreign folder."""
     from .spec import differences, extends
 
     if out.exists() and not out.is_dir():
@@ -135,7 +141,7 @@ def run(args) -> int:
     from . import aggregate as A
     from . import tasks as T
     from .runner import run_tasks
-    from .spec import load_study
+    from .spec import growth, load_study
 
     _check_options(args)
     study = load_study(args.study)
@@ -143,6 +149,8 @@ def run(args) -> int:
     out = Path(args.out)
     existing = check_out(out, record)
     tasks = T.expand(study)
+    if args.report:
+        return report(study, tasks, out, existing, plots=not args.no_plots)
     if args.dry_run:
         print(_plan(study, tasks, out))
         print("dry run: nothing written")
@@ -153,7 +161,7 @@ def run(args) -> int:
         if existing is not True:  # new, or "extended": record the study as it is now
             if existing == "extended":
                 old = json.loads((out / "study.json").read_text())
-                print(f"study {study.name}: seeds {old['seeds']} -> {record['seeds']}; "
+                print(f"study {study.name}: {growth(old, record)}; "
                       "the finished tasks are kept", file=sys.stderr)
             tmp = out / ".study.json.tmp"
             tmp.write_text(json.dumps(record, indent=1))
@@ -175,6 +183,24 @@ def run(args) -> int:
             print(f"failed: {tid}: {err} (see {out}/tasks/{tid}.error.txt)", file=sys.stderr)
         print("rerun the same command to retry the failed tasks", file=sys.stderr)
         return 1
+    return 0
+
+
+def report(study, tasks, out: Path, existing, plots: bool = True) -> int:
+    """``--report``: the aggregation of the tasks finished so far, written to DIR and printed;
+    nothing is run and no lock is taken (the files are replaced atomically, so a study running
+    into DIR is not disturbed: its own aggregation at the end replaces them again)."""
+    from . import aggregate as A
+    from . import tasks as T
+
+    if existing is False:
+        raise ParameterError("--out", str(out), "the folder of a started study (with study.json)")
+    done = sum(1 for t in tasks if T.finished(out, t.id))
+    running = sum(1 for t in tasks if not T.finished(out, t.id) and T.attempts_of(out, t.id))
+    agg = A.aggregate(study, out, plots=plots)
+    print(A.format_summary(agg))
+    print(f"{done} of {len(tasks)} task(s) finished, {running} interrupted or running, "
+          f"{len(tasks) - done - running} not started; results so far in {out}/")
     return 0
 
 

@@ -386,14 +386,35 @@ def differences(old: dict, new: dict) -> list[str]:
 
 
 def extends(old: dict, new: dict) -> bool:
-    """Whether study record ``new`` is ``old`` with more seeds (the old ones kept, in order,
-    nothing else changed): its finished tasks are the old study's, so a folder of the old
-    study can be continued with the new file."""
+    """Whether study record ``new`` is ``old`` grown: more seeds appended (the old ones kept, in
+    order) and/or more variants added (the old ones kept unchanged; tasks are named by variant,
+    so the variants' order is not part of the study), nothing else changed.  Every finished
+    task of the old study is then a task of the new one with the same inputs, so a folder of
+    the old study can be continued with the new file."""
     a, b = dict(old), dict(new)
     sa, sb = a.pop("seeds", None), b.pop("seeds", None)
-    return (not differences(a, b) and isinstance(sa, list) and isinstance(sb, list)
-            and len(sb) > len(sa) and sb[:len(sa)] == sa)
+    va, vb = a.pop("variants", None), b.pop("variants", None)
+    if differences(a, b) or not all(isinstance(x, list) for x in (sa, sb)):
+        return False
+    if not all(isinstance(x, dict) for x in (va, vb)):
+        return False
+    if sb[:len(sa)] != sa or not set(va) <= set(vb):
+        return False
+    if any(differences({"v": va[k]}, {"v": vb[k]}) for k in va):
+        return False
+    return len(sb) > len(sa) or len(vb) > len(va)
+
+
+def growth(old: dict, new: dict) -> str:
+    """How ``new`` extends ``old``, in words (for the message of a grown study)."""
+    parts = []
+    if new["seeds"] != old["seeds"]:
+        parts.append(f"seeds {old['seeds']} -> {new['seeds']}")
+    added = [k for k in new["variants"] if k not in old["variants"]]
+    if added:
+        parts.append("variants added: " + ", ".join(added))
+    return "; ".join(parts)
 
 
 __all__ = ["FORMAT", "Study", "Variant", "StudyError", "load_study", "parse_study", "differences",
-           "extends"]
+           "extends", "growth"]
