@@ -124,3 +124,46 @@ def test_tomas_contact_drops_normal_components_of_increments(lime):
         K.tomas_contact(p, b, 0.5e-9, n, t + 3e-11 * n, r - 1e-5 * n, 1e-4, ob)
     np.testing.assert_allclose(ob, oa, rtol=1e-12, atol=1e-30)
     assert np.abs(oa[K.OUT_FT:K.OUT_FT + 3]).max() > 0 and np.abs(oa[K.OUT_MR:K.OUT_MR + 3]).max() > 0
+
+
+def test_separated_potential_at_reads_the_contact_state(lime):
+    """separated_potential_at(p, hist, base, h) is the separated-branch potential of the row's
+    own state (the engine's energy zero at the cut-off uses it): Eq. 1 integrated before
+    yield, Eq. 15 integrated with the row's h_K,A after; on a detached row at its own overlap
+    it equals normal_stored_energy; never_yielded flips exactly past h_K,f."""
+    from adhesio.contact import params as P
+    from adhesio.contact.normal import (never_yielded, normal_stored_energy,
+                                        separated_potential, separated_potential_at)
+    p = contact_parameters(lime)
+    F_H0, a0, h_f = p[P.F_H0], p[P.A0], p[P.H_F]
+    out, z, n = np.zeros(K.NOUT), np.zeros(3), np.array([0.0, 0.0, 1.0])
+
+    def path(hs):
+        hist = H.new_history(1)[0]
+        for h in hs:
+            K.tomas_contact(p, hist, h, n, z, z, 0.0, out)
+        return hist
+
+    fresh = path([0.5 * h_f, -0.1e-9])            # never yielded, separated
+    assert never_yielded(p, fresh, H.NORMAL)
+    for h in (-0.1e-9, -0.3e-9):
+        assert separated_potential_at(p, fresh, H.NORMAL, h) == -F_H0 * a0 * a0 / (a0 - h)
+    assert separated_potential_at(p, fresh, H.NORMAL, -0.1e-9) == normal_stored_energy(
+        p, fresh, H.NORMAL)
+    up = np.linspace(0.0, 4.0 * h_f, 40)
+    pulled = path(list(up) + list(np.linspace(4.0 * h_f, -0.5e-9, 80)))
+    assert not never_yielded(p, pulled, H.NORMAL)
+    assert int(pulled[H.NORMAL + H.N_BR]) == H.DETACHED
+    h_A = pulled[H.NORMAL + H.N_HA]
+    assert h_A > 0.0
+    assert separated_potential_at(p, pulled, H.NORMAL, -0.5e-9) == pytest.approx(
+        normal_stored_energy(p, pulled, H.NORMAL), rel=1e-14)
+    for h in (-0.2e-9, -0.5e-9, -1e-9):
+        assert separated_potential_at(p, pulled, H.NORMAL, h) == separated_potential(
+            p, True, h_A, h)
+        assert separated_potential_at(p, pulled, H.NORMAL, h) < separated_potential(
+            p, False, 0.0, h)                     # pre-consolidated: deeper well (Eq. 15)
+    row = H.new_history(1)[0]
+    for hu, elastic in ((h_f, True), (np.nextafter(h_f, 1.0), False)):
+        row[H.NORMAL + H.N_HU] = hu
+        assert never_yielded(p, row, H.NORMAL) is elastic

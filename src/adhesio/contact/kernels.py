@@ -21,7 +21,7 @@ from . import params as P
 from .adhesion import adhesion_force_linear
 from .masing import (ROLLING_LAW, TANGENTIAL_LAW, TWISTING_LAW, reset, scalar_step,
                      stored_energy, vector_step)
-from .normal import in_contact, normal_stored_energy, normal_update, pull_off_force
+from .normal import in_contact, never_yielded, normal_stored_energy, normal_update, pull_off_force
 from .rolling import rolling_moment_limit
 from .tangential import coulomb_limit
 from .twisting import twisting_moment_limit
@@ -48,7 +48,7 @@ NLIMITS = 8
 @njit(cache=True, error_model="numpy", inline="always")
 def limit_adhesion_at(p, hist, row):
     """:func:`limit_adhesion` of the history row that starts at ``hist[row]``."""
-    if hist[row + H.NORMAL + H.N_HU] <= p[P.H_F]:
+    if never_yielded(p, hist, row + H.NORMAL):
         return p[P.F_H0]
     if p[P.ADHESION] == P.ADHESION_LINEAR:
         return adhesion_force_linear(hist[row + H.NORMAL + H.N_FU], p[P.F_H0], p[P.KAPPA])

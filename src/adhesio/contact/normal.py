@@ -309,6 +309,14 @@ def reload_from_reversal(h, h_R, F_R, h_U, F_U):
 
 # ----------------------------------------------------------------------------- state machine
 @njit(cache=True, error_model="numpy", inline="always")
+def never_yielded(p, hist, base):
+    """Whether the contact has never passed the yield point: its largest approach h_K,U is
+    not beyond h_K,f (Eq. 5), so it is still elastic-adhesive (Eqs. 1-3; R7: h_K,A = 0, F_H =
+    F_H0).  The one test every query of a contact's state makes."""
+    return hist[base + H.N_HU] <= p[P.H_F]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def frozen_displacement(p, hist, base):
     """The contact's current h_K,A [m] (Eq. 13 at its h_K,U; 0 before yield, R7). Read-only.
 
@@ -436,7 +444,7 @@ def unloading_stiffness(p, hist, base):
     Hertz tangent E* sqrt(r12 h) of Eq. 3."""
     h_U = hist[base + H.N_HU]
     span = h_U - frozen_displacement(p, hist, base)
-    if h_U <= p[P.H_F]:
+    if never_yielded(p, hist, base):
         span = max(h_U, 0.0)
     return p[P.E_STAR] * math.sqrt(p[P.R12] * span)
 
@@ -457,6 +465,16 @@ def separated_potential(p, yielded, h_A, h):
 
 
 @njit(cache=True, error_model="numpy")
+def separated_potential_at(p, hist, base, h):
+    """:func:`separated_potential` of the contact whose normal history starts at
+    ``hist[base]``, at the overlap ``h``: yielded or not and h_K,A are the contact's own
+    (:func:`never_yielded`, :func:`frozen_displacement`).  Read-only."""
+    if never_yielded(p, hist, base):
+        return separated_potential(p, False, 0.0, h)
+    return separated_potential(p, True, frozen_displacement(p, hist, base), h)
+
+
+@njit(cache=True, error_model="numpy")
 def normal_stored_energy(p, hist, base):
     """Recoverable energy of the normal DOF, relative to infinite separation [J].
 
@@ -472,8 +490,7 @@ def normal_stored_energy(p, hist, base):
     F = hist[base + H.N_F]
     F_H0 = p[P.F_H0]
     a0 = p[P.A0]
-    h_U = hist[base + H.N_HU]
-    if h_U <= p[P.H_F]:
+    if never_yielded(p, hist, base):
         if h < 0.0:
             return separated_potential(p, False, 0.0, h)
         return -F_H0 * a0 + 4.0 / 15.0 * p[P.E_STAR] * math.sqrt(p[P.R12]) * h ** 2.5 - F_H0 * h
@@ -492,5 +509,6 @@ __all__ = [
     "reload_force", "detachment_force", "secant_unloading_stiffness", "frozen_plastic_displacement",
     "unload_from_reversal", "reload_from_reversal", "normal_update", "frozen_displacement",
     "pull_off_force", "in_contact",
-    "unloading_stiffness", "normal_stored_energy", "separated_potential",
+    "unloading_stiffness", "normal_stored_energy", "separated_potential", "separated_potential_at",
+    "never_yielded",
 ]

@@ -23,7 +23,7 @@ from numba import njit
 from ...contact import history as H
 from ...contact import params as P
 from ...contact.kernels import contact_stored_energy_at, limit_adhesion_at, tomas_step
-from ...contact.normal import frozen_displacement, separated_potential
+from ...contact.normal import separated_potential_at
 from ...contact.tangential import coulomb_limit
 from ...errors import ParameterError
 from ...material import TomasMaterial, preset, preset_names
@@ -150,12 +150,10 @@ def stored_energy(tab, q, sc, hist, row, reff):
     left in ``sc``), the normal one relative to the interaction range: the library's potential
     is relative to infinite separation, but the engine cuts the force at h = -cutoff, so a row
     that forms or is reset there holds nothing; the potential of the contact's separated branch
-    at the cut-off (:func:`adhesio.contact.normal.separated_potential`) is subtracted."""
+    at the cut-off (:func:`adhesio.contact.normal.separated_potential_at`) is subtracted."""
     e_n, e_t, e_r, e_w = contact_stored_energy_at(sc, hist, row)
-    base = row + H.NORMAL
-    yielded = hist[base + H.N_HU] > sc[P.H_F]
-    h_A = frozen_displacement(sc, hist, base) if yielded else 0.0
-    return e_n - separated_potential(sc, yielded, h_A, -tab[q, T_CUTOFF]), e_t, e_r, e_w
+    return (e_n - separated_potential_at(sc, hist, row + H.NORMAL, -tab[q, T_CUTOFF]),
+            e_t, e_r, e_w)
 
 
 def _window(name, offset, size, what):
