@@ -95,3 +95,57 @@ def test_loci_beyond_the_validated_quasi_static_range_are_excluded():
     assert r["sigma_1_mean"] == pytest.approx(6e3)
     assert qs.beyond_validated(qs.I_VALIDATED) == "" and qs.beyond_validated(1.01 * qs.I_VALIDATED)
     assert qs.beyond_validated(None) == "" and qs.beyond_validated(math.inf)
+
+
+def _state(target, sigma, tau, steady=True, **kw):
+    d = {"sigma_pre_target": target, "sigma": sigma, "tau": tau, "mu": tau / sigma,
+         "porosity": 0.4, "bulk_density": 1600.0, "steady": steady, "localised": False,
+         "I_max": 9e-4, "I_flag": ""}
+    d.update(kw)
+    return d
+
+
+def test_steady_states_statistics_and_exclusions():
+    """summarize_steady: per target the statistics of sigma, tau, tau/sigma over the steady,
+    quasi-static states (hand-computed), the unsteady and the too fast ones excluded with their
+    reason, a localised one counted and flagged, not excluded."""
+    runs = {"a": [_state(2e3, 2.0e3, 0.8e3), _state(5e3, 5.0e3, 1.9e3)],
+            "b": [_state(2e3, 2.1e3, 0.9e3, localised=True), _state(5e3, 5.2e3, 2.0e3)],
+            "c": [_state(2e3, 1.9e3, 0.7e3), _state(5e3, 4.9e3, 3.0e3, steady=False)],
+            "d": [_state(2e3, 2.0e3, 1.0e3, I_max=0.05)]}
+    r2, r5 = ensemble.summarize_steady(runs)
+    assert r2["sigma_pre"] == 2e3 and r2["valid_runs"] == ["a", "b", "c"]
+    assert r2["excluded"] == {"d": [r for r in ensemble.steady_exclusion_reasons(runs["d"][0])]}
+    assert r2["n_excluded"] == 1 and "quasi-static" in r2["excluded"]["d"][0]
+    assert r2["n_localised"] == 1
+    mus = [0.8 / 2.0, 0.9 / 2.1, 0.7 / 1.9]
+    m = sum(mus) / 3
+    sd = math.sqrt(sum((x - m) ** 2 for x in mus) / 2)
+    assert r2["mu_mean"] == pytest.approx(m) and r2["mu_std"] == pytest.approx(sd)
+    assert r2["mu_ci95"] == pytest.approx(4.302652729749464 * sd / math.sqrt(3), rel=1e-9)
+    assert r2["tau_mean"] == pytest.approx(0.8e3) and r2["mu_n"] == 3
+    assert r5["valid_runs"] == ["a", "b"] and r5["excluded"] == {"c": ["pre-shear not steady"]}
+    assert r5["tau_mean"] == pytest.approx(1.95e3) and r5["sigma_max"] == 5.2e3
+    with pytest.raises(ValueError):
+        ensemble.summarize_steady({})
+
+
+def test_steady_states_of_a_results_dict():
+    """shear.steady_states reads each level's pre-shear stage: measured sigma and tau, their
+    ratio, the flags; levels in ascending order; a level not yet run is absent."""
+    from adhesio.powder.shear import ShearProtocol, steady_states
+    from adhesio.errors import ParameterError
+
+    res = {"protocol": {"sigma_pre": [10e3, 2e3, 5e3]},
+           "stages": {"pre0": {"sigma": 2.1e3, "tau": 0.84e3, "status": "steady", "porosity": 0.41,
+                               "bulk_density": 1593.0, "I_max": 9e-4, "I_flag": "",
+                               "localised": False, "band_width": 0.9},
+                      "pre1": {"sigma": 5.0e3, "tau": 1.8e3, "status": "max_strain",
+                               "steady_flag": "never steady"}}}
+    a, b = steady_states(res)
+    assert a["sigma_pre_target"] == 2e3 and a["mu"] == pytest.approx(0.4) and a["steady"]
+    assert b["sigma_pre_target"] == 5e3 and not b["steady"] and b["steady_flag"] == "never steady"
+    assert math.isnan(b["porosity"])
+    assert ShearProtocol(fractions=()).fractions == ()      # the steady states alone
+    with pytest.raises(ParameterError, match="or none"):
+        ShearProtocol(fractions=(0.5,))

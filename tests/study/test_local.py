@@ -2,6 +2,8 @@
 import csv
 import json
 
+import pytest
+
 from adhesio.study import cli
 from adhesio.study import tasks as T
 from helpers import GLASS, TINY_DEM
@@ -37,3 +39,34 @@ def test_tiny_dem_study_on_a_local_cluster(tmp_path, capsys):
     assert "0 task(s) run, 2 finished before" in capsys.readouterr().out
     assert {p: p.stat().st_mtime_ns for p in (out / "tasks").rglob("*") if p.is_file()} == before
     assert json.loads((out / "summary.json").read_text())["variants"]["glass"]["rows"] == rows
+    # the steady states are summarised beside the loci: tau/sigma over the steady pre-shears
+    (srow,) = json.loads((out / "summary.json").read_text())["variants"]["glass"]["steady_rows"]
+    pres = [T.read_result(out, f"glass-seed{s}")["steady"][0] for s in (1, 2)]
+    from adhesio.powder.ensemble import steady_exclusion_reasons
+    counted = [p for p in pres if not steady_exclusion_reasons(p)]   # I = 2e-2: excluded here
+    assert srow["n_valid"] == len(counted) and srow["n_valid"] + srow["n_excluded"] == 2
+    if counted:
+        assert srow["mu_mean"] == pytest.approx(sum(p["tau"] / p["sigma"] for p in counted) / len(counted))
+    (line,) = list(csv.DictReader(open(out / "steady.csv")))
+    assert line["variant"] == "glass" and float(line["sigma_pre"]) == 5e3
+
+
+def test_a_study_without_shear_points_gives_the_steady_states_alone(tmp_path, capsys):
+    """fractions = []: each level's pre-shear only, no shear points, no loci; the study
+    reports the steady states (tau, sigma, tau/sigma, porosity) per level with their spread."""
+    (tmp_path / "glass.toml").write_text(GLASS)
+    study = tmp_path / "flow.toml"
+    study.write_text(TINY_DEM.replace('sigma_pre = ["5kPa"]', 'sigma_pre = ["5kPa", "10kPa"]')
+                     .replace("fractions = [0.3, 0.5, 0.7]", "fractions = []")
+                     .replace("seeds = [1, 2]", "seeds = [1]"))
+    out = tmp_path / "out"
+    assert cli.main([str(study), "--out", str(out), "--workers", "1", "--no-plots"]) == 0
+    text = capsys.readouterr().out
+    r = T.read_result(out, "glass-seed1")
+    assert r["loci"] == [] and set(r["stages"]) == {"prep", "pre0", "pre1"}
+    assert [s["sigma_pre_target"] for s in r["steady"]] == [5e3, 10e3]
+    for s in r["steady"]:
+        assert s["mu"] == pytest.approx(s["tau"] / s["sigma"]) and 0 < s["porosity"] < 1
+    v = json.loads((out / "summary.json").read_text())["variants"]["glass"]
+    assert v["rows"] == [] and [x["sigma_pre"] for x in v["steady_rows"]] == [5e3, 10e3]
+    assert "(steady states, mean ± 95 % CI)" in text and "10kPa" in text

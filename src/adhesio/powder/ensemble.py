@@ -38,6 +38,8 @@ from . import quasistatic
 KEYS = ("sigma_1", "sigma_1_tensor", "sigma_c", "tau_c", "ff_c", "ff_c_tensor", "phi_e", "phi_i",
         "phi_st", "rho_bulk")
 STATS = ("n", "mean", "std", "ci95", "min", "max")
+#: quantities of the steady states (:func:`adhesio.powder.shear.steady_states`) [Pa, -, kg/m^3]
+STEADY_KEYS = ("sigma", "tau", "mu", "porosity", "bulk_density")
 
 
 # --------------------------------------------------------------------------- Student t
@@ -198,6 +200,49 @@ def summarize(runs: dict) -> list[dict]:
     return rows
 
 
+def steady_exclusion_reasons(state: dict) -> list[str]:
+    """Why a steady state does not count (empty: it counts): its pre-shear did not become
+    steady, or went beyond the validated quasi-static range."""
+    out = [] if state.get("steady") else ["pre-shear not steady"]
+    why = quasistatic.beyond_validated(state.get("I_max"))
+    if why:
+        out.append(why)
+    return out
+
+
+def summarize_steady(runs: dict) -> list[dict]:
+    """Rows of the steady states, one per pre-shear stress target, ascending: the flow curve
+    tau(sigma) over the realisations, independent of any yield locus.
+
+    runs : {label: states}, states the lists of :func:`adhesio.powder.shear.steady_states`.
+    Each row: ``sigma_pre``, ``runs``, ``n_valid``, ``valid_runs``, ``n_excluded``, ``excluded``
+    (label -> reasons: not steady, beyond the validated I), ``n_localised`` and ``n_I_flag``
+    (counted, not excluded), and the statistics (:data:`STATS`) of :data:`STEADY_KEYS` over the
+    counted states."""
+    if not runs:
+        raise ValueError("summarize_steady: no runs")
+    by_target: dict[float, list] = {}
+    for label, states in runs.items():
+        for d in states:
+            by_target.setdefault(float(d["sigma_pre_target"]), []).append((label, d))
+    rows = []
+    for target in sorted(by_target):
+        members = by_target[target]
+        excluded = {lab: r for lab, d in members if (r := steady_exclusion_reasons(d))}
+        valid = [(lab, d) for lab, d in members if lab not in excluded]
+        row = {"sigma_pre": target, "runs": [lab for lab, _ in members],
+               "valid_runs": [lab for lab, _ in valid], "n_valid": len(valid),
+               "n_excluded": len(excluded), "excluded": excluded,
+               "n_localised": sum(1 for _, d in members if d.get("localised")),
+               "n_I_flag": sum(1 for _, d in members if d.get("I_flag"))}
+        for key in STEADY_KEYS:
+            st = _stats([d.get(key) for _, d in valid])
+            for s_ in STATS:
+                row[f"{key}_{s_}"] = st[s_]
+        rows.append(row)
+    return rows
+
+
 def exclusions_text(row: dict) -> str:
     """``label: reason, reason; label: ...`` of a row's excluded realisations."""
     return "; ".join(f"{lab}: {', '.join(r)}" for lab, r in row["excluded"].items())
@@ -256,4 +301,5 @@ def format_table(rows: list[dict]) -> str:
 
 
 __all__ = ["summarize", "write_csv", "write_json", "write_files", "format_table", "KEYS", "STATS",
-           "t_quantile", "t_cdf", "exclusion_reasons", "exclusions_text", "add_bulk_density"]
+           "t_quantile", "t_cdf", "exclusion_reasons", "exclusions_text", "add_bulk_density",
+           "summarize_steady", "steady_exclusion_reasons", "STEADY_KEYS"]

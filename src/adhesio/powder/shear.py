@@ -48,7 +48,10 @@ class ShearProtocol:
     """Parameters of the shear test (SI)."""
 
     sigma_pre: tuple = (2e3, 5e3, 10e3)
-    fractions: tuple = (0.2, 0.4, 0.6, 0.8)  # a valid locus needs >= 3 (analysis.MIN_POINTS)
+    #: sigma_sh/sigma_pre of the shear points; a valid locus needs >= 3 (analysis.MIN_POINTS).
+    #: Empty: no shear points, the steady state of every level alone (a flow curve tau(sigma),
+    #: :func:`steady_states`), no yield loci
+    fractions: tuple = (0.2, 0.4, 0.6, 0.8)
     inertial_number: float = qs.I_TARGET
     min_strain: float = 0.15
     max_strain: float = 0.5
@@ -70,10 +73,12 @@ class ShearProtocol:
         sp = tuple(float(s) for s in self.sigma_pre)
         if not sp or any(not (math.isfinite(s) and s > 0) for s in sp):
             raise ParameterError("sigma_pre", self.sigma_pre, "positive stresses [Pa]")
-        if any(not (0 < f < 1) for f in self.fractions) or not self.fractions:
+        if any(not (0 < f < 1) for f in self.fractions):
             raise ParameterError("fractions", self.fractions, "values in (0, 1)")
-        if len(self.fractions) < 2:
-            raise ParameterError("fractions", self.fractions, "at least two (a yield locus is a line)")
+        if len(self.fractions) == 1:
+            raise ParameterError("fractions", self.fractions,
+                                 "at least two (a yield locus is a line), or none (the steady "
+                                 "states alone)")
         if not (0 < self.inertial_number <= 0.1):
             raise ParameterError("inertial_number", self.inertial_number, "(0, 0.1]")
         if not (0 < self.min_strain <= self.max_strain):
@@ -568,6 +573,33 @@ def _principal(path, window):
     return c + r, c - r
 
 
+def steady_states(results: dict) -> list[dict]:
+    """The steady state of every pre-shear level of a shear test's results, ascending: the
+    critical-state flow curve tau(sigma) the levels trace, whether or not they have loci.
+
+    Each entry: ``sigma_pre_target``, the measured ``sigma`` and ``tau`` of the steady window
+    [Pa], ``mu`` = tau/sigma, ``porosity`` and ``bulk_density`` [kg/m^3] of the window, ``steady``
+    (the stage's steady-state test passed) and ``steady_flag``, ``localised`` and
+    ``band_width`` (docs/powder.md, "Steady state"), ``I_max`` and ``I_flag``."""
+    st = results["stages"]
+    out = []
+    for k, s in enumerate(sorted(float(x) for x in results["protocol"]["sigma_pre"])):
+        pre = st.get(f"pre{k}")
+        if pre is None:
+            continue
+        sig, tau = float(pre["sigma"]), float(pre["tau"])
+        out.append({"sigma_pre_target": s, "sigma": sig, "tau": tau,
+                    "mu": tau / sig if sig > 0 else math.nan,
+                    "porosity": pre.get("porosity", math.nan),
+                    "bulk_density": pre.get("bulk_density", math.nan),
+                    "steady": pre.get("status") == "steady",
+                    "steady_flag": pre.get("steady_flag", ""),
+                    "localised": bool(pre.get("localised", False)),
+                    "band_width": pre.get("band_width", math.nan),
+                    "I_max": pre.get("I_max"), "I_flag": pre.get("I_flag", "")})
+    return out
+
+
 def evaluate_results(results: dict, out=None) -> list:
     st = results["stages"]
     sp = sorted(float(s) for s in results["protocol"]["sigma_pre"])
@@ -625,5 +657,5 @@ def write_table(results: dict, path) -> None:
                              else f"{d[k]:.6g}" for k in keys) + "\n")
 
 
-__all__ = ["ShearProtocol", "ShearTest", "evaluate_results", "write_table", "steady_state",
+__all__ = ["ShearProtocol", "ShearTest", "evaluate_results", "steady_states", "write_table", "steady_state",
            "shear_band"]

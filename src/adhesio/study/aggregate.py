@@ -6,11 +6,18 @@ their reasons; mean, sample standard deviation, 95 % confidence interval of the 
 t) and range of sigma_1, sigma_c, phi_e, phi_i, phi_st, rho_bulk and ff_c (and tau_c, the tensor
 sigma_1 and ff_c).  Only valid, steady loci count (docs/study.md, "Validity").
 
+The steady states of the pre-shear levels (:func:`adhesio.powder.ensemble.summarize_steady`:
+sigma, tau, mu = tau/sigma, porosity and bulk density over the steady realisations, whether or
+not their loci are valid) are summarised beside them; a study without shear points
+(``fractions = []``) has only these.
+
 Files in DIR: ``summary.csv`` (one line per variant and sigma_pre), ``summary.json`` (the
-same rows, plus per variant the tasks finished and missing), ``realisations.csv`` (one line per
-realisation and locus, with its validity and reasons), ``flow_function.png`` (all variants'
-means with 95 % CIs and Jenike's regimes) and ``yield_loci_<variant>.png`` (every
-realisation's locus, invalid ones marked, the Mohr circles of the means).
+same rows, plus per variant the tasks finished and missing and the steady-state rows),
+``steady.csv`` (one line per variant and sigma_pre: the steady states' statistics),
+``realisations.csv`` (one line per realisation and locus, with its validity and reasons),
+``flow_function.png`` (all variants' means with 95 % CIs and Jenike's regimes) and
+``yield_loci_<variant>.png`` (every realisation's locus, invalid ones marked, the Mohr
+circles of the means).
 """
 from __future__ import annotations
 
@@ -31,16 +38,35 @@ REALISATION_KEYS = ("sigma_pre", "tau_pre", "sigma_1", "sigma_2", "sigma_c", "ff
                     "I_max")
 
 
-def collect(study, out) -> tuple[dict, dict]:
-    """({variant: {"seed<K>": loci}} of the finished tasks, {variant: [missing task ids]})."""
+def collect(study, out, what: str = "loci") -> tuple[dict, dict]:
+    """({variant: {"seed<K>": loci}} of the finished tasks, {variant: [missing task ids]});
+    ``what="steady"``: their steady states instead of their loci."""
     runs, missing = {}, {}
     for t in T.expand(study):
         r = T.read_result(out, t.id)
         if r is None:
             missing.setdefault(t.variant, []).append(t.id)
             continue
-        runs.setdefault(t.variant, {})[f"seed{t.seed}"] = r.get("loci", [])
+        if what == "steady" and what not in r:
+            r[what] = _steady_of_folder(T.tasks_dir(out) / t.id)
+        runs.setdefault(t.variant, {})[f"seed{t.seed}"] = r.get(what, [])
     return runs, missing
+
+
+def _steady_of_folder(folder: Path) -> list:
+    """The steady states of a finished shear task whose result.json predates them: from the
+    test's own results.json (``test/results.json``, or ``test_results.json`` where the folder
+    was trimmed to its results); none for another kind."""
+    from ..powder.shear import steady_states
+
+    for p in (folder / "test" / "results.json", folder / "test_results.json"):
+        if p.exists():
+            try:
+                res = json.loads(p.read_text())
+                return steady_states(res)
+            except (OSError, ValueError, KeyError):
+                return []
+    return []
 
 
 def _clean(v):
@@ -64,17 +90,21 @@ def aggregate(study, out, plots: bool = True) -> dict:
     """Statistics of a study's finished tasks; writes the files of the module docstring."""
     out = Path(out)
     runs, missing = collect(study, out)
+    steady, _ = collect(study, out, "steady")
     variants = {}
     for v in study.variants:
         vr = runs.get(v.name, {})
-        rows = ensemble.summarize(vr) if vr else []
-        variants[v.name] = {"rows": rows, "tasks": len(study.seeds), "finished": len(vr),
-                            "missing": missing.get(v.name, [])}
+        rows = ensemble.summarize(vr) if any(vr.values()) else []
+        vs = steady.get(v.name, {})
+        srows = ensemble.summarize_steady(vs) if any(vs.values()) else []
+        variants[v.name] = {"rows": rows, "steady_rows": srows, "tasks": len(study.seeds),
+                            "finished": len(vr), "missing": missing.get(v.name, [])}
     summary = {"study": study.name, "test": study.test, "variants": variants,
                "validity": {"min_points": _const("MIN_POINTS"), "r2_min": _const("R2_MIN"),
                             "steady_required": True}}
     _atomic_text(out / "summary.json", json.dumps(_clean(summary), indent=1))
     write_summary_csv(variants, out / "summary.csv")
+    write_steady_csv(variants, out / "steady.csv")
     write_realisations_csv(runs, out / "realisations.csv")
     if plots:
         plot(study, out, runs, variants)
@@ -112,6 +142,23 @@ def write_summary_csv(variants: dict, path: Path) -> Path:
     return path
 
 
+def write_steady_csv(variants: dict, path: Path) -> Path:
+    head = ["variant", "sigma_pre", "n_realisations", "n_valid", "n_excluded", "n_localised",
+            "n_I_flag"]
+    head += [f"{q}_{s}" for q in ensemble.STEADY_KEYS for s in ensemble.STATS] + ["excluded"]
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(head)
+        for name, v in variants.items():
+            for r in v.get("steady_rows", []):
+                vals = dict(r, variant=name, n_realisations=len(r["runs"]),
+                            excluded=ensemble.exclusions_text(r))
+                w.writerow([_cell(vals.get(k)) for k in head])
+    os.replace(tmp, path)
+    return path
+
+
 def write_realisations_csv(runs: dict, path: Path) -> Path:
     head = ["variant", "realisation", "sigma_pre_target", "valid", "steady"] + list(
         REALISATION_KEYS) + ["I_flag", "reasons"]
@@ -139,7 +186,7 @@ def plot(study, out: Path, runs: dict, variants: dict) -> list[Path]:
         made.append(P.plot_flow_functions(rows, out / "flow_function.png",
                                           title=f"{study.name}: flow functions (means, 95 % CI)"))
     for name, vr in runs.items():
-        if vr:
+        if any(vr.values()):
             made.append(P.plot_yield_loci_ensemble(
                 vr, variants[name]["rows"], out / f"yield_loci_{name}.png",
                 title=f"{study.name}, {name}: yield loci of {len(vr)} realisations"))
@@ -154,7 +201,28 @@ def format_summary(summary: dict) -> str:
                    + (f" (missing: {', '.join(v['missing'])})" if v["missing"] else ""))
         if v["rows"]:
             out.append(_ci_table(v["rows"]))
+        elif v.get("steady_rows"):
+            out.append(_steady_table(v["steady_rows"]))
     return "\n".join(out)
+
+
+def _steady_table(rows) -> str:
+    def c(r, key, scale, fmt):
+        m, e = r[f"{key}_mean"], r[f"{key}_ci95"]
+        if m is None:
+            return "-"
+        return f"{m * scale:{fmt}}" + (f" ± {e * scale:.2g}" if e is not None else "")
+
+    lines = [f"  {'sigma_pre':>9} {'steady':>7} {'sigma [kPa]':>15} {'tau [kPa]':>15} "
+             f"{'tau/sigma':>15} {'porosity':>15}   (steady states, mean ± 95 % CI)"]
+    notes = []
+    for r in rows:
+        lines.append(f"  {r['sigma_pre'] / 1e3:7.3g}kPa {r['n_valid']:>3} of {len(r['runs']):<2} "
+                     f"{c(r, 'sigma', 1e-3, '.4g'):>15} {c(r, 'tau', 1e-3, '.4g'):>15} "
+                     f"{c(r, 'mu', 1.0, '.4f'):>15} {c(r, 'porosity', 1.0, '.4f'):>15}")
+        if r["excluded"]:
+            notes.append(f"    excluded at {r['sigma_pre'] / 1e3:.3g} kPa: {ensemble.exclusions_text(r)}")
+    return "\n".join(lines + notes)
 
 
 def _ci_table(rows) -> str:
@@ -177,5 +245,5 @@ def _ci_table(rows) -> str:
     return "\n".join(lines + notes)
 
 
-__all__ = ["aggregate", "collect", "format_summary", "write_summary_csv",
+__all__ = ["aggregate", "collect", "format_summary", "write_summary_csv", "write_steady_csv",
            "write_realisations_csv", "QUANTITIES"]

@@ -38,7 +38,7 @@ def _run_shear(task, folder, report) -> dict:
     """One realisation of the shear test (preparation, pre-shear and shear points per
     sigma_pre) in ``folder/test`` with the ShearTest's own checkpoints and resume."""
     from ..powder.ensemble import add_bulk_density
-    from ..powder.shear import ShearTest
+    from ..powder.shear import ShearTest, steady_states
 
     state = {"stage": None}
 
@@ -54,7 +54,8 @@ def _run_shear(task, folder, report) -> dict:
     add_bulk_density(res)
     stages = {k: {"status": v.get("status"), "steps": v.get("steps"),
                   "I_flag": v.get("I_flag", "")} for k, v in res["stages"].items()}
-    return {"loci": res["loci"], "stages": stages, "test_wall_time": res.get("wall_time", 0.0)}
+    return {"loci": res["loci"], "steady": steady_states(res), "stages": stages,
+            "test_wall_time": res.get("wall_time", 0.0)}
 
 
 def _shear() -> TestKind:

@@ -98,8 +98,9 @@ def _coerce(f: dataclasses.Field, value, key: str):
             _fail(key, value, "a word (string)")
         return value
     if isinstance(default, (tuple, list)) or ann.startswith(("tuple", "list")):
-        if not isinstance(value, list) or not value:
-            _fail(key, value, "a non-empty list" + (f" of {dim}s" if dim else " of numbers"))
+        # an empty list is the dataclass's to judge (fractions = []: no shear points)
+        if not isinstance(value, list):
+            _fail(key, value, "a list" + (f" of {dim}s" if dim else " of numbers"))
         return tuple(_number(key, v, dim) for v in value)
     if value is None:
         return None
