@@ -35,3 +35,63 @@ def test_a_folder_without_a_study_is_refused_in_one_line(tmp_path, capsys):
     assert _module().main([str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "has no summary.json" in err[0]
+
+
+def _bond_module():
+    spec = importlib.util.spec_from_file_location("bond_steady", ROOT / "validation" / "bond_steady.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _bond_folder(tmp, c_star=0.3, mu0=0.35, d=1e-3, F0=(0.0, 1e-3, 2e-3), jitter=0.01):
+    """A study folder whose steady states lie on tau = mu0 sigma + c* F_0/d^2 exactly, with a
+    seed-to-seed jitter of mu0 that averages out over the seeds."""
+    levels = [1e3, 2e3, 3e3, 5e3, 8e3]
+    seeds = [1, 2, 3]
+    names = [f"F0-{k}" for k in range(len(F0))]
+    names[0] = "F0-0"
+    study = {"seeds": seeds, "variants": {n: {"law": {"pull_off_force": f}, "sample": {"d50": d}}
+                                          for n, f in zip(names, F0)}}
+    (tmp / "study.json").write_text(json.dumps(study))
+    for n, f in zip(names, F0):
+        for k, seed in enumerate(seeds):
+            mu = mu0 + jitter * (k - 1)
+            states = [{"sigma_pre_target": s, "sigma": s, "tau": mu * s + c_star * f / d ** 2,
+                       "steady": True, "I_max": 9e-4} for s in levels]
+            states.append({"sigma_pre_target": 12e3, "sigma": 12e3, "tau": 1.0, "steady": False,
+                           "I_max": 9e-4})                       # not steady: not counted
+            folder = tmp / "tasks" / f"{n}-seed{seed}"
+            folder.mkdir(parents=True)
+            (folder / "result.json").write_text(json.dumps({"steady": states}))
+    return tmp
+
+
+def test_bond_steady_recovers_a_mohr_coulomb_cohesion(tmp_path, capsys):
+    """On states that follow tau = mu0 sigma + c with c = 0.3 F_0/d^2: the fitted line gives
+    c d^2/F_0 = 0.3 and mu* = mu0 for both pull-off forces, the local cohesion is 0.3 at every
+    level, the unsteady level is left out."""
+    mod = _bond_module()
+    folder = _bond_folder(tmp_path)
+    data = mod.load(folder)
+    assert all(len(st) == 5 for v in data.values() for st in v["seeds"].values())
+    for name, pmin in (("F0-1", 2.0), ("F0-2", 1.0)):
+        c = mod.cohesion(data[name], pmin)
+        assert c["c"]["n"] == 3 and abs(c["c"]["mean"] - 0.3) < 1e-9
+        assert abs(c["mu"]["mean"] - 0.35) < 1e-9 and c["c"]["std"] < 1e-9
+        ref = mod.mu_by_level(data["F0-0"])
+        for t, (P, m, e, n) in mod.local_cohesion(data[name], ref).items():
+            assert abs(m - 0.3) < 1e-9 and n == 3 and P == t * 1e-6 / data[name]["F_0"]
+    # P* >= 2 leaves F_0 = 2 mN the levels 5 and 8 kPa only: too few for a line per seed
+    assert mod.cohesion(data["F0-2"], 2.0)["levels"] == [5e3, 8e3]
+    assert mod.cohesion(data["F0-2"], 2.0)["c"]["n"] == 0
+    assert mod.cohesion(data["F0-1"], 2.0)["levels"] == [2e3, 3e3, 5e3, 8e3]
+    assert mod.main([str(folder), "--pmin", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "| F0-1 | 1, 2, 3, 5, 8 | 3 | 0.350 ± " in out and "| 0.300 ± " in out
+
+
+def test_bond_steady_refuses_a_folder_without_a_study(tmp_path, capsys):
+    assert _bond_module().main([str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "has no study.json" in err[0]

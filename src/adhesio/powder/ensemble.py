@@ -117,7 +117,9 @@ def t_quantile(p: float, df: float) -> float:
     return 0.5 * (lo + hi)
 
 
-def _stats(values) -> dict:
+def stats(values) -> dict:
+    """n, mean, sample standard deviation, 95 % CI half width, min and max of the finite values
+    (module docstring; None where undefined)."""
     v = [float(x) for x in values if x is not None and math.isfinite(float(x))]
     if not v:
         return {"n": 0, "mean": None, "std": None, "ci95": None, "min": None, "max": None}
@@ -125,6 +127,9 @@ def _stats(values) -> dict:
     std = math.sqrt(math.fsum((x - m) ** 2 for x in v) / (len(v) - 1)) if len(v) > 1 else None
     ci = t_quantile(0.975, len(v) - 1) * std / math.sqrt(len(v)) if std is not None else None
     return {"n": len(v), "mean": m, "std": std, "ci95": ci, "min": min(v), "max": max(v)}
+
+
+_stats = stats
 
 
 def _value(locus: dict, key: str):
@@ -302,4 +307,4 @@ def format_table(rows: list[dict]) -> str:
 
 __all__ = ["summarize", "write_csv", "write_json", "write_files", "format_table", "KEYS", "STATS",
            "t_quantile", "t_cdf", "exclusion_reasons", "exclusions_text", "add_bulk_density",
-           "summarize_steady", "steady_exclusion_reasons", "STEADY_KEYS"]
+           "summarize_steady", "steady_exclusion_reasons", "STEADY_KEYS", "stats"]
