@@ -113,3 +113,32 @@ def test_seed_ensemble_runs_each_seed_and_writes_the_spread(tmp_path, capsys):
                  "--out", str(tmp_path / "ff.png"), "--ensemble", str(csv_path)]) == 0
     assert json.loads(csv_path.with_suffix(".json").read_text())["rows"] == rows
     assert "nan" not in csv_path.read_text().lower()
+
+
+def test_fractions_none_runs_the_steady_states_alone(tmp_path, capsys):
+    """--fractions none: each level's pre-shear only (no shear stages, no loci); the table is
+    the steady states', per seed and over the seeds (ensemble_steady.csv)."""
+    import csv
+
+    out = tmp_path / "flow"
+    argv = ["shear", "--seeds", "1,2", "--n", "120", "--model", "hertz-mindlin", "--sigma-pre",
+            "5kPa,10kPa", "--fractions", "none", "--inertial-number", "1e-2", "--no-vtk",
+            "--quiet", "--threads", "1", "--out", str(out)]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "steady states of 2 seeds" in text and "(steady states, mean ± std)" in text
+    from adhesio.powder.ensemble import steady_exclusion_reasons
+    from adhesio.powder.shear import steady_states
+
+    firsts = []
+    for k in (1, 2):
+        res = json.loads((out / f"seed{k}" / "results.json").read_text())
+        assert set(res["stages"]) == {"prep", "pre0", "pre1"} and res["loci"] == []
+        firsts.append(steady_states(res)[0])
+    counted = [s for s in firsts if not steady_exclusion_reasons(s)]
+    rows = list(csv.DictReader(open(out / "ensemble_steady.csv")))
+    assert [float(r["sigma_pre"]) for r in rows] == [5e3, 10e3]
+    assert rows[0]["runs"] == "seed1 seed2" and int(rows[0]["n_valid"]) == len(counted)
+    assert counted, "the test needs a counted state"
+    assert float(rows[0]["mu_mean"]) == pytest.approx(
+        sum(s["tau"] / s["sigma"] for s in counted) / len(counted), rel=1e-12)

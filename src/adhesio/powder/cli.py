@@ -236,7 +236,8 @@ def _parser():
                            help="pre-shear normal stresses with units, comma-separated (one yield "
                                 "locus each)")
             s.add_argument("--fractions", default="0.2,0.4,0.6,0.8",
-                           help="sigma_sh / sigma_pre of the shear-to-failure points [-]")
+                           help="sigma_sh / sigma_pre of the shear-to-failure points [-]; 'none': "
+                                "no shear points, the steady state of each level alone")
             s.add_argument("--max-strain", type=float, default=0.5, help="pre-shear strain limit [-]")
 
         else:
@@ -381,7 +382,8 @@ def _run_shear(args) -> int:
 
     mat, d50, info = _material(args)
     sp = _stresses(args.sigma_pre, "--sigma-pre")
-    fr = _floats(args.fractions, "--fractions", 0.0, 1.0)
+    fr = [] if str(args.fractions).strip().lower() == "none" else \
+        _floats(args.fractions, "--fractions", 0.0, 1.0)
     proto = ShearProtocol(sigma_pre=tuple(sp), fractions=tuple(fr),
                           inertial_number=args.inertial_number, max_strain=args.max_strain)
     seeds = _seeds(args.seeds) if args.seeds is not None else None
@@ -398,11 +400,18 @@ def _run_shear(args) -> int:
 
     from . import ensemble, plots
 
-    runs = {}
+    runs, steady = {}, {}
     for k in seeds:
         print(f"# seed {k} -> {out / f'seed{k}'}/", flush=True)
         spec = dataclasses.replace(_spec(args, d50), seed=k)
-        runs[f"seed{k}"] = _shear_one(args, mat, info, spec, proto, out / f"seed{k}")
+        runs[f"seed{k}"], steady[f"seed{k}"] = _shear_one(args, mat, info, spec, proto,
+                                                          out / f"seed{k}")
+    if not proto.fractions:                  # the steady states alone: no loci to summarise
+        rows = ensemble.summarize_steady(steady)
+        ensemble.write_steady_csv(rows, out / "ensemble_steady.csv")
+        print(f"steady states of {len(seeds)} seeds in {out}/ (ensemble_steady.csv)")
+        print(ensemble.format_steady_table(rows))
+        return 0
     rows = ensemble.summarize(runs)
     ensemble.write_files(rows, out / "ensemble.csv")
     series = {lab: ([d["sigma_1"] for d in loci if not ensemble.exclusion_reasons(d)],
@@ -416,8 +425,9 @@ def _run_shear(args) -> int:
     return 0
 
 
-def _shear_one(args, mat, info, spec, proto, out) -> list:
-    """One shear test into ``out``: results, plots and the printed table; returns its loci."""
+def _shear_one(args, mat, info, spec, proto, out) -> tuple[list, list]:
+    """One shear test into ``out``: results, plots and the printed table; returns its loci and
+    its steady states."""
     from . import plots
     from .shear import ShearTest
 
@@ -452,6 +462,15 @@ def _shear_one(args, mat, info, spec, proto, out) -> list:
                                      out / "flow_function.png")
         plots.plot_shear_curves(out, out / "shear_curves.png")
     _print_written(out)
+    from .shear import steady_states
+
+    steady = steady_states(res)
+    if not proto.fractions:
+        from .ensemble import add_bulk_density, format_steady_table, summarize_steady
+
+        print(format_steady_table(summarize_steady({"run": steady})))
+        add_bulk_density(res)
+        return loci, steady
     print(f"{'sigma_pre':>10} {'sigma_1':>9} {'sigma_c':>9} {'ff_c':>7} {'phi_e':>6} {'phi_st':>6} {'I_max':>8}")
     for d in loci:
         print(f"{d['sigma_pre'] / 1e3:8.3g}kPa {d['sigma_1'] / 1e3:7.3g}kPa {d['sigma_c'] / 1e3:7.3g}kPa "
@@ -465,7 +484,7 @@ def _shear_one(args, mat, info, spec, proto, out) -> list:
     from .ensemble import add_bulk_density
 
     add_bulk_density(res)
-    return loci
+    return loci, steady
 
 
 def _run_compression(args) -> int:

@@ -248,6 +248,42 @@ def summarize_steady(runs: dict) -> list[dict]:
     return rows
 
 
+def write_steady_csv(rows: list[dict], path) -> Path:
+    """:func:`summarize_steady` rows, one line per pre-shear stress; SI units."""
+    path = Path(path)
+    keys = ["sigma_pre", "n_runs", "n_valid", "n_excluded", "n_localised", "n_I_flag"] + [
+        f"{k}_{s}" for k in STEADY_KEYS for s in STATS] + ["runs", "excluded"]
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(keys)
+        for r in rows:
+            vals = dict(r, n_runs=len(r["runs"]), runs=" ".join(r["runs"]), excluded=exclusions_text(r))
+            w.writerow(["" if vals[k] is None else vals[k] for k in keys])
+    return path
+
+
+def format_steady_table(rows: list[dict]) -> str:
+    """:func:`summarize_steady` rows as text (kPa): mean ± std of sigma, tau, tau/sigma and the
+    porosity over the counted steady states, and why any were left out."""
+    def cell(r, key, scale, fmt):
+        m, s = r[f"{key}_mean"], r[f"{key}_std"]
+        if m is None:
+            return "-"
+        return f"{m * scale:{fmt}}" + (f" ± {s * scale:.2g}" if s is not None else "")
+
+    out = [f"{'sigma_pre':>10} {'steady':>7} {'sigma [kPa]':>14} {'tau [kPa]':>14} "
+           f"{'tau/sigma':>16} {'porosity':>16}   (steady states, mean ± std)"]
+    notes = []
+    for r in rows:
+        out.append(f"{r['sigma_pre'] / 1e3:7.3g}kPa {r['n_valid']:>3} of {len(r['runs']):<2} "
+                   f"{cell(r, 'sigma', 1e-3, '.4g'):>14} {cell(r, 'tau', 1e-3, '.4g'):>14} "
+                   f"{cell(r, 'mu', 1.0, '.4f'):>16} {cell(r, 'porosity', 1.0, '.4f'):>16}"
+                   + (f" ({r['n_localised']} localised)" if r["n_localised"] else ""))
+        if r["excluded"]:
+            notes.append(f"  left out at {r['sigma_pre'] / 1e3:.3g} kPa: {exclusions_text(r)}")
+    return "\n".join(out + notes)
+
+
 def exclusions_text(row: dict) -> str:
     """``label: reason, reason; label: ...`` of a row's excluded realisations."""
     return "; ".join(f"{lab}: {', '.join(r)}" for lab, r in row["excluded"].items())
@@ -307,4 +343,5 @@ def format_table(rows: list[dict]) -> str:
 
 __all__ = ["summarize", "write_csv", "write_json", "write_files", "format_table", "KEYS", "STATS",
            "t_quantile", "t_cdf", "exclusion_reasons", "exclusions_text", "add_bulk_density",
-           "summarize_steady", "steady_exclusion_reasons", "STEADY_KEYS", "stats"]
+           "summarize_steady", "steady_exclusion_reasons", "STEADY_KEYS", "stats",
+           "write_steady_csv", "format_steady_table"]
