@@ -408,7 +408,7 @@ def _run_shear(args) -> int:
                                                           out / f"seed{k}")
     if not proto.fractions:                  # the steady states alone: no loci to summarise
         rows = ensemble.summarize_steady(steady)
-        ensemble.write_steady_csv(rows, out / "ensemble_steady.csv")
+        ensemble.write_steady_csv({args.material: rows}, out / "ensemble_steady.csv", "material")
         print(f"steady states of {len(seeds)} seeds in {out}/ (ensemble_steady.csv)")
         print(ensemble.format_steady_table(rows))
         return 0

@@ -169,6 +169,32 @@ def add_bulk_density(results: dict) -> list[dict]:
     return results.get("loci", [])
 
 
+def _rows(runs: dict, reasons, keys, value=dict.get) -> list[dict]:
+    """Per sigma_pre target, ascending: the members (label, entry) of ``runs`` ({label: entries
+    with ``sigma_pre_target``}), those that ``reasons(entry)`` excludes and why, and the
+    :data:`STATS` of every key in ``keys`` over the others (``value(entry, key)``)."""
+    by_target: dict[float, list] = {}
+    for label, entries in runs.items():
+        for d in entries:
+            by_target.setdefault(float(d["sigma_pre_target"]), []).append((label, d))
+    rows = []
+    for target in sorted(by_target):
+        members = by_target[target]
+        excluded = {lab: r for lab, d in members if (r := reasons(d))}
+        valid = [(lab, d) for lab, d in members if lab not in excluded]
+        row = {"sigma_pre": target, "runs": [lab for lab, _ in members],
+               "valid_runs": [lab for lab, _ in valid], "n_valid": len(valid),
+               "n_excluded": len(excluded), "excluded": excluded,
+               "n_I_flag": sum(1 for _, d in members if d.get("I_flag"))}
+        for key in keys:
+            st = _stats([value(d, key) for _, d in valid])
+            for s_ in STATS:
+                row[f"{key}_{s_}"] = st[s_]
+        row["_members"] = members
+        rows.append(row)
+    return rows
+
+
 def summarize(runs: dict) -> list[dict]:
     """Rows of the ensemble, one per pre-shear stress target, in ascending order.
 
@@ -181,27 +207,12 @@ def summarize(runs: dict) -> list[dict]:
     ``excluded`` ({label: reasons}) and ``n_I_flag`` (module docstring)."""
     if not runs:
         raise ValueError("summarize: no runs")
-    by_target: dict[float, list] = {}
-    for label, loci in runs.items():
-        for d in loci:
-            by_target.setdefault(float(d["sigma_pre_target"]), []).append((label, d))
-    rows = []
-    for target in sorted(by_target):
-        members = by_target[target]
-        excluded = {lab: exclusion_reasons(d) for lab, d in members if exclusion_reasons(d)}
-        valid = [(lab, d) for lab, d in members if lab not in excluded]
-        row = {"sigma_pre": target, "runs": [lab for lab, _ in members],
-               "valid_runs": [lab for lab, _ in valid], "n_valid": len(valid),
-               "n_excluded": len(excluded), "excluded": excluded,
-               "n_I_flag": sum(1 for _, d in members if d.get("I_flag"))}
-        for key in KEYS:
-            st = _stats([_value(d, key) for _, d in valid])
-            for s in STATS:
-                row[f"{key}_{s}"] = st[s]
+    rows = _rows(runs, exclusion_reasons, KEYS, _value)
+    for row in rows:
+        del row["_members"]
         for name, s1 in (("ff_c_of_means", "sigma_1_mean"), ("ff_c_tensor_of_means", "sigma_1_tensor_mean")):
             sc = row["sigma_c_mean"]
             row[name] = row[s1] / sc if row[s1] is not None and sc is not None and sc > 0 else None
-        rows.append(row)
     return rows
 
 
@@ -226,61 +237,53 @@ def summarize_steady(runs: dict) -> list[dict]:
     counted states."""
     if not runs:
         raise ValueError("summarize_steady: no runs")
-    by_target: dict[float, list] = {}
-    for label, states in runs.items():
-        for d in states:
-            by_target.setdefault(float(d["sigma_pre_target"]), []).append((label, d))
-    rows = []
-    for target in sorted(by_target):
-        members = by_target[target]
-        excluded = {lab: r for lab, d in members if (r := steady_exclusion_reasons(d))}
-        valid = [(lab, d) for lab, d in members if lab not in excluded]
-        row = {"sigma_pre": target, "runs": [lab for lab, _ in members],
-               "valid_runs": [lab for lab, _ in valid], "n_valid": len(valid),
-               "n_excluded": len(excluded), "excluded": excluded,
-               "n_localised": sum(1 for _, d in members if d.get("localised")),
-               "n_I_flag": sum(1 for _, d in members if d.get("I_flag"))}
-        for key in STEADY_KEYS:
-            st = _stats([d.get(key) for _, d in valid])
-            for s_ in STATS:
-                row[f"{key}_{s_}"] = st[s_]
-        rows.append(row)
+    rows = _rows(runs, steady_exclusion_reasons, STEADY_KEYS)
+    for row in rows:
+        row["n_localised"] = sum(1 for _, d in row.pop("_members") if d.get("localised"))
     return rows
 
 
-def write_steady_csv(rows: list[dict], path) -> Path:
-    """:func:`summarize_steady` rows, one line per pre-shear stress; SI units."""
+def write_steady_csv(groups: dict, path, label: str = "variant") -> Path:
+    """:func:`summarize_steady` rows of several groups ({name: rows}, e.g. a study's variants)
+    into one CSV, one line per group and pre-shear stress (the group's name in column
+    ``label``); SI units, empty cells where undefined.  Written to a temporary file and renamed."""
     path = Path(path)
-    keys = ["sigma_pre", "n_runs", "n_valid", "n_excluded", "n_localised", "n_I_flag"] + [
+    keys = [label, "sigma_pre", "n_runs", "n_valid", "n_excluded", "n_localised", "n_I_flag"] + [
         f"{k}_{s}" for k in STEADY_KEYS for s in STATS] + ["runs", "excluded"]
-    with open(path, "w", newline="") as f:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(keys)
-        for r in rows:
-            vals = dict(r, n_runs=len(r["runs"]), runs=" ".join(r["runs"]), excluded=exclusions_text(r))
-            w.writerow(["" if vals[k] is None else vals[k] for k in keys])
+        for name, rows in groups.items():
+            for r in rows:
+                vals = dict(r, n_runs=len(r["runs"]), runs=" ".join(r["runs"]),
+                            excluded=exclusions_text(r), **{label: name})
+                w.writerow(["" if vals[k] is None else vals[k] for k in keys])
+    tmp.replace(path)
     return path
 
 
-def format_steady_table(rows: list[dict]) -> str:
-    """:func:`summarize_steady` rows as text (kPa): mean ± std of sigma, tau, tau/sigma and the
-    porosity over the counted steady states, and why any were left out."""
+def format_steady_table(rows: list[dict], spread: str = "std", indent: str = "") -> str:
+    """:func:`summarize_steady` rows as text (kPa): mean ± ``spread`` ("std" or "ci95", the
+    95 % half width) of sigma, tau, tau/sigma and the porosity over the counted steady states,
+    and why any were left out."""
     def cell(r, key, scale, fmt):
-        m, s = r[f"{key}_mean"], r[f"{key}_std"]
+        m, s = r[f"{key}_mean"], r[f"{key}_{spread}"]
         if m is None:
             return "-"
         return f"{m * scale:{fmt}}" + (f" ± {s * scale:.2g}" if s is not None else "")
 
-    out = [f"{'sigma_pre':>10} {'steady':>7} {'sigma [kPa]':>14} {'tau [kPa]':>14} "
-           f"{'tau/sigma':>16} {'porosity':>16}   (steady states, mean ± std)"]
+    what = "std" if spread == "std" else "95 % CI"
+    out = [f"{indent}{'sigma_pre':>10} {'steady':>7} {'sigma [kPa]':>14} {'tau [kPa]':>14} "
+           f"{'tau/sigma':>16} {'porosity':>16}   (steady states, mean ± {what})"]
     notes = []
     for r in rows:
-        out.append(f"{r['sigma_pre'] / 1e3:7.3g}kPa {r['n_valid']:>3} of {len(r['runs']):<2} "
+        out.append(f"{indent}{r['sigma_pre'] / 1e3:7.3g}kPa {r['n_valid']:>3} of {len(r['runs']):<2} "
                    f"{cell(r, 'sigma', 1e-3, '.4g'):>14} {cell(r, 'tau', 1e-3, '.4g'):>14} "
                    f"{cell(r, 'mu', 1.0, '.4f'):>16} {cell(r, 'porosity', 1.0, '.4f'):>16}"
                    + (f" ({r['n_localised']} localised)" if r["n_localised"] else ""))
         if r["excluded"]:
-            notes.append(f"  left out at {r['sigma_pre'] / 1e3:.3g} kPa: {exclusions_text(r)}")
+            notes.append(f"{indent}  left out at {r['sigma_pre'] / 1e3:.3g} kPa: {exclusions_text(r)}")
     return "\n".join(out + notes)
 
 

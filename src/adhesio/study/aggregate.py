@@ -104,7 +104,8 @@ def aggregate(study, out, plots: bool = True) -> dict:
                             "steady_required": True}}
     _atomic_text(out / "summary.json", json.dumps(_clean(summary), indent=1))
     write_summary_csv(variants, out / "summary.csv")
-    write_steady_csv(variants, out / "steady.csv")
+    ensemble.write_steady_csv({n: v["steady_rows"] for n, v in variants.items()},
+                              out / "steady.csv")
     write_realisations_csv(runs, out / "realisations.csv")
     if plots:
         plot(study, out, runs, variants)
@@ -135,23 +136,6 @@ def write_summary_csv(variants: dict, path: Path) -> Path:
         w.writerow(head)
         for name, v in variants.items():
             for r in v["rows"]:
-                vals = dict(r, variant=name, n_realisations=len(r["runs"]),
-                            excluded=ensemble.exclusions_text(r))
-                w.writerow([_cell(vals.get(k)) for k in head])
-    os.replace(tmp, path)
-    return path
-
-
-def write_steady_csv(variants: dict, path: Path) -> Path:
-    head = ["variant", "sigma_pre", "n_realisations", "n_valid", "n_excluded", "n_localised",
-            "n_I_flag"]
-    head += [f"{q}_{s}" for q in ensemble.STEADY_KEYS for s in ensemble.STATS] + ["excluded"]
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(head)
-        for name, v in variants.items():
-            for r in v.get("steady_rows", []):
                 vals = dict(r, variant=name, n_realisations=len(r["runs"]),
                             excluded=ensemble.exclusions_text(r))
                 w.writerow([_cell(vals.get(k)) for k in head])
@@ -202,27 +186,8 @@ def format_summary(summary: dict) -> str:
         if v["rows"]:
             out.append(_ci_table(v["rows"]))
         elif v.get("steady_rows"):
-            out.append(_steady_table(v["steady_rows"]))
+            out.append(ensemble.format_steady_table(v["steady_rows"], "ci95", "  "))
     return "\n".join(out)
-
-
-def _steady_table(rows) -> str:
-    def c(r, key, scale, fmt):
-        m, e = r[f"{key}_mean"], r[f"{key}_ci95"]
-        if m is None:
-            return "-"
-        return f"{m * scale:{fmt}}" + (f" ± {e * scale:.2g}" if e is not None else "")
-
-    lines = [f"  {'sigma_pre':>9} {'steady':>7} {'sigma [kPa]':>15} {'tau [kPa]':>15} "
-             f"{'tau/sigma':>15} {'porosity':>15}   (steady states, mean ± 95 % CI)"]
-    notes = []
-    for r in rows:
-        lines.append(f"  {r['sigma_pre'] / 1e3:7.3g}kPa {r['n_valid']:>3} of {len(r['runs']):<2} "
-                     f"{c(r, 'sigma', 1e-3, '.4g'):>15} {c(r, 'tau', 1e-3, '.4g'):>15} "
-                     f"{c(r, 'mu', 1.0, '.4f'):>15} {c(r, 'porosity', 1.0, '.4f'):>15}")
-        if r["excluded"]:
-            notes.append(f"    excluded at {r['sigma_pre'] / 1e3:.3g} kPa: {ensemble.exclusions_text(r)}")
-    return "\n".join(lines + notes)
 
 
 def _ci_table(rows) -> str:
@@ -245,5 +210,5 @@ def _ci_table(rows) -> str:
     return "\n".join(lines + notes)
 
 
-__all__ = ["aggregate", "collect", "format_summary", "write_summary_csv", "write_steady_csv",
+__all__ = ["aggregate", "collect", "format_summary", "write_summary_csv",
            "write_realisations_csv", "QUANTITIES"]
