@@ -86,7 +86,9 @@ def test_bond_steady_recovers_a_mohr_coulomb_cohesion(tmp_path, capsys):
     assert mod.cohesion(data["F0-2"], 2.0)["levels"] == [5e3, 8e3]
     assert mod.cohesion(data["F0-2"], 2.0)["c"]["n"] == 0
     assert mod.cohesion(data["F0-1"], 2.0)["levels"] == [2e3, 3e3, 5e3, 8e3]
-    assert mod.main([str(folder), "--pmin", "1"]) == 0
+    png = tmp_path / "c.png"
+    assert mod.main([str(folder), "--pmin", "1", "--plot", str(png)]) == 0
+    assert png.stat().st_size > 0
     out = capsys.readouterr().out
     assert "| F0-1 | 1, 2, 3, 5, 8 | 3 | 0.350 ± " in out and "| 0.300 ± " in out
 

@@ -18,7 +18,7 @@ P* >~ 2.  From the steady states of a study without shear points
 The claim holds when c d^2/F_0 agrees between the two pull-off forces (scaling with F_0/d^2)
 and the local cohesion is the same at every P* >= 2 within its interval (P*-independence).
 
-    python validation/bond_steady.py DIR [--pmin 2] [--reference F0-0]
+    python validation/bond_steady.py DIR [--pmin 2] [--reference F0-0] [--plot FILE.png]
 
 ``DIR``: the study's ``--out`` folder (its ``study.json`` and ``tasks/*/result.json``).
 """
@@ -154,16 +154,51 @@ def tables(folder: Path, pmin: float = 2.0, reference: str = "F0-0") -> str:
     return "\n".join(lines)
 
 
+def plot(folder: Path, path: Path, reference: str = "F0-0") -> Path:
+    """The local cohesion (mu - mu_0) P* of each cohesive variant against P*, with its 95 %
+    interval: a P*-independent cohesion is a horizontal line, and one that scales with F_0/d^2
+    puts both pull-off forces on it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data = load(folder)
+    ref = mu_by_level(data[reference])
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for k, (name, v) in enumerate((n, v) for n, v in data.items() if v["F_0"] > 0):
+        lc = local_cohesion(v, ref)
+        P = [x[0] for x in lc.values()]
+        m = [x[1] for x in lc.values()]
+        e = [x[2] or 0.0 for x in lc.values()]
+        ax.errorbar([p * (1 + 0.03 * k) for p in P], m, yerr=e, marker="os"[k % 2], capsize=3,
+                    label=f"F_0 = {v['F_0'] * 1e3:.3g} mN")
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.axvline(2.0, color="0.6", lw=0.8, ls=":")
+    ax.set_xscale("log")
+    ax.set_xlabel("P* = σ d²/F_0")
+    ax.set_ylabel("local cohesion (τ/σ − μ_0) P* = c d²/F_0")
+    ax.set_title("steady shear flows, Hertz–Mindlin + constant pull-off (95 % CI)", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("folder", type=Path)
     ap.add_argument("--pmin", type=float, default=2.0, help="lowest P* of the fitted line")
     ap.add_argument("--reference", default="F0-0", help="the cohesionless variant")
+    ap.add_argument("--plot", type=Path, default=None, help="draw the local cohesion into this PNG")
     a = ap.parse_args(argv)
     if not (a.folder / "study.json").exists():
         print(f"bond_steady.py: {a.folder} has no study.json (not a study folder)", file=sys.stderr)
         return 2
     print(tables(a.folder, a.pmin, a.reference))
+    if a.plot is not None:
+        print(f"figure: {plot(a.folder, a.plot, a.reference)}")
     return 0
 
 
