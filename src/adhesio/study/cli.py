@@ -175,9 +175,10 @@ def run(args) -> int:
         lock.close()
     print(A.format_summary(agg))
     ran = len(summary["done"])
+    written = ", ".join(p.name for p in sorted(out.glob("*.csv")) + sorted(out.glob("*.json"))
+                        + sorted(out.glob("*.png")) if p.name != "study.json")
     print(f"{ran} task(s) run, {summary['skipped']} finished before, {len(summary['failed'])} failed"
-          f" ({summary['wall']:.0f} s); results in {out}/ (summary.csv, summary.json, "
-          f"realisations.csv{'' if args.no_plots else ', flow_function.png, yield_loci_*.png'})")
+          f" ({summary['wall']:.0f} s); results in {out}/ ({written})")
     if summary["failed"]:
         for tid, err in summary["failed"].items():
             print(f"failed: {tid}: {err} (see {out}/tasks/{tid}.error.txt)", file=sys.stderr)
