@@ -82,6 +82,8 @@ def test_bond_steady_recovers_a_mohr_coulomb_cohesion(tmp_path, capsys):
         ref = mod.mu_by_level(data["F0-0"])
         for t, (P, m, e, n) in mod.local_cohesion(data[name], ref).items():
             assert abs(m - 0.3) < 1e-9 and n == 3 and P == t * 1e-6 / data[name]["F_0"]
+    assert "(F0-2 has 1 level(s) at P* ≥ 3, too few for a line per realisation.)" in mod.tables(
+        folder, 3.0)
     # P* >= 2 leaves F_0 = 2 mN the levels 5 and 8 kPa only: too few for a line per seed
     assert mod.cohesion(data["F0-2"], 2.0)["levels"] == [5e3, 8e3]
     assert mod.cohesion(data["F0-2"], 2.0)["c"]["n"] == 0
@@ -97,3 +99,16 @@ def test_bond_steady_refuses_a_folder_without_a_study(tmp_path, capsys):
     assert _bond_module().main([str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "has no study.json" in err[0]
+
+
+def test_bond_steady_tables_of_the_committed_study(capsys):
+    """The figures docs/validation.md quotes come from the committed study folder."""
+    mod = _bond_module()
+    folder = ROOT / "validation" / "results" / "bond_number_steady"
+    assert mod.main([str(folder), "--pmin", "1"]) == 0
+    out = capsys.readouterr().out
+    doc = (ROOT / "docs" / "validation.md").read_text()
+    for line in out.splitlines():
+        if line.startswith(("| F0-", "| 1 |", "| 4 |", "(F0-")):
+            assert line in doc, line
+    assert "P* = 1: 0.130 ± 0.018" in out and "| F0-1mN | 1, 2, 4 | 12 | 0.355 ± 0.02 | 0.131 ± 0.036 |" in out

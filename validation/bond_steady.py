@@ -143,10 +143,17 @@ def tables(folder: Path, pmin: float = 2.0, reference: str = "F0-0") -> str:
         lines.append(f"| {k} (F_0 = {v['F_0'] * 1e3:.3g} mN) | " + " | ".join(cells) + " |")
     lines += ["", f"Mohr–Coulomb line per realisation over the levels with P* ≥ {pmin:g}:", "",
               "| variant | levels [kPa] | realisations | μ* | c d²/F_0 |", "|---|---|---|---|---|"]
+    few = []
     for k, v in coh.items():
         c = cohesion(v, pmin)
+        if c["c"]["n"] == 0:
+            few.append(f"({k} has {len(c['levels'])} level(s) at P* ≥ {pmin:g}, too few for a "
+                       "line per realisation.)")
+            continue
         lv = ", ".join(f"{t / 1e3:g}" for t in c["levels"])
         lines.append(f"| {k} | {lv} | {c['c']['n']} | {_pm(c['mu'])} | {_pm(c['c'])} |")
+    if few:
+        lines += [""] + few
     done = sum(len(v["seeds"]) for v in data.values())
     total = len(data) * len(json.loads((folder / "study.json").read_text())["seeds"])
     if done < total:
@@ -176,6 +183,11 @@ def plot(folder: Path, path: Path, reference: str = "F0-0") -> Path:
     ax.axhline(0.0, color="0.6", lw=0.8)
     ax.axvline(2.0, color="0.6", lw=0.8, ls=":")
     ax.set_xscale("log")
+    ticks = sorted({round(x, 3) for v in data.values() if v["F_0"] > 0
+                    for x in (t * v["d"] ** 2 / v["F_0"] for st in v["seeds"].values() for t, *_ in st)})
+    ax.set_xticks(ticks)
+    ax.set_xticklabels([f"{t:g}" for t in ticks])
+    ax.minorticks_off()
     ax.set_xlabel("P* = σ d²/F_0")
     ax.set_ylabel("local cohesion (τ/σ − μ_0) P* = c d²/F_0")
     ax.set_title("steady shear flows, Hertz–Mindlin + constant pull-off (95 % CI)", fontsize=9)
