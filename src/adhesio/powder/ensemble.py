@@ -169,10 +169,11 @@ def add_bulk_density(results: dict) -> list[dict]:
     return results.get("loci", [])
 
 
-def _rows(runs: dict, reasons, keys, value=dict.get) -> list[dict]:
-    """Per sigma_pre target, ascending: the members (label, entry) of ``runs`` ({label: entries
-    with ``sigma_pre_target``}), those that ``reasons(entry)`` excludes and why, and the
-    :data:`STATS` of every key in ``keys`` over the others (``value(entry, key)``)."""
+def _rows(runs: dict, reasons, keys, value=dict.get) -> list[tuple[dict, list]]:
+    """Per sigma_pre target, ascending: (row, members), the members the (label, entry) pairs of
+    ``runs`` ({label: entries with ``sigma_pre_target``}) and the row the counts, those that
+    ``reasons(entry)`` excludes and why, and the :data:`STATS` of every key in ``keys`` over the
+    others (``value(entry, key)``)."""
     by_target: dict[float, list] = {}
     for label, entries in runs.items():
         for d in entries:
@@ -190,8 +191,7 @@ def _rows(runs: dict, reasons, keys, value=dict.get) -> list[dict]:
             st = _stats([value(d, key) for _, d in valid])
             for s_ in STATS:
                 row[f"{key}_{s_}"] = st[s_]
-        row["_members"] = members
-        rows.append(row)
+        rows.append((row, members))
     return rows
 
 
@@ -207,9 +207,8 @@ def summarize(runs: dict) -> list[dict]:
     ``excluded`` ({label: reasons}) and ``n_I_flag`` (module docstring)."""
     if not runs:
         raise ValueError("summarize: no runs")
-    rows = _rows(runs, exclusion_reasons, KEYS, _value)
+    rows = [row for row, _ in _rows(runs, exclusion_reasons, KEYS, _value)]
     for row in rows:
-        del row["_members"]
         for name, s1 in (("ff_c_of_means", "sigma_1_mean"), ("ff_c_tensor_of_means", "sigma_1_tensor_mean")):
             sc = row["sigma_c_mean"]
             row[name] = row[s1] / sc if row[s1] is not None and sc is not None and sc > 0 else None
@@ -237,9 +236,10 @@ def summarize_steady(runs: dict) -> list[dict]:
     counted states."""
     if not runs:
         raise ValueError("summarize_steady: no runs")
-    rows = _rows(runs, steady_exclusion_reasons, STEADY_KEYS)
-    for row in rows:
-        row["n_localised"] = sum(1 for _, d in row.pop("_members") if d.get("localised"))
+    rows = []
+    for row, members in _rows(runs, steady_exclusion_reasons, STEADY_KEYS):
+        row["n_localised"] = sum(1 for _, d in members if d.get("localised"))
+        rows.append(row)
     return rows
 
 

@@ -38,19 +38,19 @@ REALISATION_KEYS = ("sigma_pre", "tau_pre", "sigma_1", "sigma_2", "sigma_c", "ff
                     "I_max")
 
 
-def collect(study, out, what: str = "loci") -> tuple[dict, dict]:
-    """({variant: {"seed<K>": loci}} of the finished tasks, {variant: [missing task ids]});
-    ``what="steady"``: their steady states instead of their loci."""
-    runs, missing = {}, {}
+def collect(study, out) -> tuple[dict, dict, dict]:
+    """({variant: {"seed<K>": loci}}, the same of their steady states, {variant: [missing task
+    ids]}) of the finished tasks, each result read once."""
+    runs, steady, missing = {}, {}, {}
     for t in T.expand(study):
         r = T.read_result(out, t.id)
         if r is None:
             missing.setdefault(t.variant, []).append(t.id)
             continue
-        if what == "steady" and what not in r:
-            r[what] = _steady_of_folder(T.tasks_dir(out) / t.id)
-        runs.setdefault(t.variant, {})[f"seed{t.seed}"] = r.get(what, [])
-    return runs, missing
+        runs.setdefault(t.variant, {})[f"seed{t.seed}"] = r.get("loci", [])
+        states = r["steady"] if "steady" in r else _steady_of_folder(T.tasks_dir(out) / t.id)
+        steady.setdefault(t.variant, {})[f"seed{t.seed}"] = states
+    return runs, steady, missing
 
 
 def _steady_of_folder(folder: Path) -> list:
@@ -89,8 +89,7 @@ def _atomic_text(path: Path, text: str) -> None:
 def aggregate(study, out, plots: bool = True) -> dict:
     """Statistics of a study's finished tasks; writes the files of the module docstring."""
     out = Path(out)
-    runs, missing = collect(study, out)
-    steady, _ = collect(study, out, "steady")
+    runs, steady, missing = collect(study, out)
     variants = {}
     for v in study.variants:
         vr = runs.get(v.name, {})
