@@ -462,14 +462,13 @@ def _shear_one(args, mat, info, spec, proto, out) -> tuple[list, list]:
                                      out / "flow_function.png")
         plots.plot_shear_curves(out, out / "shear_curves.png")
     _print_written(out)
+    from .ensemble import add_bulk_density, format_steady_table, summarize_steady
     from .shear import steady_states
 
+    add_bulk_density(res)
     steady = steady_states(res)
     if not proto.fractions:
-        from .ensemble import add_bulk_density, format_steady_table, summarize_steady
-
         print(format_steady_table(summarize_steady({"run": steady})))
-        add_bulk_density(res)
         return loci, steady
     print(f"{'sigma_pre':>10} {'sigma_1':>9} {'sigma_c':>9} {'ff_c':>7} {'phi_e':>6} {'phi_st':>6} {'I_max':>8}")
     for d in loci:
@@ -481,9 +480,6 @@ def _shear_one(args, mat, info, spec, proto, out) -> tuple[list, list]:
     if bad:
         print(f"{len(bad)} of {len(loci)} yield loci are invalid constructions (not results; "
               "drawn grey and crossed in yield_loci.png)")
-    from .ensemble import add_bulk_density
-
-    add_bulk_density(res)
     return loci, steady
 
 
