@@ -45,8 +45,12 @@ def test_tiny_dem_study_on_a_local_cluster(tmp_path, capsys):
     from adhesio.powder.ensemble import steady_exclusion_reasons
     counted = [p for p in pres if not steady_exclusion_reasons(p)]   # I = 2e-2: excluded here
     assert srow["n_valid"] == len(counted) and srow["n_valid"] + srow["n_excluded"] == 2
+    assert srow["excluded"] == {f"seed{k}": steady_exclusion_reasons(p)
+                                for k, p in zip((1, 2), pres) if steady_exclusion_reasons(p)}
     if counted:
         assert srow["mu_mean"] == pytest.approx(sum(p["tau"] / p["sigma"] for p in counted) / len(counted))
+    else:                                   # nothing counted: no mean, never a number from nothing
+        assert srow["mu_mean"] is None and srow["mu_n"] == 0
     (line,) = list(csv.DictReader(open(out / "steady.csv")))
     assert line["variant"] == "glass" and float(line["sigma_pre"]) == 5e3
 
