@@ -48,6 +48,87 @@ def _check_positive(name, value):
         raise ParameterError(name, value, "(0, inf)")
 
 
+#: SI unit of every dimensional key of :meth:`TomasMaterial.from_dict` (the range messages')
+KEY_UNITS = {"d": "m", "r1": "m", "r2": "m", "a0": "m", "C_H": "J", "p_f": "Pa", "E": "Pa",
+             "E1": "Pa", "E2": "Pa", "F_H0": "N"}
+#: shorthand -> the two fields it sets, and the factor (d = 2 r)
+_SHORTHANDS = (("d", ("r1", "r2"), 0.5), ("E", ("E1", "E2"), 1.0), ("nu", ("nu1", "nu2"), 1.0))
+
+
+class DerivedOverflow(ParameterError):
+    """Valid fields whose derived contact quantities (E*, h_K,f, the kernel's parameter vector)
+    are not finite in double precision.  :meth:`TomasMaterial.from_dict` turns it into a
+    :class:`ParameterError` naming the key that does it and the range where they stay finite."""
+
+
+def _derived_problem(m) -> str | None:
+    """None if every derived quantity of ``m`` (its summary and the kernel parameter vector of
+    :func:`adhesio.contact.params.contact_parameters`) is finite, else why not."""
+    from .contact.params import contact_parameters
+
+    try:
+        with np.errstate(all="ignore"):
+            values = [v for v in m.summary().values() if isinstance(v, float)]
+            p = contact_parameters(m)
+    except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
+        return f"a derived contact quantity overflows ({exc})"
+    except ValueError as exc:            # contact_parameters: an entry is not finite
+        return f"a derived contact quantity is not finite ({exc})"
+    if not (all(math.isfinite(v) for v in values) and np.all(np.isfinite(p))):
+        return "a derived contact quantity is not finite"
+    return None
+
+
+def _overlay(base: dict, overrides: dict) -> dict:
+    """``base`` with ``overrides`` on top, where a key of either side may be a shorthand of the
+    other's fields: an override of E1 keeps the base's E for E2, an override of E replaces the
+    base's E1 and E2 (likewise d and r1/r2, nu and nu1/nu2)."""
+    d = dict(base)
+    for short, (a, b), f in _SHORTHANDS:
+        if short in overrides:
+            d.pop(a, None), d.pop(b, None)
+        elif short in d and (a in overrides or b in overrides):
+            v = d.pop(short)
+            d[a] = d[b] = v * f if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+    d.update(overrides)
+    return d
+
+
+def _finite_range(data: dict, reference: dict, build) -> ParameterError | None:
+    """The refusal of ``data`` whose derived quantities overflow: the first key whose value,
+    replaced by the ``reference``'s (a material whose derived quantities are finite), makes
+    them finite, and the bound of that key (bisection in log space) where they stay finite."""
+    def ok(values):
+        try:
+            build(values)
+        except DerivedOverflow:
+            return False
+        except ParameterError:
+            return False
+        return True
+
+    for k in data:
+        v, r = data[k], reference.get(k)
+        if k not in KEY_UNITS and k not in ("mu_i", "kappa_A", "kappa_p", "nu", "nu1", "nu2"):
+            continue
+        if not (isinstance(v, (int, float)) and isinstance(r, (int, float))) or isinstance(v, bool):
+            continue
+        if not (v > 0 and r > 0) or v == r or not ok(dict(data, **{k: r})):
+            continue
+        lo, hi = math.log(v), math.log(r)           # bad ... good: bisect the boundary
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if ok(dict(data, **{k: math.exp(mid)})):
+                hi = mid
+            else:
+                lo = mid
+        b = math.exp(hi)
+        unit = KEY_UNITS.get(k, "")
+        rng = (f">= {b:.3g} {unit}" if v < r else f"<= {b:.3g} {unit}").strip()
+        return ParameterError(k, v, rng, "beyond it the derived contact quantities overflow")
+    return None
+
+
 @dataclass(frozen=True)
 class TomasMaterial:
     """Parameters of one particle pair, SI units.
@@ -116,14 +197,32 @@ class TomasMaterial:
         return cls(r1=d / 2, r2=d / 2, E1=E, nu1=nu, E2=E, nu2=nu, **kw)
 
     @classmethod
-    def from_dict(cls, data: dict, name: str = "custom") -> "TomasMaterial":
+    def from_dict(cls, data: dict, name: str = "custom", reference: dict | None = None) -> "TomasMaterial":
         """Build from a flat mapping of SI values (the format of ``presets/materials.toml``).
 
         Accepted keys: ``d`` or ``r1``/``r2``; ``E``/``nu`` or ``E1``/``nu1``/``E2``/``nu2``;
         ``C_H``, ``a0``, ``p_f``, ``mu_i``, ``kappa_A``; optional ``F_H0``, ``kappa_p``,
         ``adhesion_in_limits``, ``tangential_modulus``, ``description``, ``source``.
-        Unknown keys are refused.
+        Unknown keys are refused.  Values whose derived contact quantities overflow are refused
+        naming the key that does it and the range of that key where they stay finite, found
+        from ``reference`` (a mapping of the same keys whose material is finite; default the
+        limestone preset).
         """
+        try:
+            return cls._from_dict(data, name)
+        except DerivedOverflow as exc:
+            ref = _overlay(_preset_table()["limestone"], {}) if reference is None else reference
+            for short, (a, b), f in _SHORTHANDS:     # every spelling of the reference's values
+                ref = dict(ref)
+                if short in ref:
+                    ref.setdefault(a, ref[short] * f), ref.setdefault(b, ref[short] * f)
+                elif a in ref:
+                    ref.setdefault(short, ref[a] / f)
+            err = _finite_range(dict(data), ref, lambda v: cls._from_dict(v, name))
+            raise (err or exc) from None
+
+    @classmethod
+    def _from_dict(cls, data: dict, name: str) -> "TomasMaterial":
         d = dict(data)
         known = {"d", "r1", "r2", "E", "nu", "E1", "nu1", "E2", "nu2", "C_H", "a0", "p_f",
                  "mu_i", "kappa_A", "F_H0", "kappa_p", "adhesion_in_limits",
@@ -186,7 +285,7 @@ class TomasMaterial:
             d.pop("E1"), d.pop("E2")
         if "nu" in changes:
             d.pop("nu1"), d.pop("nu2")
-        return TomasMaterial.from_dict(d, name=self.name)
+        return TomasMaterial.from_dict(d, name=self.name, reference=self.to_dict())
 
     # ------------------------------------------------------------------ validation
     def __post_init__(self):
@@ -220,6 +319,10 @@ class TomasMaterial:
         if self.tangential_modulus not in TANGENTIAL_MODULUS_CHOICES:
             raise ParameterError("tangential_modulus", self.tangential_modulus,
                                  " | ".join(TANGENTIAL_MODULUS_CHOICES))
+        why = _derived_problem(self)
+        if why is not None:
+            raise DerivedOverflow("", {k: getattr(self, k) for k in ("r1", "r2", "C_H", "a0", "p_f", "E1", "E2")},
+                                  "values whose derived contact quantities are finite", why)
 
     # ------------------------------------------------------------------ geometry
     @property
@@ -358,14 +461,16 @@ def preset_names() -> list[str]:
 
 
 def preset(name: str, **overrides) -> TomasMaterial:
-    """A built-in material by name (e.g. ``"limestone"``), optionally with SI overrides."""
+    """A built-in material by name (e.g. ``"limestone"``), optionally with SI overrides.
+
+    An override of one side (``E1``, ``nu2``, ``r1``) replaces that side's value of the preset's
+    shorthand (``E``, ``nu``, ``d``) and keeps it for the other side."""
     table = _preset_table()
     if name not in table:
         raise ParameterError("material", name, "one of the presets " + ", ".join(sorted(table))
                              + " or a TOML file")
-    data = dict(table[name])
-    data.update(overrides)
-    return TomasMaterial.from_dict(data, name=name)
+    data = _overlay(table[name], overrides)
+    return TomasMaterial.from_dict(data, name=name, reference=table[name])
 
 
 def load_toml(path: str | Path, table: str | None = None) -> TomasMaterial:

@@ -147,6 +147,56 @@ def test_bad_input_is_refused_naming_the_key(old, new, key):
     assert key in str(exc.value) and "valid" in str(exc.value)
 
 
+@pytest.mark.parametrize("values,expect", [
+    ('E1 = "10 MPa"\nE2 = "10 MPa"', {"E1": 1e7, "E2": 1e7, "nu1": 0.28}),
+    ('E1 = "10 MPa"', {"E1": 1e7, "E2": 1.5e11}),                    # E2 keeps the preset's E
+    ('nu2 = 0.2', {"nu1": 0.28, "nu2": 0.2}),
+    ('r1 = "0.5 um"', {"r1": 5e-7, "r2": 6e-7}),
+])
+def test_side_keys_override_the_preset(values, expect):
+    m = sc.loads(BASE.replace('E = "150 GPa"\n', values + "\n")).engine[("lime", "tomas2007")].material
+    for k, v in expect.items():
+        assert getattr(m, k) == pytest.approx(v), k
+
+
+@pytest.mark.parametrize("values,key,valid", [
+    ("nu1 = 0.9", "materials.lime.nu1", "(-1, 0.5]"),
+    ('E2 = "-1 MPa"', "materials.lime.E2", "(0, inf)"),
+    ('E1 = "1e-300 MPa"', "materials.lime.E1", ">= "),                 # derived overflow
+])
+def test_side_keys_with_a_preset_are_validated(values, key, valid):
+    with pytest.raises(ParameterError) as exc:
+        sc.loads(BASE.replace('E = "150 GPa"\n', values + "\n"))
+    assert exc.value.name == key and exc.value.valid.startswith(valid), str(exc.value)
+
+
+@pytest.mark.parametrize("steps", [2 ** 63 - 1, 2 ** 63, 1e30, sc.MAX_STEPS + 1])
+def test_steps_have_an_upper_bound_with_a_run_time_estimate(steps):
+    with pytest.raises(ParameterError) as exc:
+        sc.loads(BASE.replace("steps = 100", f"steps = {steps}"))
+    assert exc.value.name == "stages[0].steps", str(exc.value)
+    assert f"{sc.MAX_STEPS:,}" in exc.value.valid and "would take about" in str(exc.value)
+    assert sc.loads(BASE.replace("steps = 100", f"steps = {sc.MAX_STEPS}")).stages[0].steps == sc.MAX_STEPS
+
+
+def test_periodic_box_shorter_than_three_ranges_is_refused_naming_the_domain():
+    s = sc.loads(BASE.replace('hi = ["10 um", "10 um", "20 um"]', 'hi = ["3 um", "10 um", "20 um"]')
+                 .replace('hi = ["10 um", "10 um", "15 um"] }', 'hi = ["3 um", "10 um", "15 um"] }')
+                 .replace("count = 40", "count = 5"))
+    with pytest.raises(ParameterError) as exc:
+        sc.build_simulation(s, threads=1)
+    assert exc.value.name == "domain.hi", str(exc.value)
+    assert "domain.lo" in str(exc.value) and ">= " in exc.value.valid and "along x" in str(exc.value)
+
+
+def test_a_scenario_that_is_not_utf8_is_named(tmp_path):
+    (tmp_path / "s.toml").write_bytes(BASE.encode().replace(b"limestone", b"limest\xf6ne"))
+    with pytest.raises(ParameterError) as exc:
+        sc.load(tmp_path / "s.toml")
+    assert exc.value.name == "scenario" and str(tmp_path / "s.toml") in str(exc.value)
+    assert "UTF-8" in str(exc.value)
+
+
 def test_malformed_toml_and_missing_file(tmp_path):
     with pytest.raises(ParameterError, match="TOML"):
         sc.loads("[simulation\n")

@@ -70,6 +70,13 @@ MAX_INITIAL_OVERLAP = 0.05
 MAX_GRAVITY_STEP = 0.01
 #: memory a run needs per particle [bytes], measured at N = 32000 (state, contact list with its
 #: double buffer, neighbour search; docs/guarantees.md) with a margin of 1.5, and the fixed part
+#: the most steps of one stage: 10^9 steps are days of a few hundred particles (the refusal
+#: gives the estimate of :func:`run_time_estimate`); checkpoint names keep 12 digits of steps
+MAX_STEPS = 10 ** 9
+#: the engine's cost per particle-step [s]: 1 / (1.76e6 particle-steps/s), the tomas2007 bed of
+#: N = 32000 on one thread, the slowest law and size of docs/performance.md ("Today's figures",
+#: measured 2026-12-17 on a 2-vCPU AMD EPYC guest, commit 7b20ff4; two threads: 3.19e6)
+SECONDS_PER_PARTICLE_STEP = 1.0 / 1.76e6
 BYTES_PER_PARTICLE = {"hertz-mindlin": 3800, "tomas2007": 6100}
 BYTES_BASE = 400 * 2 ** 20
 
@@ -94,6 +101,31 @@ def available_memory() -> int | None:
         except (OSError, ValueError):
             continue
     return min(avail) if avail else None
+
+
+def run_time_estimate(n: int, steps) -> str:
+    """About how long ``steps`` steps of ``n`` particles take on one thread
+    (:data:`SECONDS_PER_PARTICLE_STEP`), in words."""
+    t = float(n) * float(steps) * SECONDS_PER_PARTICLE_STEP
+    for unit, sec in (("years", 3.156e7), ("days", 86400.0), ("hours", 3600.0), ("minutes", 60.0)):
+        if t >= sec:
+            return f"{t / sec:.3g} {unit}"
+    return f"{t:.3g} s"
+
+
+def _steps(key, value, n) -> int:
+    """A stage's ``steps``: an integer in [1, MAX_STEPS]; the refusal of a larger one says how
+    long it would run."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 1 \
+            or not math.isfinite(value) or value <= MAX_STEPS and not isinstance(value, int):
+        return _int(key, value, 1, MAX_STEPS)
+    if value > MAX_STEPS:
+        raise ParameterError(key, value, f"an integer in [1, {MAX_STEPS:,}]",
+                             f"{value:.3g} steps of {n:,} particles would take about "
+                             f"{run_time_estimate(n, value)} on one thread "
+                             f"({1 / SECONDS_PER_PARTICLE_STEP:.3g} particle-steps/s); split the run "
+                             "or resume it stage by stage")
+    return value
 
 
 def memory_estimate(n: int, models) -> int:
@@ -706,7 +738,7 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
                            "box_servo": ["stress", "max_rate"], "box_rate": ["strain_rate"]}[kind]
         _check_keys(where, s, allowed, req)
         spec = StageSpec(name=_str(f"{where}.name", s.get("name", f"{kind}{k}")), kind=kind,
-                         steps=_int(f"{where}.steps", s["steps"], 1))
+                         steps=_steps(f"{where}.steps", s["steps"], len(x)))
         if "wall" in s:
             spec.wall = _str(f"{where}.wall", s["wall"], wall_names)
         if kind == "move_wall":
@@ -889,14 +921,33 @@ def build_simulation(scn: Scenario, threads: int | None = None):
     periodic = tuple(a in scn.periodic for a in range(3))
     nthreads = threads if threads is not None else (scn.threads or None)
     try:
-        return Simulation(state, cm, walls=walls, box=(scn.lo, scn.hi), periodic=periodic, dt=dt,
-                          gravity=scn.gravity, force=scn.force_dt, energy_every=0, threads=nthreads,
-                          shear_rate=scn.shear_rate)
+        sim = Simulation(state, cm, walls=walls, box=(scn.lo, scn.hi), periodic=periodic, dt=dt,
+                         gravity=scn.gravity, force=scn.force_dt, energy_every=0, threads=nthreads,
+                         shear_rate=scn.shear_rate)
     except ParameterError as exc:
         if exc.name != "dt":
             raise
         raise ParameterError("simulation.dt", exc.value, exc.valid,
                              "above the stable limit; set simulation.force_dt = true to run anyway") from None
+    _check_periodic_box(scn, sim)
+    return sim
+
+
+def _check_periodic_box(scn: Scenario, sim):
+    """A periodic axis holds at least three interaction ranges 2 r_max + cutoff + skin (the
+    cell list's minimum, :func:`adhesio.dem.neighbors.make_grid`), refused naming the domain."""
+    nb = sim.neighbours
+    rc = 2.0 * float(scn.radius.max()) + float(nb.max_cutoff) + float(nb.skin)
+    for ax in scn.periodic:
+        L = float(scn.hi[ax] - scn.lo[ax])
+        if math.floor(L / rc) < 3:
+            name = "xyz"[ax]
+            raise ParameterError("domain.hi", [f"{v:.6g} m" for v in scn.hi],
+                                 f"domain.hi - domain.lo >= {3 * rc:.6g} m along {name}, "
+                                 "three interaction ranges on a periodic axis",
+                                 f"domain.lo = {[f'{v:.6g} m' for v in scn.lo]}: the box is {L:.6g} m "
+                                 f"long along {name}; interaction range = 2 r_max + cutoff + skin "
+                                 f"= {rc:.6g} m")
 
 
 def _default_builds(ma, mb) -> bool:
@@ -920,9 +971,12 @@ def load(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ParameterError("scenario", str(path), "a readable TOML file", exc.strerror or str(exc)) from None
+    except UnicodeDecodeError as exc:
+        raise ParameterError("scenario", str(path), "a TOML file in UTF-8",
+                             f"byte {exc.start} is not UTF-8: {exc.reason}") from None
     return loads(text, path)
 
 

@@ -295,12 +295,12 @@ class Tomas2007Law(ContactLaw):
 
     @classmethod
     def from_spec(cls, spec):
-        """The TomasMaterial of the section (:func:`tomas_material`), refused where its
-        derived contact quantities overflow, with the section's ``damping``."""
+        """The TomasMaterial of the section (:func:`tomas_material`; values whose derived
+        contact quantities overflow are refused there, naming the key), with the section's
+        ``damping``."""
         if spec.law != cls.name:
             return super().from_spec(spec)
         tomas = tomas_material(spec)
-        _check_derived(spec)
         d = spec.values["damping"]
         return Tomas2007(tomas, damping_normal=d, damping_tangential=d, name=spec.name)
 
@@ -318,7 +318,6 @@ class Tomas2007Law(ContactLaw):
 _TOMAS_KEYS = tuple(k.name for k in Tomas2007Law.spec_keys
                     if k.name not in ("preset", "damping", "restitution", "rolling_friction",
                                       "adhesion_work", "adhesion_range"))
-_UNITS = {k.name: k.unit for k in Tomas2007Law.spec_keys if k.kind == "quantity"}
 
 
 def tomas_material(spec) -> TomasMaterial:
@@ -329,50 +328,3 @@ def tomas_material(spec) -> TomasMaterial:
     if v.get("preset") is not None:
         return preset(v["preset"], **tv)
     return TomasMaterial.from_dict(tv, name=spec.name)
-
-
-def _derived_ok(values, pname, name):
-    """None if a Tomas material of ``values`` has finite derived contact quantities, else why."""
-    try:
-        tomas = preset(pname, **values) if pname is not None else TomasMaterial.from_dict(values, name=name)
-        p = np.asarray(P.contact_parameters(tomas), dtype=float)
-    except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
-        return f"a derived contact quantity overflows ({exc})"
-    except ParameterError as exc:
-        return str(exc)
-    if not np.all(np.isfinite(p)):
-        return "a derived contact quantity is not finite"
-    return None
-
-
-def _check_derived(spec):
-    """Refuse a Tomas section whose derived contact quantities overflow, naming the key that
-    does it and the range of that key where they stay finite (bisection towards the preset's,
-    or limestone's, value)."""
-    v = spec.values
-    values = {k: v[k] for k in _TOMAS_KEYS if v.get(k) is not None}
-    pname = v.get("preset")
-    why = _derived_ok(values, pname, spec.name)
-    if why is None:
-        return
-    ref = preset(pname or "limestone")
-    for k in [k for k in values if k in _UNITS]:
-        r = getattr(ref, {"d": "d", "E": "E1", "nu": "nu1"}.get(k, k), None)
-        if not isinstance(r, float) or not r > 0 or not values[k] > 0:
-            continue
-        trial = dict(values, **{k: r})
-        if _derived_ok(trial, pname, spec.name) is not None:
-            continue
-        lo, hi = math.log(values[k]), math.log(r)       # bad ... good, bisect the boundary
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            if _derived_ok(dict(values, **{k: math.exp(mid)}), pname, spec.name) is None:
-                hi = mid
-            else:
-                lo = mid
-        b = math.exp(hi)
-        unit = _UNITS[k] or ""
-        rng = f">= {b:.3g} {unit}" if values[k] < r else f"<= {b:.3g} {unit}"
-        raise ParameterError(k, values[k], rng.strip(), why)
-    raise ParameterError("", {k: values[k] for k in values if k in _UNITS},
-                         "values whose derived contact quantities are finite", why)
