@@ -310,7 +310,11 @@ class TriangleMesh:
 
         if unit is None or not isinstance(unit, str) or not unit.strip():
             raise ParameterError("unit", unit, "a length unit such as 'mm' or 'm' (a mesh file has no units)")
-        factor = parse_quantity("unit", "1 " + unit.strip(), "length")
+        try:
+            factor = parse_quantity("unit", "1 " + unit.strip(), "length")
+        except ParameterError as exc:
+            raise ParameterError("unit", unit, "a length unit such as 'mm' or 'm'",
+                                 exc.args[0].rpartition("(")[2].rstrip(")")) from None
         if not factor > 0.0:
             raise ParameterError("unit", unit, "a length unit such as 'mm' or 'm'")
         if (not isinstance(scale, (int, float)) or isinstance(scale, bool) or not math.isfinite(scale)
