@@ -100,9 +100,9 @@ def mesh_contacts(centre, radius, reach, cand, ncand, vertices, triangles, norma
        or vertex gives an edge or vertex contact only if it is *active* as seen from the
        sphere's side: an open or non-manifold edge, a convex edge, a vertex with such an edge.
        A flat edge, a concave edge (as seen from the sphere) or a vertex with neither gives a
-       face contact of its triangle when ``p`` lies on the triangle's plane below the centre
-       (in-plane offset at most ``eps + d sin(flat_angle)``), and nothing otherwise: the
-       neighbouring faces hold that contact.
+       face contact of its triangle, with its plane at the centre's projection, when ``p`` lies
+       under the centre (in-plane offset at most ``eps + d sin(flat_angle)``), and nothing
+       otherwise: the neighbouring faces hold that contact.
     3. Candidates are taken by increasing ``d`` (then triangle id), faces first, then edges,
        then vertices. A candidate is dropped when its normal is within ``2 flat_angle`` of an
        accepted contact's (the same contact of one smooth patch); an edge or vertex is also
@@ -194,10 +194,16 @@ def mesh_contacts(centre, radius, reach, cand, ncand, vertices, triangles, norma
                 s = np.sqrt(s2) if s2 > 0.0 else 0.0
                 if s > eps + d * sin_flat:
                     continue
+                # a contact of the smooth patch: with its plane, at the centre's projection
+                qx, qy, qz = centre[0] - dn * nt[0], centre[1] - dn * nt[1], centre[2] - dn * nt[2]
+                d = abs(dn)
+                dx, dy, dz = centre[0] - qx, centre[1] - qy, centre[2] - qz
         cd[m] = d
         cp[m, 0], cp[m, 1], cp[m, 2] = qx, qy, qz
         if d > 0.0:
             cn[m, 0], cn[m, 1], cn[m, 2] = dx / d, dy / d, dz / d
+        elif dn < 0.0:
+            cn[m, 0], cn[m, 1], cn[m, 2] = -nt[0], -nt[1], -nt[2]
         else:
             cn[m, 0], cn[m, 1], cn[m, 2] = nt[0], nt[1], nt[2]
         ct[m] = t
