@@ -38,6 +38,8 @@ validation:
 
 hooks:
   - docs/hooks/gallery.py
+  # MathJax 3 from the installed package django-static-mathjax (docs extra): typeset offline
+  - docs/hooks/mathjax.py
 
 extra:
   # nav entries that are dropped (with an info line) while the page does not exist yet
@@ -59,8 +61,13 @@ markdown_extensions:
   - pymdownx.superfences
   - pymdownx.details
 
+# the MathJax configuration first, then MathJax itself (added to the site by docs/hooks/mathjax.py)
 extra_javascript:
   - javascripts/mathjax.js
+  - javascripts/vendor/mathjax/tex-svg-full.js
+
+extra_css:
+  - stylesheets/extra.css
 
 plugins:
   - search
@@ -116,5 +123,7 @@ nav:
       - Single-contact lab and limits: api/lab.md
       - DEM engine: api/dem.md
       - Powder tests: api/powder.md
-      - Figures and report: api/figures.md
+      - Figures, report, verification: api/figures.md
+      - Studies: api/study.md
+      - Units, errors, command line: api/units.md
   - Performance: performance.md

@@ -21,14 +21,14 @@ from .schema import Schema
 class NeighbourBuilder:
     """Rebuilds a simulation's contact list (module docstring).
 
+    ``x0`` holds the positions at the last rebuild; ``rebuilds`` and ``sorts`` count them.
+
     Parameters
     ----------
     x : (N, 3) positions at the start (the reference of the first half-skin check)
     skin : Verlet skin [m]
     sort_every : sort the particles at every n-th rebuild (0: never)
     max_cutoff : the largest interaction range of the model's pairs [m]
-
-    ``x0`` holds the positions at the last rebuild; ``rebuilds`` and ``sorts`` count them.
     """
 
     checkpoint = Schema("neighbours", 1, state=("x0", "rebuilds", "sorts", "skin", "sort_every"))

@@ -77,7 +77,7 @@ class MeshMotion:
         return R, self.centre + shift, shift
 
     def velocity_at(self, point, t: float) -> np.ndarray:
-        """The wall's velocity at ``point`` [m] at time ``t`` [s] [m/s].
+        """The wall's velocity [m/s] at ``point`` [m] at time ``t`` [s].
 
         Parameters
         ----------
