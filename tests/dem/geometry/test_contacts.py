@@ -244,7 +244,8 @@ def test_inside_a_closed_box_a_corner_gives_three_face_contacts():
 
 
 def test_outside_a_cylinder_one_contact_inside_the_faceted_wall():
-    m = primitives.cylinder(0.5, 1.0, segments=24, rings=3)
+    with pytest.warns(GeometryWarning, match="48 open edges"):
+        m = primitives.cylinder(0.5, 1.0, segments=24, rings=3)
     r = 0.05
     for phi in np.linspace(0.0, 2 * np.pi, 37):
         c = np.array([0.53 * np.cos(phi), 0.53 * np.sin(phi), 0.4])
