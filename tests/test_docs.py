@@ -3,7 +3,8 @@
 * the site builds with ``mkdocs build --strict`` (warnings are errors), its gallery executed;
 * every docstring of the public API (``adhesio.__all__``) documents exactly the parameters of
   its signature (a checker with a negative control, so it can fail);
-* one page of the built site opens in headless Chromium and renders (skipped without it).
+* the equation sheet and the contact-model page open in headless Chromium with every formula
+  typeset by MathJax, which the site serves itself (skipped without Chromium).
 """
 from __future__ import annotations
 
@@ -35,12 +36,78 @@ def site(tmp_path_factory):
     if not HAS_MKDOCS:
         pytest.skip("mkdocs-material / mkdocstrings not installed (pip install -e '.[docs]')")
     out = tmp_path_factory.mktemp("site")
-    env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
-    p = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q",
+    env = {k: v for k, v in os.environ.items() if "MKDOCS_2_WARNING" not in k}
+    p = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict",
                         "-f", str(ROOT / "mkdocs.yml"), "-d", str(out)],
                        cwd=ROOT, env=env, capture_output=True, text=True, timeout=1500)
     assert p.returncode == 0, f"mkdocs build --strict failed:\n{p.stdout[-3000:]}\n{p.stderr[-6000:]}"
+    # a clean build: nothing but mkdocs' own progress lines (no banner, no hint to interpret)
+    out.joinpath(".build.log").write_text(p.stdout + p.stderr, encoding="utf-8")
     return out
+
+
+#: the only lines a clean build prints: mkdocs' progress and the gallery hook's
+_CLEAN_LINE = re.compile(r"^INFO    -  (Cleaning site directory|Building documentation to directory"
+                         r"|Documentation built in|gallery: )")
+
+
+def build_noise(log: str) -> list[str]:
+    """The lines of a ``mkdocs build`` log that are not the progress of a clean build."""
+    return [line for line in log.splitlines() if line.strip() and not _CLEAN_LINE.match(line)]
+
+
+def test_build_noise_detects_banners_and_hints():
+    clean = ("INFO    -  Cleaning site directory\nINFO    -  Building documentation to directory: x\n"
+             "INFO    -  gallery: running 4 examples ...\nINFO    -  Documentation built in 3.1 seconds\n")
+    assert build_noise(clean) == []
+    banner = " │  Material for MkDocs reaches end of life on May 5, 2027.\n"
+    hint = "INFO    -  mkdocstrings_handlers: Formatting signatures requires either Black or Ruff\n"
+    assert build_noise(clean + banner) == [banner.rstrip("\n")]
+    assert build_noise(hint + clean) == [hint.rstrip("\n")]
+
+
+@needs_mkdocs
+def test_site_builds_without_banners_or_hints(site):
+    noise = build_noise((site / ".build.log").read_text(encoding="utf-8"))
+    assert not noise, "mkdocs build printed more than its progress:\n" + "\n".join(noise[:20])
+
+
+def _public_modules():
+    import pkgutil
+
+    names = ["adhesio"]
+    for info in pkgutil.walk_packages(adhesio.__path__, "adhesio."):
+        if not any(part.startswith("_") for part in info.name.split(".")):
+            names.append(info.name)
+    return names
+
+
+@needs_mkdocs
+def test_every_public_module_has_an_api_section(site):
+    directives = set()
+    for page in (ROOT / "docs" / "api").glob("*.md"):
+        directives |= set(re.findall(r"^::: (\S+)", page.read_text(encoding="utf-8"), re.M))
+    # a module is documented by its own section or by sections of its members; a package
+    # also by the sections of its modules
+    missing = [m for m in _public_modules() if m != "adhesio"
+               and not any(d == m or d.startswith(m + ".") for d in directives)]
+    assert not missing, f"public modules without an API section: {missing}"
+    assert "adhesio.study" in directives
+    study = (site / "api" / "study" / "index.html").read_text(encoding="utf-8")
+    for name in ("load_study", "Study", "adhesio.study.aggregate"):
+        assert f'id="{name}' in study or f'id="adhesio.study.spec.{name}' in study, name
+
+
+@needs_mkdocs
+def test_pages_with_formulas_load_mathjax_from_the_site(site):
+    """MathJax is part of the built site (offline), and every page with a formula loads it."""
+    mj = site / "javascripts" / "vendor" / "mathjax" / "tex-svg-full.js"
+    assert mj.is_file() and mj.stat().st_size > 1_000_000
+    for rel in ("equations/index.html", "contact-model/index.html"):
+        html = (site / rel).read_text(encoding="utf-8")
+        assert html.count('class="arithmatex"') >= 3, rel
+        assert "javascripts/vendor/mathjax/tex-svg-full.js" in html, rel
+        assert not re.search(r'<script[^>]+src="https?://', html), f"{rel} loads a remote script"
 
 
 @needs_mkdocs
@@ -239,31 +306,114 @@ def test_help_adhesio_lists_the_entry_points():
 
 
 # ----------------------------------------------------------------------------- a real browser
+_CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+                   "--disable-background-networking", "--disable-component-update",
+                   "--disable-sync", "--host-resolver-rules=MAP * ~NOTFOUND",
+                   "--virtual-time-budget=15000", "--window-size=1280,1000"]
+
+
+def _chromium(page: Path, tmp_path: Path, shot: Path | None = None) -> str:
+    """The DOM of ``page`` after its scripts ran (and a screenshot, if ``shot``), offline."""
+    user = tempfile.mkdtemp(prefix="adhesio-chromium-")
+    try:
+        common = [CHROMIUM, *_CHROMIUM_FLAGS, f"--user-data-dir={user}"]
+        if shot is not None:
+            p = subprocess.run(common + [f"--screenshot={shot}", page.as_uri()],
+                               capture_output=True, text=True, timeout=180)
+            assert shot.is_file(), f"no screenshot; chromium rc={p.returncode}: {p.stderr[-800:]}"
+        dom = subprocess.run(common + ["--dump-dom", page.as_uri()], capture_output=True,
+                             text=True, timeout=180)
+    finally:
+        shutil.rmtree(user, ignore_errors=True)
+    assert "<html" in dom.stdout, f"no DOM; chromium rc={dom.returncode}: {dom.stderr[-800:]}"
+    return dom.stdout
+
+
+def untypeset(dom: str, n_formulas: int) -> list[str]:
+    """Why the formulas of a rendered page are not typeset (empty list: all are).
+
+    Every formula of the page (``n_formulas`` arithmatex elements in the built HTML) must have
+    become a MathJax container, and no TeX delimiter may be left in the page's text (code
+    blocks and scripts aside)."""
+    problems = []
+    n = dom.count("<mjx-container")
+    if n < n_formulas:
+        problems.append(f"{n} typeset formulas of {n_formulas}")
+    text = re.sub(r"<(script|code|pre|style)\b.*?</\1>", "", dom, flags=re.S)
+    text = re.sub(r"<[^>]+>", "", text)
+    left = re.findall(r"\\[(\[].{0,40}", text)
+    if left:
+        problems.append(f"{len(left)} raw TeX delimiters left, e.g. {left[0]!r}")
+    return problems
+
+
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (Debian: apt-get install chromium)")
 @needs_mkdocs
-def test_equation_sheet_renders_in_headless_chromium(site, tmp_path):
+@pytest.mark.parametrize("rel, title", [("equations/index.html", "Equation sheet"),
+                                        ("contact-model/index.html", "The contact model in code")])
+def test_formulas_are_typeset_in_headless_chromium(site, tmp_path, rel, title):
     import matplotlib.image as mpimg
     import numpy as np
 
-    page = site / "equations" / "index.html"
-    shot = tmp_path / "equations.png"
-    user = tempfile.mkdtemp(prefix="adhesio-chromium-")
-    try:
-        common = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update",
-                  "--disable-sync", f"--user-data-dir={user}", "--virtual-time-budget=5000",
-                  "--window-size=1280,1000"]
-        p = subprocess.run(common + [f"--screenshot={shot}", page.as_uri()], capture_output=True,
-                           text=True, timeout=120)
-        dom = subprocess.run(common + ["--dump-dom", page.as_uri()], capture_output=True,
-                             text=True, timeout=120)
-    finally:
-        shutil.rmtree(user, ignore_errors=True)
-    assert shot.is_file(), f"no screenshot; chromium rc={p.returncode}: {p.stderr[-800:]}"
-    assert "<title>Equation sheet" in dom.stdout and "R6b" in dom.stdout
+    page = site / rel
+    n_formulas = page.read_text(encoding="utf-8").count('class="arithmatex"')
+    assert n_formulas >= 3
+    shot = tmp_path / "page.png"
+    dom = _chromium(page, tmp_path, shot)
+    assert f"<title>{title}" in dom
+    assert not untypeset(dom, n_formulas), untypeset(dom, n_formulas)
     img = mpimg.imread(str(shot))
     assert img.shape[0] >= 900 and img.shape[1] >= 1200
     rgb = img[..., :3].reshape(-1, 3)
     # a rendered page: text and a header bar, not a blank or single-colour error page
     assert rgb.std() > 0.05
     assert len(np.unique((rgb * 31).astype(int), axis=0)) > 20
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (Debian: apt-get install chromium)")
+@needs_mkdocs
+def test_the_typesetting_check_fails_without_mathjax(site, tmp_path):
+    """Negative control: the equation sheet without MathJax shows raw TeX, and the check says so."""
+    html = (site / "equations" / "index.html").read_text(encoding="utf-8")
+    n_formulas = html.count('class="arithmatex"')
+    stripped = re.sub(r'<script[^>]+tex-svg-full\.js[^>]*></script>', "", html)
+    assert stripped != html
+    page = site / "equations" / "no-mathjax.html"
+    page.write_text(stripped, encoding="utf-8")
+    try:
+        problems = untypeset(_chromium(page, tmp_path), n_formulas)
+    finally:
+        page.unlink()
+    assert len(problems) == 2 and "raw TeX" in problems[1], problems
+
+
+# ----------------------------------------------------------------------------- what the pages say
+def test_readme_lab_snippet_prints_the_numbers_it_says():
+    import contextlib
+    import io
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    m = re.search(r"```python\n(.*?ContactLab\(limestone\(\)\).*?)```\n\s*prints `([^`]+)` and\s+`([^`]+)`",
+                  text, re.S)
+    assert m, "README: the lab snippet and what it prints"
+    code = "\n".join(line[2:] if line.startswith("  ") else line for line in m.group(1).splitlines())
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        exec(compile(code, "README.md", "exec"), {})
+    printed = buf.getvalue().splitlines()
+    assert printed == [m.group(2), re.sub(r"\s+", " ", m.group(3))], printed
+
+
+def test_pull_off_table_of_the_contact_model_page_is_the_library():
+    from adhesio import limestone, limits_at
+
+    text = (ROOT / "docs" / "contact-model.md").read_text(encoding="utf-8")
+    assert "## Which force is the pull-off force?" in text
+    rows = re.findall(r"^\| ([\d.]+) nN \| ([\d.]+) nN \| ([\d.]+) nN \| ([\d.]+) nN \|$", text, re.M)
+    assert len(rows) == 3, rows
+    m = limestone()
+    for F_NU, pull_off, eq16, eq17 in rows:
+        lim = limits_at(m, float(F_NU) * 1e-9)
+        for shown, value in ((pull_off, -lim["F_A"]), (eq16, lim["F_H_nonlinear"]),
+                             (eq17, lim["F_H_linear"])):
+            assert float(shown) == pytest.approx(value * 1e9, rel=6e-4), (F_NU, shown, value)
