@@ -140,7 +140,7 @@ def _plan(study, tasks, out: Path) -> str:
 def run(args) -> int:
     from . import aggregate as A
     from . import tasks as T
-    from .runner import run_tasks
+    from .runner import check_capacity, check_workers, connect, run_tasks
     from .spec import growth, load_study
 
     _check_options(args)
@@ -151,12 +151,30 @@ def run(args) -> int:
     tasks = T.expand(study)
     if args.report:
         return report(study, tasks, out, existing, plots=not args.no_plots)
+    # what the machine (or the scheduler's workers) cannot run is refused before anything is
+    # written: a task's threads and memory, the concurrent tasks, the scheduler's address
+    todo = [t for t in tasks if not T.finished(out, t.id)]
+    workers, client = args.workers, None
+    if todo and args.scheduler is None:
+        workers = check_capacity(todo, args.workers, args.threads_per_worker, study.threads)
     if args.dry_run:
         print(_plan(study, tasks, out))
         print("dry run: nothing written")
         return 0
-    out.mkdir(parents=True, exist_ok=True)
-    lock = _lock(out)
+    if todo and args.scheduler is not None:
+        client = connect(args.scheduler)
+        try:
+            check_workers(client, todo, study.threads)
+        except BaseException:
+            client.close()
+            raise
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        lock = _lock(out)
+    except BaseException:
+        if client is not None:
+            client.close()
+        raise
     try:
         if existing is not True:  # new, or "extended": record the study as it is now
             if existing == "extended":
@@ -166,13 +184,16 @@ def run(args) -> int:
             tmp = out / ".study.json.tmp"
             tmp.write_text(json.dumps(record, indent=1))
             os.replace(tmp, out / "study.json")
-        summary = run_tasks(tasks, out, workers=args.workers,
+        summary = run_tasks(tasks, out, workers=workers,
                             threads_per_worker=args.threads_per_worker, scheduler=args.scheduler,
                             retries=args.retries, quiet=args.quiet, name=study.name,
-                            numba_threads=study.threads)
+                            numba_threads=study.threads, client=client)
+        client = None                     # run_tasks closed it
         agg = A.aggregate(study, out, plots=not args.no_plots)
     finally:
         lock.close()
+        if client is not None:
+            client.close()
     print(A.format_summary(agg))
     ran = len(summary["done"])
     written = ", ".join(p.name for p in sorted(out.glob("*.csv")) + sorted(out.glob("*.json"))

@@ -143,6 +143,130 @@ def _topic(out: Path) -> str:
     return "adhesio-study-" + hashlib.sha1(str(out.resolve()).encode()).hexdigest()[:12]
 
 
+#: seconds ``--scheduler`` has to answer, before anything is written (Dask's default is 60 s)
+CONNECT_TIMEOUT = 5.0
+
+
+def cores() -> int:
+    """The cores this process may run on (its CPU affinity: a batch job's allocation)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _capacity() -> tuple[int, int | None]:
+    """(cores, available memory in bytes or None) of the process that runs it (a worker)."""
+    from ..dem.scenario import available_memory
+
+    return cores(), available_memory()
+
+
+def task_memory(tasks) -> tuple[int, object]:
+    """The largest memory one task needs [bytes] (:func:`adhesio.dem.scenario.memory_estimate`
+    of its particles, ``sample.n``, and its contact law) and that task; (0, None) for a kind
+    whose sample has no ``n``."""
+    from ..dem import laws
+    from ..dem.models import engine_material
+    from ..dem.scenario import memory_estimate
+
+    best, which = 0, None
+    for t in tasks:
+        n = getattr(t.sample, "n", None)
+        if not isinstance(n, int):
+            continue
+        need = memory_estimate(n, [laws.law_of(engine_material(t.law)).name])
+        if need > best:
+            best, which = need, t
+    return best, which
+
+
+def _gib(b: float) -> str:
+    return f"{b / 2 ** 30:.3g} GiB"
+
+
+def check_capacity(tasks, workers: int | None, threads_per_worker: int, numba_threads: int,
+                   capacity: tuple[int, int | None] | None = None, where: str = "this machine",
+                   tasks_only: bool = False) -> int:
+    """The number of LocalCluster workers to start (``workers``, or as many as the cores and
+    the memory hold), after refusing what the machine cannot run: a task's numba threads
+    beyond its cores (``[study] threads``), a task that needs more memory than is available
+    (``[study] n``), and more concurrent tasks than cores or than the memory holds
+    (``--threads-per-worker``, ``--workers``).  Each concurrent task runs ``numba_threads``
+    threads, so workers x threads-per-worker x threads may not exceed the cores: more would
+    only share them (no faster), each worker process holding its own memory."""
+    from ..errors import ParameterError
+
+    ncores, have = capacity if capacity is not None else _capacity()
+    if numba_threads > ncores:
+        raise ParameterError("[study] threads", numba_threads, f"[1, {ncores}] (the cores of {where})")
+    need, big = task_memory(tasks)
+    if have is not None and need > have:
+        raise ParameterError("[study] n", big.sample.n, f"a sample that fits in {where}'s memory",
+                             f"a task of {big.variant} needs about {_gib(need)}, {_gib(have)} are "
+                             "available")
+    if tasks_only:
+        return 1
+    slots = max(1, ncores // numba_threads)           # tasks that can run at once on the cores
+    per_worker = threads_per_worker * need
+    if threads_per_worker > slots or (have is not None and per_worker > have):
+        raise ParameterError("--threads-per-worker", threads_per_worker,
+                             f"[1, {slots}] ({ncores} cores / {numba_threads} numba threads per task)"
+                             if threads_per_worker > slots else "tasks that fit in the memory together",
+                             f"{threads_per_worker} tasks at once need about {_gib(per_worker)}"
+                             + (f", {_gib(have)} are available" if have is not None else ""))
+    fit = slots // threads_per_worker
+    if have is not None and per_worker > 0:
+        fit = min(fit, max(1, have // per_worker))
+    if workers is None:
+        return fit
+    if workers > fit:
+        what = (f"{workers} workers x {threads_per_worker} task(s) x {numba_threads} numba "
+                f"thread(s) on {ncores} cores run no faster than {fit} worker(s)")
+        if per_worker:
+            what += (f" and need about {_gib(workers * per_worker)} of memory ({_gib(per_worker)} "
+                     f"each" + (f", {_gib(have)} available)" if have is not None else ")"))
+        raise ParameterError("--workers", workers, f"[1, {fit}] on {where}", what)
+    return workers
+
+
+def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT):
+    """A Client of the Dask scheduler at ``scheduler``, reached within ``timeout`` seconds; a
+    host that does not resolve is refused at once.  ParameterError (``--scheduler``) else."""
+    from ..errors import ParameterError
+
+    proto, _, rest = scheduler.rpartition("://")
+    host, _, port = rest.rstrip("/").rpartition(":") if ":" in rest else (rest.rstrip("/"), "", "")
+    if proto in ("", "tcp", "tls", "ws", "wss") and host:
+        import socket
+
+        try:
+            socket.getaddrinfo(host, int(port) if port else None)
+        except (socket.gaierror, UnicodeError, ValueError) as exc:
+            raise ParameterError("--scheduler", scheduler, "the address of a running Dask scheduler",
+                                 f"the host {host} does not resolve: {exc}") from None
+    from distributed import Client
+
+    try:
+        return Client(scheduler, timeout=timeout)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ParameterError("--scheduler", scheduler, "the address of a running Dask scheduler",
+                             f"no answer within {timeout:g} s: "
+                             + (str(exc).splitlines()[0] if str(exc) else type(exc).__name__)) from None
+
+
+def check_workers(client, tasks, numba_threads: int) -> None:
+    """Refuse a study that the workers of ``client`` cannot run (:func:`check_capacity` of one
+    task on each: the task's numba threads on its cores, its memory); how many tasks a worker
+    runs at once is the worker's own ``--nthreads``.  Nothing to check while none has joined."""
+    try:
+        caps = client.run(_capacity)
+    except Exception:                 # pragma: no cover - a worker that does not answer
+        return
+    for w, cap in sorted(caps.items()):
+        check_capacity(tasks, 1, 1, numba_threads, tuple(cap), where=f"worker {w}", tasks_only=True)
+
+
 def make_client(workers: int | None, threads_per_worker: int, scheduler: str | None,
                 numba_threads: int, timeout: float = 60.0):
     """(client, cluster or None): a LocalCluster of worker processes, or a connection."""
@@ -151,9 +275,9 @@ def make_client(workers: int | None, threads_per_worker: int, scheduler: str | N
     from distributed import Client, LocalCluster
 
     if scheduler:
-        client = Client(scheduler, timeout=timeout)
+        client = connect(scheduler)
         return client, None
-    n = workers or max(1, (os.cpu_count() or 1) // max(1, numba_threads * threads_per_worker))
+    n = workers or max(1, cores() // max(1, numba_threads * threads_per_worker))
     try:
         import bokeh  # noqa: F401  (the dashboard needs it)
         dash = "127.0.0.1:0"
@@ -178,9 +302,10 @@ def check_shared_folder(client, out: Path) -> None:
 
 def run_tasks(tasks: list, out: Path, *, workers=None, threads_per_worker=1, scheduler=None,
               retries: int = 2, quiet: bool = False, name: str = "study", numba_threads: int = 1,
-              stream=None) -> dict:
+              stream=None, client=None) -> dict:
     """Run the unfinished ``tasks`` into ``out``; returns {"done": [...], "failed": {id: error},
-    "skipped": n already finished before, "wall": s, "dashboard": link or None}."""
+    "skipped": n already finished before, "wall": s, "dashboard": link or None}.  ``client``:
+    a Client already connected to ``scheduler`` (:func:`connect`), used and closed."""
     out = Path(out)
     todo = [t for t in tasks if not T.finished(out, t.id)]
     progress = Progress(len(tasks), len(tasks) - len(todo), name, quiet=quiet, stream=stream)
@@ -193,12 +318,15 @@ def run_tasks(tasks: list, out: Path, *, workers=None, threads_per_worker=1, sch
     if not todo:
         progress.set_status("all tasks finished before")
         progress.close()
+        if client is not None:
+            client.close()
         return summary
     t0 = time.perf_counter()
     progress.set_status("starting the cluster" if not scheduler else f"connecting to {scheduler}")
-    client = cluster = None
+    cluster = None
     try:
-        client, cluster = make_client(workers, threads_per_worker, scheduler, numba_threads)
+        if client is None:
+            client, cluster = make_client(workers, threads_per_worker, scheduler, numba_threads)
         T.tasks_dir(out).mkdir(parents=True, exist_ok=True)
         check_shared_folder(client, out)
         try:
@@ -253,4 +381,5 @@ def run_tasks(tasks: list, out: Path, *, workers=None, threads_per_worker=1, sch
     return summary
 
 
-__all__ = ["run_tasks", "make_client", "Progress", "check_shared_folder"]
+__all__ = ["run_tasks", "make_client", "Progress", "check_shared_folder", "connect", "check_capacity",
+           "check_workers", "task_memory", "cores", "CONNECT_TIMEOUT"]

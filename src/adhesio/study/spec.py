@@ -345,8 +345,57 @@ def parse_study(data: dict, path: str | Path = "study.toml") -> Study:
         rec = _record(s)
         rec.pop("seed", None)
         samples[v.name] = rec
+        _check_contact(v, s)
     return Study(path=str(path), name=name, kind=kind, test=test, cell=cell, seeds=tuple(seeds),
                  threads=threads, samples=samples, protocol=proto, variants=variants)
+
+
+def _contact_fault(law, sample) -> str | None:
+    """None when the engine's law of a task (the cell's: :func:`adhesio.powder.sample.make_law`
+    with the sample's damping, a like pair in a :class:`~adhesio.dem.models.ContactModel`) has
+    finite derived contact quantities (stiffnesses, yield overlap, range), else why not."""
+    import numpy as np
+
+    from ..dem.models import ContactModel
+    from ..powder.sample import make_law
+
+    damping = getattr(sample, "damping", 0.1)
+    d50 = getattr(sample, "d50", None)
+    try:
+        m = make_law(law, damping, None if d50 is None else 0.5 * d50)
+        cm = ContactModel([m, m])
+    except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
+        return f"a derived contact quantity overflows ({type(exc).__name__}: {exc})"
+    except ParameterError as exc:
+        return str(exc).splitlines()[0]
+    if not (np.all(np.isfinite(cm.params)) and np.all(np.isfinite(cm.cutoff))):
+        return "a derived contact quantity is not finite"
+    return None
+
+
+def _check_contact(v: Variant, sample) -> None:
+    """Refuse a variant whose contact law the tasks could not build (every task would fail the
+    same way): naming the ``set`` key that does it (the first whose removal makes the law
+    finite), else the variant's material."""
+    why = _contact_fault(v.law, sample)
+    if why is None:
+        return
+    from ..powder.models import build_model, powder_law
+
+    where = f"[[variant]] {v.name}:"
+    work = v.adhesion_work if "adhesion_work" in powder_law(v.model).powder_options else None
+    for k, o in enumerate(v.overrides):
+        rest = v.overrides[:k] + v.overrides[k + 1:]
+        try:
+            law, _, _ = build_model(v.material_path, rest, v.model, None, None, work, table=v.table)
+        except (ParameterError, OverflowError, ZeroDivisionError, FloatingPointError):
+            continue
+        if _contact_fault(law, sample) is None:
+            key, _, value = o.partition("=")
+            _fail(f"{where} set.{key.strip()}", value.strip(),
+                  "a value whose derived contact quantities are finite", why)
+    _fail(f"{where} material", v.material, "a material whose derived contact quantities are finite",
+          why)
 
 
 def load_study(path) -> Study:
