@@ -75,15 +75,83 @@ def _add_material(p):
 
 
 def _material(args):
-    from .units import resolve_material
-
-    return resolve_material(args.material, args.overrides, args.table)
+    return material_of(args.material, args.overrides, args.table)
 
 
-def _forces(values):
+def material_of(spec, overrides=(), table=None):
+    """:func:`adhesio.units.resolve_material`, its refusal of an override naming ``--set KEY``
+    and the value as typed."""
+    from .errors import ParameterError
+    from .units import canonical_key, resolve_material
+
+    try:
+        return resolve_material(spec, overrides, table)
+    except ParameterError as exc:
+        typed = {canonical_key(o.partition("=")[0]): o.partition("=")[2] for o in overrides if "=" in o}
+        if exc.name in typed:
+            raise ParameterError(f"--set {exc.name}", typed[exc.name], exc.valid,
+                                 _hint_of(exc)) from None
+        raise
+
+
+def _hint_of(exc) -> str:
+    """The hint of a ParameterError's message (what follows the valid range, unbracketed)."""
+    msg, head = str(exc), f"valid range is {exc.valid}"
+    rest = msg[msg.find(head) + len(head):].strip() if head in msg else ""
+    return rest[1:-1] if rest.startswith("(") and rest.endswith(")") else rest
+
+
+def force_limit(material) -> float:
+    """The largest normal force [N] that ``limits``, ``figures`` and ``report`` take: a power of
+    ten three decades below the force at which a quantity of the limits table
+    (:func:`adhesio.contact.limits.limits_at`) stops being finite in double precision (for
+    limestone ~1e35 N: the unloading's elastic recovery h_K,U - h_K,A is lost against h_K,U).
+    Above ``r_K > 0.1 r`` the results are computed but flagged as outside the model's range."""
+    import numpy as np
+
+    from .contact.limits import limits_at
+
+    def finite(f):
+        try:
+            with np.errstate(all="ignore"):
+                pt = limits_at(material, f)
+        except (ArithmeticError, ValueError):
+            return False
+        return all(math.isfinite(float(v)) for v in pt.values())
+
+    lo, hi = math.log10(max(material.F_H0, abs(material.F_N_yield), 1e-300)), 308.0
+    if not finite(10.0 ** lo):
+        return 10.0 ** lo
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if finite(10.0 ** mid) else (lo, mid)
+    return 10.0 ** (math.floor(lo) - 3)
+
+
+def _forces(values, material=None, name="--fn"):
+    """The forces of ``--fn`` [N], each refused (naming the option) outside
+    [-F_H0, :func:`force_limit`] of ``material``."""
     from .units import parse_force
 
-    return [parse_force(v, "--fn") for v in values]
+    out = [parse_force(v, name) for v in values]
+    if material is not None:
+        _force_range(material, values, out, name)
+    return out
+
+
+def _force_range(material, texts, forces, name):
+    """Refuse a force of ``forces`` outside [-F_H0, :func:`force_limit`], naming ``name``."""
+    from .errors import ParameterError
+
+    if forces:
+        top = force_limit(material)
+        for text, f in zip(texts, forces):
+            if not -material.F_H0 <= f <= top:
+                raise ParameterError(name, text, f"[-F_H0, {top:.3g} N] = [{-material.F_H0:.4g} N, "
+                                     f"{top:.3g} N] for this material",
+                                     "a tension beyond the jump-in force -F_H0 is no contact"
+                                     if f < 0 else "beyond it the limits are not finite in "
+                                     "double precision")
 
 
 def _parse_range(text, parse, name):
@@ -117,9 +185,10 @@ def _figure_forces(args, material):
         if n is not None:
             raise UsageError("--n-curves goes with --fn-range or the default forces, not with "
                              "--fn (give one --fn per curve)")
-        return _forces(args.fn)
+        return _forces(args.fn, material)
     if args.fn_range:
         lo, hi = _parse_range(args.fn_range, parse_force, "--fn-range")
+        _force_range(material, [args.fn_range] * 2, [lo, hi], "--fn-range")
         return list(np.linspace(lo, hi, 4 if n is None else n))
     if n is not None:
         from .figures import default_forces
@@ -166,9 +235,14 @@ def format_limits(doc: dict, material) -> str:
     return "\n".join(lines)
 
 
+#: significant digits of the floats of `adhesio limits --json` (5.0000000000000004e-08 -> 5e-08)
+JSON_DIGITS = 10
+
+
 def _json_safe(x):
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
+    """Strict JSON: NaN and infinities as null, floats rounded to JSON_DIGITS significant digits."""
+    if isinstance(x, float):
+        return float(f"{x:.{JSON_DIGITS}g}") if math.isfinite(x) else None
     if isinstance(x, dict):
         return {k: _json_safe(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
@@ -180,7 +254,7 @@ def cmd_limits(args) -> int:
     from .contact.limits import limits_table
 
     m = _material(args)
-    forces = _forces(args.fn or ["20nN", "50nN"])
+    forces = _forces(args.fn or ["20nN", "50nN"], m)
     doc = limits_table(m, forces)
     if args.json:
         print(json.dumps(_json_safe(doc), indent=2))
@@ -205,6 +279,13 @@ def cmd_figures(args) -> int:
 
     if args.format not in figures.FORMATS:
         raise UsageError(f"--format must be one of {', '.join(figures.FORMATS)}")
+    lo, hi = figures.DPI_RANGE
+    if not lo <= args.dpi <= hi:
+        from .errors import ParameterError
+
+        raise ParameterError("--dpi", args.dpi, f"[{lo}, {hi}] dots per inch",
+                             f"{hi} dpi draws the largest figure at about "
+                             f"{figures.max_pixels(hi) / 1e6:.0f} Mpx")
     m = _material(args)
     forces = _figure_forces(args, m)
     stress = _stress_range(args)
@@ -239,7 +320,7 @@ def cmd_report(args) -> int:
     from . import report
 
     m = _material(args)
-    table_forces = _forces(args.fn) if args.fn else None
+    table_forces = _forces(args.fn, m) if args.fn else None
     fn, args.fn = args.fn, []          # in the report --fn sets the limits table, not the figures
     try:
         fig_forces = _figure_forces(args, m)
@@ -270,7 +351,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="normal force with unit, e.g. 20nN or 1uN (repeatable; default: 20nN "
                         "and 50nN)")
     q.add_argument("--json", action="store_true",
-                   help="machine-readable output, SI units (default: a table in nm, nN, N/m)")
+                   help="machine-readable output: SI numbers to 10 significant digits, the unit "
+                        "of every field under \"units\" (default: a table in nm, nN, N/m)")
     q.set_defaults(func=cmd_limits)
 
     def fig_opts(q):

@@ -44,6 +44,16 @@ N_SEG = 240                         # lab samples per path segment
 NM, NN, M17, E4, E3 = 1e-9, 1e-9, 1e-17, 1e-4, 1e-3
 
 FORMATS = ("png", "svg", "pdf")
+#: resolutions of PNG files [dots per inch]: print quality is 300-600; 1200 keeps the largest
+#: figure about 63 Mpx (a quarter GiB of RGBA), a 20000-dpi one would need 70 GiB
+DPI_RANGE = (10, 1200)
+#: the largest figure size [inch] of the draw_* functions (Fig. 10's)
+LARGEST_FIGURE = (6.8, 6.4)
+
+
+def max_pixels(dpi) -> float:
+    """Pixels of the largest figure at ``dpi``."""
+    return LARGEST_FIGURE[0] * LARGEST_FIGURE[1] * float(dpi) ** 2
 
 
 # ----------------------------------------------------------------------------- load choice
@@ -587,14 +597,46 @@ def write_text_atomic(path, text):
     return _write_atomic(path, "w", lambda fh: fh.write(text))
 
 
+def warm_up(material):
+    """Pay the one-time costs of a run before the first figure: compile (or load from numba's
+    cache) the kernels the figures call, with the argument types they call them with, and load
+    matplotlib's fonts and mathtext by laying out a small figure.  Afterwards every figure costs
+    about the same, so an ETA taken after the first one holds."""
+    m = material
+    lim = limits_at(m, 2.0 * max(m.F_N_yield, 0.0) + m.F_H0)
+    h = cycle(0.0, lim["h_U"], lim["h_A"], n=2)
+    ContactLab(m).drive(h=h, delta=np.zeros(h.size), gamma=np.zeros(h.size), phi=np.zeros(h.size))
+    x = np.linspace(m.h_yield, 2.0 * m.h_yield, 3)
+    yield_limit_force(x, m.r12, m.p_f, m.kappa_A, m.kappa_p, m.F_H0)
+    adhesion_limit_force(x, m.r12, m.p_vdw, m.F_H0)
+    hertz_force(x, m.E_star, m.r12, m.F_H0)
+    F = np.linspace(max(m.F_N_yield, 0.0), 2.0 * max(m.F_N_yield, 0.0) + m.F_H0, 3)
+    adhesion_force_linear(F, m.F_H0, m.kappa)
+    adhesion_force_nonlinear(F, m)
+    masing.symmetric_loop_energy(masing.TANGENTIAL_LAW, lim["F_T_C"], lim["delta_C"],
+                                 lim["delta_C"])
+    fig, ax = _new_figure()
+    ax.plot([0.0, 1.0], [0.0, 1.0], label=r"$F_{N,U}$ = 1 nN")
+    ax.inset_axes([0.1, 0.6, 0.3, 0.3]).set_title("zoom", fontsize=7)
+    _style(ax, r"centre approach $h_K$ (nm)", r"moment ($10^{-17}$ N m)")
+    ax.set_title("warm-up – κ µ\nmaterial", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.draw_without_rendering()
+
+
 def render_all(material, forces=None, stress_range=DEFAULT_STRESS_RANGE, names=None, progress=None):
-    """Compute and draw every figure; returns {name: (data, Figure)} (nothing written)."""
+    """Compute and draw every figure; returns {name: (data, Figure)} (nothing written).
+
+    With ``progress``, the one-time costs (kernels, fonts) are paid first (:func:`warm_up`),
+    and the progress lines from the second figure on carry an ETA from the figures so far."""
     out = {}
     todo = list(names or FIGURES)
+    if progress:
+        progress("compiling the kernels and loading matplotlib ...")
+        warm_up(material)
     t0 = time.perf_counter()
     for k, name in enumerate(todo):
         if progress:
-            # the first figure compiles the kernels (most of a cold run): no ETA before it ends
             el = time.perf_counter() - t0
             eta = f", ETA {el / k * (len(todo) - k):.0f} s" if k else ""
             progress(f"computing {name} ... (figure {k + 1}/{len(todo)}{eta})")
@@ -631,6 +673,7 @@ def write_figures(material, out_dir, fmt="png", forces=None, stress_range=DEFAUL
     return write_rendered(rendered, out_dir, fmt, progress, dpi)
 
 
-__all__ = ["FIGURES", "figure_data", "draw", "write_figures", "write_rendered", "render_all", "default_forces",
+__all__ = ["FIGURES", "figure_data", "draw", "write_figures", "write_rendered", "render_all", "warm_up",
+           "default_forces",
            "force_at_contact_radius", "save_atomic", "write_text_atomic", "DEFAULT_RK_RANGE",
            "DEFAULT_STRESS_RANGE", "particle_diameter"]

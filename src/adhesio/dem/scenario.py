@@ -134,7 +134,9 @@ def memory_estimate(n: int, models) -> int:
     return BYTES_BASE + n * per
 
 
-def _check_memory(key, n, models):
+def check_memory(key, n, models):
+    """Refuse (naming ``key``) a run of ``n`` particles with contact ``models`` that needs more
+    memory than this machine has available (:func:`memory_estimate`, :func:`available_memory`)."""
     need = memory_estimate(n, models)
     have = available_memory()
     if have is not None and need > have:
@@ -609,7 +611,7 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
         fpath = Path(_str("particles.file", pt["file"]))
         x = _read_xyz("particles.file", fpath if fpath.is_absolute() else base / fpath)
         radius = np.full(len(x), r0)
-        _check_memory("particles.file", len(x), _models_named(doc))
+        check_memory("particles.file", len(x), _models_named(doc))
         lim = quantity("particles.max_overlap", pt.get("max_overlap", MAX_INITIAL_OVERLAP), None)
         if not 0 <= lim <= 1:
             raise ParameterError("particles.max_overlap", pt["max_overlap"], "[0, 1] (of the smaller radius)")
@@ -618,7 +620,7 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
         if "count" not in pt:
             raise ParameterError("particles.count", None, "required (or particles.file)")
         count = _int("particles.count", pt["count"], 1, 10_000_000)
-        _check_memory("particles.count", count, _models_named(doc))
+        check_memory("particles.count", count, _models_named(doc))
         rmax = _positive("particles.radius_max", pt["radius_max"], LENGTH) if "radius_max" in pt else r0
         if rmax < r0:
             raise ParameterError("particles.radius_max", pt["radius_max"], f">= particles.radius = {r0:g} m")

@@ -343,8 +343,10 @@ def _run_compare(args) -> int:
 def _material(args):
     """(law, d50, info) of --material, --set, --model, --mu, --mu-roll, --adhesion-work
     (:func:`adhesio.powder.models.build_model`, which ``adhesio study`` uses too)."""
+    from ..cli import material_of
     from .models import build_model
 
+    material_of(args.material, args.set)      # a refused --set names the option and the text
     return build_model(args.material, args.set, args.model, args.mu, args.mu_roll,
                        args.adhesion_work)
 
@@ -356,8 +358,16 @@ def _adhesion_work(text, m) -> float:
 
 
 def _density(text) -> float:
+    """--density with its unit (a bare number is refused: --help says "with unit")."""
     from .models import density_of
 
+    try:
+        bare = float(str(text).strip())
+    except ValueError:
+        bare = None
+    if bare is not None:
+        raise ParameterError("--density", text, "a density with unit, e.g. 2700kg/m^3",
+                             "a bare number has no unit")
     return density_of(text, "--density")
 
 
@@ -372,9 +382,35 @@ def _threads(args) -> int | None:
     """--threads; default None: the engine's choice (one thread below SERIAL_BELOW = 2000
     particles, all cores above).  The default 3000-particle run took 16.7 min on the quiet 2-core
     machine with two threads (OpenMP; docs/powder.md, "Where the steps go")."""
-    if args.threads is not None and args.threads < 1:
-        raise ParameterError("--threads", args.threads, "[1, cores]")
+    if args.threads is not None:
+        import numba
+
+        nmax = numba.config.NUMBA_NUM_THREADS
+        if not 1 <= args.threads <= nmax:
+            raise ParameterError("--threads", args.threads, f"[1, {nmax}] (this machine)")
     return args.threads
+
+
+#: the range of --n [particles]: CellSpec's (powder.sample; a test checks they agree)
+N_RANGE = (20, 10 ** 6)
+
+
+def _check_options(args):
+    """Every option of a shear or compression test that needs no material, refused before
+    anything is computed or written: --n (its range, and the memory of this machine, as a
+    scenario's particles.count), --seed, --threads, --density, --inertial-number."""
+    lo, hi = N_RANGE
+    if not lo <= args.n <= hi:
+        raise ParameterError("--n", args.n, f"an integer in [{lo}, {hi:.0e}] particles".replace("e+0", "e"))
+    from ..dem.scenario import check_memory
+
+    check_memory("--n", args.n, {args.model})
+    if args.seed < 0:
+        raise ParameterError("--seed", args.seed, "an integer >= 0")
+    _threads(args)
+    _density(args.density)
+    if not (0 < args.inertial_number <= 0.1):
+        raise ParameterError("--inertial-number", args.inertial_number, "(0, 0.1]")
 
 
 def _run_shear(args) -> int:
@@ -447,9 +483,14 @@ def _shear_one(args, mat, info, spec, proto, out) -> tuple[list, list]:
                 break
         bar.at(k, g, f"tau = {tau / 1e3:.3g} kPa, sigma = {sig / 1e3:.3g} kPa")
 
-    test = ShearTest(mat, spec, proto, out, threads=_threads(args), label=args.material,
-                     progress=progress, vtk=not args.no_vtk, model=info, cell=args.cell)
-    with bar:
+    from ..dem.operations import DeferredSignals
+
+    # SIGINT and SIGTERM stop the test at its next consistent state, with a checkpoint of it
+    # (the mechanism of `adhesio run`: docs/guarantees.md); a second Ctrl-C stops at once
+    with DeferredSignals() as signals, bar:
+        test = ShearTest(mat, spec, proto, out, threads=_threads(args), label=args.material,
+                         progress=progress, vtk=not args.no_vtk, model=info, cell=args.cell,
+                         stop=signals.check)
         res = test.run(resume=args.resume)
     loci = res["loci"]
     with warnings.catch_warnings():         # matplotlib's layout notes are not the user's business
@@ -532,10 +573,13 @@ def _run_compression(args) -> int:
                f"sigma_zz = {row['szz'] / 1e3:.3g} kPa, porosity {row['porosity']:.3f}, "
                f"K0 {row['K0']:.2f}, Z {row['Z']:.2f}")
 
-    with bar:
+    from ..dem.operations import DeferredSignals
+
+    with DeferredSignals() as signals, bar:   # as the shear test: a checkpoint of the step reached
         res = run_compression(mat, spec, path, out=out, threads=_threads(args), resume=args.resume,
                               vtk=not args.no_vtk, progress=progress,
-                              i_target=max(args.inertial_number, 1e-4), cell=args.cell)
+                              i_target=max(args.inertial_number, 1e-4), cell=args.cell,
+                              stop=signals.check)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         plots.plot_compression(res, out / "compression.png", title=f"{args.material}: confined compression")
@@ -557,6 +601,40 @@ _VALUE_OPTIONS = ("--sigma-pre", "--path", "--fractions", "--mu", "--mu-roll", "
                   "--adhesion-work", "--set")
 
 
+def _write_failed(exc: OSError) -> int:
+    """A write that failed: one line naming the file and the reason.  Exit status 3 once the
+    run has written into its folder (a full disk always), with what is kept and what to do;
+    2 for a folder that cannot be written at all (nothing was)."""
+    from ..dem import io as dem_io
+
+    what = f"cannot write {exc.filename}: {exc.strerror}" if exc.filename else str(exc)
+    started = _OUT is not None and _OUT.is_dir() and any(_OUT.iterdir())
+    if exc.errno not in dem_io.NO_SPACE and not started:
+        print(f"adhesio: error: {what}", file=sys.stderr)
+        return EXIT_USAGE
+    kept = "the results and checkpoints written before are kept" if started and any(
+        _OUT.rglob("*.h5")) else "no checkpoint was written"
+    fix = "free space" if exc.errno in dem_io.NO_SPACE else "make it writable"
+    then = f"{kept}: {fix} and run again with --resume --out {_OUT}"
+    print(f"adhesio: error: {what}; {then}", file=sys.stderr)
+    return 3
+
+
+def _stopped(exc) -> int:
+    """The line of a test stopped by SIGINT (exit 130) or SIGTERM (exit 143): the step reached
+    and the checkpoint that holds it."""
+    import signal
+
+    name = signal.Signals(exc.signum).name
+    cp = getattr(exc, "checkpoint", None)
+    if cp is None:  # pragma: no cover - every stop point of the tests names its checkpoint
+        print(f"adhesio: {name}: stopped; resume with --resume --out {_OUT}", file=sys.stderr)
+    else:
+        print(f"adhesio: {name}: stopped at step {exc.step} ({exc.stage}); checkpoint {cp} holds "
+              f"it: resume with --resume --out {_OUT}", file=sys.stderr)
+    return 143 if exc.signum == signal.SIGTERM else 130
+
+
 def main(argv=None) -> int:
     global _OUT
     _OUT = None
@@ -568,10 +646,7 @@ def main(argv=None) -> int:
             return EXIT_USAGE
         if args.test == "compare":
             return _run_compare(args)
-        if args.n < 20:
-            raise ParameterError("--n", args.n, "[20, inf) particles")
-        if not (0 < args.inertial_number <= 0.1):
-            raise ParameterError("--inertial-number", args.inertial_number, "(0, 0.1]")
+        _check_options(args)
         return _run_shear(args) if args.test == "shear" else _run_compression(args)
     except UsageError as exc:
         print(str(exc), file=sys.stderr)
@@ -580,10 +655,10 @@ def main(argv=None) -> int:
         print(f"adhesio: error: {str(exc).splitlines()[0]}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:  # unwritable folder, disk full ...
-        print(f"adhesio: error: cannot write {exc.filename}: {exc.strerror}" if exc.filename
-              else f"adhesio: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt:
+        return _write_failed(exc)
+    except KeyboardInterrupt as exc:
+        if getattr(exc, "signum", None) is not None:   # StopRequested: at a consistent state
+            return _stopped(exc)
         if _OUT is not None and _OUT.is_dir() and any(_OUT.rglob("*.h5")):
             print(f"adhesio: interrupted (run again with --resume --out {_OUT} to continue)",
                   file=sys.stderr)
