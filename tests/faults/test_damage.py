@@ -4,6 +4,7 @@ before (named), and what is resumed is still bitwise the uninterrupted run."""
 from __future__ import annotations
 
 import errno
+import os
 import shutil
 
 import h5py
@@ -40,23 +41,32 @@ def _flip_byte_in(path, dataset):
 
 
 def test_disk_full_while_checkpointing(reference, tmp_path, capsys, monkeypatch):
-    """ENOSPC on the checkpoint of step 150: exit 3, one line naming the file and the reason,
-    the earlier checkpoints intact, no temp file left; after space is freed the resume is exact."""
+    """ENOSPC half-way through the bytes of the checkpoint of step 150: exit 3, one line naming
+    the file and the reason, the earlier checkpoints intact, no temp file left; after space is
+    freed the resume is exact.  (A real full file system: test_full_disk.py.)"""
     (tmp_path / "s.toml").write_text(SCENARIO)
     out = tmp_path / "out"
-    real = h5py.File
+    real = io.write_all
 
-    def full(name, mode="r", *a, **kw):
-        if mode == "w" and "checkpoint_000000000150" in str(name):
-            raise OSError(errno.ENOSPC, "No space left on device", str(name))
-        return real(name, mode, *a, **kw)
+    def full(fd, data, path=None):
+        try:
+            target = "checkpoint_000000000150" in os.readlink(f"/proc/self/fd/{fd}")
+        except OSError:
+            target = False
+        if target:
+            os.write(fd, bytes(memoryview(data)[: len(data) // 2]))
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(fd, data, path)
 
-    monkeypatch.setattr(io.h5py, "File", full)
+    if not os.path.isdir("/proc/self/fd"):
+        pytest.skip("needs /proc/self/fd to recognise the file written")
+    monkeypatch.setattr(io, "write_all", full)
     assert run_cli(tmp_path / "s.toml", "--out", out) == 3
     line = one_line(capsys.readouterr().err)
-    assert "No space left on device" in line and "checkpoint_000000000150" in line
+    assert "No space left on device" in line and f"cannot write {out / 'checkpoint_000000000150.h5'}:" in line
     assert "checkpoints written before are kept (newest: checkpoint_000000000125.h5)" in line
-    monkeypatch.setattr(io.h5py, "File", real)
+    assert "free space and resume with --resume" in line
+    monkeypatch.setattr(io, "write_all", real)
     for c in io.list_checkpoints(out):
         io.verify_checkpoint(c)
     assert not list(out.glob("*.tmp"))
@@ -112,6 +122,9 @@ def test_torn_energy_row_and_killed_temp_files(reference, tmp_path, capsys):
     keep = [ln for ln in lines[1:] if int(ln.split(",")[0]) <= 230]
     e.write_text("\n".join([lines[0], *keep]) + "\n" + "240,0.000")   # torn
     assert read_energy_csv(e)["step"][-1] == 230
+    row = next(ln for ln in lines if ln.startswith("240,"))
+    e.write_text("\n".join([lines[0], *keep]) + "\n" + row[:-2])   # cut in its last number
+    assert read_energy_csv(e)["step"][-1] == 230                     # (which still parses)
     (out / "checkpoint_000000000250.h5.abc123.tmp").write_bytes(b"partial")
     assert run_cli(tmp_path / "s.toml", "--out", out, "--resume") == 0
     assert not list(out.glob("*.tmp"))
@@ -137,3 +150,44 @@ def test_damaged_trajectory_refuses_resume_naming_it(reference, tmp_path, capsys
     with pytest.raises(ParameterError, match="trajectory.h5"):
         io.read_trajectory(t)
     assert np.isfinite(1.0)
+
+
+@pytest.mark.parametrize("gone", ["vtk/particles_0000000100.vtu", "vtk/contacts_0000000000.vtu",
+                                  "vtk/contacts.pvd", "energy.csv", "trajectory.h5"])
+def test_resume_refuses_a_missing_file_it_extends(reference, tmp_path, capsys, gone):
+    """A frame of the VTK series up to the checkpoint, a series or an output that the run
+    had written by then: refused before anything is written, naming the file."""
+    out = _copy(reference, tmp_path, 225)
+    (out / gone).unlink()
+    (out / "vtk" / "particles_0000000240.vtu").unlink()   # after the checkpoint: rewritten, fine
+    before = tree_digest(out)
+    assert run_cli(tmp_path / "s.toml", "--out", out, "--resume") == 2
+    line = one_line(capsys.readouterr().err)
+    assert str(out / gone) in line and "missing" in line
+    assert tree_digest(out) == before
+
+
+def test_resume_refuses_a_truncated_contact_file(tmp_path, capsys):
+    (tmp_path / "s.toml").write_text(SCENARIO + "contacts_every = 20\n")
+    out = tmp_path / "out"
+    assert run_cli(tmp_path / "s.toml", "--out", out) == 0
+    for c in io.list_checkpoints(out):
+        if io.checkpoint_step(c) > 225:
+            c.unlink()
+    data = (out / "contacts.h5").read_bytes()
+    (out / "contacts.h5").write_bytes(data[: len(data) * 2 // 3])
+    before = tree_digest(out)
+    assert run_cli(tmp_path / "s.toml", "--out", out, "--resume") == 2
+    line = one_line(capsys.readouterr().err)
+    assert str(out / "contacts.h5") in line and "truncated" in line
+    assert tree_digest(out) == before
+
+
+def test_resume_refuses_a_folder_named_like_a_checkpoint(reference, tmp_path, capsys):
+    out = _copy(reference, tmp_path, 225)
+    (out / "checkpoint_000000000250.h5").mkdir()
+    before = tree_digest(out)
+    assert run_cli(tmp_path / "s.toml", "--out", out, "--resume") == 2
+    line = one_line(capsys.readouterr().err)
+    assert str(out / "checkpoint_000000000250.h5") in line and "not a file" in line
+    assert tree_digest(out) == before and (out / "checkpoint_000000000250.h5").is_dir()

@@ -157,3 +157,120 @@ def test_kill_9_at_random_points_and_inside_a_checkpoint_write(long_reference, t
     assert not list(out.rglob("*.tmp"))
     assert_same_state(final_checkpoint(out, LONG_TOTAL), final_checkpoint(long_reference / "out", LONG_TOTAL))
     assert_same_outputs(outputs(out), outputs(long_reference / "out"))
+
+
+# --------------------------------------------------------------------------- adhesio test
+#: the smallest shear test: 100 Hertz-Mindlin spheres, one level, two shear points
+GLASS = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "studies", "glass.toml")
+SHEAR = ["shear", "--model", "hertz-mindlin", "--material", GLASS, "--n", "100",
+         "--sigma-pre", "5kPa", "--fractions", "0.3,0.6", "--max-strain", "0.15",
+         "--inertial-number", "0.02", "--no-vtk", "--quiet"]
+COMPRESSION = ["compression", "--model", "hertz-mindlin", "--material", GLASS, "--n", "100",
+               "--path", "2kPa,5kPa,3kPa", "--no-vtk", "--quiet"]
+
+
+class SignalAtRow:
+    """Wraps ``record_row`` (one call per chunk of every stage): sends ``signum`` to this
+    process at call ``k`` (once), and counts the calls."""
+
+    def __init__(self, k=None, signum=signal.SIGTERM):
+        from adhesio.powder import sample
+
+        self.k, self.signum, self.calls, self.inner = k, signum, 0, sample.record_row
+
+    def __call__(self, *a, **kw):
+        self.calls += 1
+        if self.calls == self.k:
+            os.kill(os.getpid(), self.signum)
+        return self.inner(*a, **kw)
+
+    def install(self, monkeypatch):
+        from adhesio.powder import sample, shear
+
+        for mod in (sample, shear):
+            monkeypatch.setattr(mod, "record_row", self)
+        return self
+
+
+def _powder(argv, out) -> int:
+    from adhesio.powder.cli import main as powder_main
+
+    return powder_main([*argv, "--out", str(out)])
+
+
+def _no_wall_time(d):
+    if isinstance(d, dict):
+        return {k: _no_wall_time(v) for k, v in d.items() if "wall_time" not in k}
+    if isinstance(d, list):
+        return [_no_wall_time(v) for v in d]
+    return d
+
+
+def _assert_same_test(out, ref):
+    """Every checkpoint (bitwise), series, table and result (but wall times) of two test folders."""
+    import json
+
+    names = sorted(p.relative_to(ref).as_posix() for p in ref.rglob("*") if p.is_file())
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()) == names
+    for n in names:
+        if n.endswith(".h5"):
+            assert_same_state(io.read_checkpoint(out / n)[0], io.read_checkpoint(ref / n)[0])
+        elif n.endswith((".csv", ".txt")):
+            assert (out / n).read_bytes() == (ref / n).read_bytes(), n
+    a, b = (json.loads((d / "results.json").read_text()) for d in (out, ref))
+    assert _no_wall_time(a) == _no_wall_time(b)
+
+
+@pytest.fixture(scope="module")
+def shear_reference(tmp_path_factory):
+    """The uninterrupted shear test (its folder) and its number of recorded chunks."""
+    mp = pytest.MonkeyPatch()
+    try:
+        count = SignalAtRow().install(mp)
+        out = tmp_path_factory.mktemp("shear_reference") / "out"
+        assert _powder(SHEAR, out) == 0
+    finally:
+        mp.undo()
+    return out, count.calls
+
+
+# in the preparation (the stop comes at its end), in the pre-shear, in a shear point
+@pytest.mark.parametrize("at,signum", [(0.05, signal.SIGTERM), (0.5, signal.SIGINT),
+                                       (0.9, signal.SIGTERM)])
+def test_test_shear_stops_with_a_checkpoint_of_its_step_and_resumes_bitwise(
+        shear_reference, tmp_path, capsys, monkeypatch, at, signum):
+    ref, rows = shear_reference
+    out = tmp_path / "out"
+    kill = SignalAtRow(max(1, int(at * rows)), signum).install(monkeypatch)
+    code = _powder(SHEAR, out)
+    monkeypatch.undo()
+    assert kill.calls >= kill.k
+    assert code == (143 if signum == signal.SIGTERM else 130)
+    line = one_line(capsys.readouterr().err)
+    assert line.startswith(f"adhesio: {signal.Signals(signum).name}: stopped at step "), line
+    step = int(line.split("stopped at step ")[1].split()[0])
+    cp = line.split("checkpoint ")[1].split(" holds")[0]
+    values, _ = io.read_checkpoint(cp)
+    assert values["state/step"] == step                       # the checkpoint is of its step
+    assert _powder(SHEAR + ["--resume"], out) == 0
+    assert not (out / "checkpoints" / "interrupted.h5").exists()
+    _assert_same_test(out, ref)
+
+
+def test_test_compression_stops_with_a_checkpoint_of_its_step_and_resumes_bitwise(
+        tmp_path, capsys, monkeypatch):
+    ref = tmp_path / "ref"
+    count = SignalAtRow().install(monkeypatch)
+    assert _powder(COMPRESSION, ref) == 0
+    monkeypatch.undo()
+    capsys.readouterr()
+    out = tmp_path / "out"
+    SignalAtRow(count.calls // 2).install(monkeypatch)
+    assert _powder(COMPRESSION, out) == 143
+    monkeypatch.undo()
+    line = one_line(capsys.readouterr().err)
+    step = int(line.split("stopped at step ")[1].split()[0])
+    values, _ = io.read_checkpoint(line.split("checkpoint ")[1].split(" holds")[0])
+    assert values["state/step"] == step
+    assert _powder(COMPRESSION + ["--resume"], out) == 0
+    _assert_same_test(out, ref)

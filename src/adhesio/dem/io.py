@@ -6,9 +6,14 @@
   with normal force, branch code and overlap per line.
 * :class:`Trajectory` -- an HDF5 file that grows by one frame per call (positions, velocities).
 * :func:`save_checkpoint` / :func:`restore_checkpoint` -- everything that determines the next
-  step, written atomically (temp file in the same folder, fsync, ``os.replace``), so a crash
-  mid-write leaves the previous checkpoint intact; every dataset carries a CRC-32 of its bytes
-  and the attributes one of theirs, verified on every read (:func:`verify_checkpoint`).
+  step, built in memory and written atomically (:func:`atomic_write_bytes`), so a crash or a
+  full disk mid-write leaves the previous checkpoint intact; every dataset carries a CRC-32 of
+  its bytes and the attributes one of theirs, verified on every read (:func:`verify_checkpoint`).
+* :func:`atomic_write_bytes` / :func:`atomic_write_text` -- every whole file a run writes: plain
+  writes to a temp file in the same folder, fsync, read-back check, ``os.replace``; a failure
+  (a full disk at any byte) is an ``OSError`` naming the file, and the old file stays.
+  Files that grow in place (the HDF5 trajectory and contact frames) first reserve the room
+  of the next frame (:func:`reserve`), so a full disk stops them before HDF5 writes a byte.
 * :func:`list_checkpoints`, :func:`find_resumable` -- the checkpoints of a folder newest first,
   and the newest intact one (a damaged newest file falls back to the one before, saying so).
 * :func:`check_output_folder` / :func:`open_output_folder` -- the output-folder guard of runs:
@@ -30,11 +35,14 @@ found by walking the simulation's attributes) are converted on reading.
 """
 from __future__ import annotations
 
+import errno
+import io as _pyio
 import json
 import os
 import re
 import shutil
 import tempfile
+import threading
 import zlib
 from pathlib import Path
 
@@ -71,7 +79,13 @@ _FORMAT_1_PREFIX = {"state/": "state/", "contacts/": "contacts/", "model/": "mod
 #: checkpoint files of a run folder: regular ones (rotated), pinned healthy ones (kept)
 _CKPT_RE = re.compile(r"^checkpoint_(healthy_)?(\d+)\.h5$")
 #: temp files of atomic writes (a killed write leaves one behind)
-TMP_GLOBS = ("checkpoint_*.h5.*.tmp", "failure_*.h5.*.tmp", "*.pvd.*.tmp", "energy.csv.*.tmp")
+TMP_GLOBS = ("checkpoint_*.h5.*.tmp", "failure_*.h5.*.tmp", "*.pvd.*.tmp", "energy.csv.*.tmp",
+             "*.vtu.*.tmp", "*.h5.*.tmp", "*.csv.*.tmp", "*.json.*.tmp", "*.toml.*.tmp",
+             "*.png.*.tmp")
+
+#: errno values of a write that failed for want of room (a full disk, a full quota, a file
+#: larger than the file system takes): "free space and resume" is the advice
+NO_SPACE = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
 
 
 def _crc(a) -> int:
@@ -158,7 +172,7 @@ def write_particles_vtk(path, state, coord=None, extra: dict | None = None) -> s
     for k, v in (extra or {}).items():
         v = np.asarray(v)
         data[k] = _vec(v) if v.ndim == 2 else np.ascontiguousarray(v)
-    return pointsToVTK(str(path), x, y, z, data=data)
+    return _vtk_atomic(pointsToVTK, str(path), x, y, z, data=data)
 
 
 def write_contacts_vtk(path, state, i, j, fn, branch, overlap=None, box_length=None,
@@ -203,8 +217,47 @@ def write_contacts_vtk(path, state, i, j, fn, branch, overlap=None, box_length=N
             for c in range(v.shape[1]):
                 cell[f"{k}_{c}"] = np.ascontiguousarray(v[:, c])
     x, y, z = _vec(pts)
-    return polyLinesToVTK(str(path), x, y, z, pointsPerLine=np.full(m, 2, dtype=np.int64),
-                          cellData=cell)
+    return _vtk_atomic(polyLinesToVTK, str(path), x, y, z,
+                       pointsPerLine=np.full(m, 2, dtype=np.int64), cellData=cell)
+
+
+class _Captured(_pyio.BytesIO):
+    """A file pyevtk writes into memory; its bytes survive ``close``."""
+
+    def close(self):
+        if not self.closed:
+            self.data = self.getvalue()
+        super().close()
+
+
+_VTK = threading.local()
+
+
+def _vtk_open(file, mode="r", *args, **kw):
+    """``open`` as pyevtk's XML writer sees it: files opened for writing inside
+    :func:`_vtk_atomic` (this thread) go to memory."""
+    files = getattr(_VTK, "files", None)
+    if files is not None and "w" in mode:
+        f = _Captured()
+        files[str(file)] = f
+        return f
+    return open(file, mode, *args, **kw)
+
+
+def _vtk_atomic(writer, path: str, *args, **kw) -> str:
+    """Run a pyevtk ``writer`` into memory, then write its file with :func:`atomic_write_bytes`
+    (a full disk leaves no half ``.vtu``: an OSError naming it)."""
+    import pyevtk.xml
+
+    pyevtk.xml.open = _vtk_open          # (pyevtk opens its files through this name only)
+    _VTK.files = files = {}
+    try:
+        name = writer(path, *args, **kw)
+    finally:
+        _VTK.files = None
+    f = files[str(name)]
+    atomic_write_bytes(name, f.data if f.closed else f.getvalue())
+    return name
 
 
 class VTKSeries:
@@ -227,19 +280,116 @@ class VTKSeries:
         atomic_write_text(self.path, "\n".join(lines))
 
 
-def atomic_write_text(path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temp file and ``os.replace``: a killed write leaves
-    the old file (and a ``.tmp`` that the next run removes), never half a file."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+def named_error(exc: OSError, path) -> OSError:
+    """``exc`` as an OSError naming ``path`` (the file the user knows, not a temp file)."""
+    return OSError(exc.errno, exc.strerror or str(exc), str(path))
+
+
+def write_all(fd: int, data, path=None) -> None:
+    """Write every byte of ``data`` to the file descriptor ``fd`` (plain ``os.write``, no
+    buffer left to fail at close); an OSError (a full disk) names ``path``."""
+    view = memoryview(data).cast("B")
     try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
+        while len(view):
+            view = view[os.write(fd, view):]
+    except OSError as exc:
+        raise named_error(exc, path) if path is not None else exc from None
+
+
+def atomic_write_bytes(path, data) -> Path:
+    """Write ``data`` to ``path``: plain writes to a temp file in the same folder
+    (``<name>.<random>.tmp``), fsync, a read-back check of every byte, ``os.replace``, fsync
+    of the folder.  A killed write leaves the old file (and a ``.tmp`` that the next run
+    removes); a failed one (a full disk at any byte, a read-back that differs) removes its temp
+    file and raises an OSError naming ``path``: the old file is never touched."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    data = memoryview(data).cast("B")
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=folder)
+        try:
+            write_all(fd, data)
+            os.fsync(fd)
+            step = 1 << 24
+            for off in range(0, len(data), step):
+                if os.pread(fd, min(step, len(data) - off), off) != data[off:off + step]:
+                    raise OSError(errno.EIO, "the bytes read back differ from those written")
+            if os.fstat(fd).st_size != len(data):
+                raise OSError(errno.EIO, "the file read back has another size")
+        finally:
+            os.close(fd)
         os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        tmp = None
+        _fsync_dir(folder)
+    except OSError as exc:
+        raise named_error(exc, path) from None
+    finally:
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+    return path
+
+
+def atomic_write_text(path, text: str) -> Path:
+    """:func:`atomic_write_bytes` of ``text`` (UTF-8)."""
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+_FALLOCATE = []
+
+
+def _fallocate():
+    """libc's ``fallocate`` (Linux), or None."""
+    if not _FALLOCATE:
+        fn = None
+        try:
+            import ctypes
+
+            fn = ctypes.CDLL(None, use_errno=True).fallocate
+            fn.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_longlong, ctypes.c_longlong]
+            fn.restype = ctypes.c_int
+        except (OSError, AttributeError):
+            fn = None
+        _FALLOCATE.append(fn)
+    return _FALLOCATE[0]
+
+
+def reserve(path, nbytes: int) -> None:
+    """Allocate ``nbytes`` of disk blocks past the end of ``path`` without changing its size
+    (Linux ``fallocate`` with ``FALLOC_FL_KEEP_SIZE``), so that the next writes of up to
+    ``nbytes`` past its end cannot meet a full disk.  The files that grow in place (HDF5
+    frames) call it before each frame: a full disk is then an OSError naming ``path`` before
+    HDF5 writes a byte.  Where the file system cannot allocate ahead (not Linux, or a
+    copy-on-write file system, which does not promise it) this is no guarantee."""
+    import ctypes
+
+    fn = _fallocate()
+    if fn is None:
+        return
+    try:
+        fd = os.open(path, os.O_WRONLY)
+    except OSError as exc:
+        raise named_error(exc, path) from None
+    try:
+        if fn(fd, 1, os.fstat(fd).st_size, int(nbytes)) != 0:     # 1: FALLOC_FL_KEEP_SIZE
+            e = ctypes.get_errno()
+            if e not in (errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL):
+                raise named_error(OSError(e, os.strerror(e)), path)
+    finally:
+        os.close(fd)
+
+
+def new_hdf5(path, build=None) -> Path:
+    """Create the HDF5 file ``path`` atomically: built in memory (``build(f)`` adds its
+    groups and datasets), then :func:`atomic_write_bytes`."""
+    buf = _pyio.BytesIO()
+    with h5py.File(buf, "w") as f:
+        if build is not None:
+            build(f)
+    return atomic_write_bytes(path, buf.getbuffer())
 
 
 # ----------------------------------------------------------------------------- trajectories
@@ -251,24 +401,42 @@ class Trajectory:
     ``single=True`` halve the file.
     """
 
+    #: room reserved before each frame beyond its data: HDF5's chunk index and headers
+    SLACK = 1 << 16
+
     def __init__(self, path, n: int, fields=("x", "v"), single: bool = False, mode: str = "w"):
         self.path = Path(path)
         self.fields = tuple(fields)
         self.dtype = np.float32 if single else np.float64
         self.n = n
-        self.f = h5py.File(self.path, mode)
-        if "time" not in self.f:
-            self.f.attrs["format"] = TRAJECTORY_FORMAT
-            self.f.create_dataset("time", (0,), maxshape=(None,), dtype="f8", chunks=(256,))
-            self.f.create_dataset("step", (0,), maxshape=(None,), dtype="i8", chunks=(256,))
+
+        def build(f):
+            f.attrs["format"] = TRAJECTORY_FORMAT
+            f.create_dataset("time", (0,), maxshape=(None,), dtype="f8", chunks=(256,))
+            f.create_dataset("step", (0,), maxshape=(None,), dtype="i8", chunks=(256,))
             for k in self.fields:
-                self.f.create_dataset(k, (0, n, 3), maxshape=(None, n, 3), dtype=self.dtype,
-                                      chunks=(1, n, 3))
+                f.create_dataset(k, (0, n, 3), maxshape=(None, n, 3), dtype=self.dtype,
+                                 chunks=(1, n, 3))
+
+        if mode == "w" or not self.path.exists():
+            new_hdf5(self.path, build)       # (atomic: a full disk leaves no half file)
+        self.reserve()
+        self.f = h5py.File(self.path, "r+")
+        if "time" not in self.f:
+            build(self.f)
+
+    def reserve(self, nbytes: int | None = None):
+        """Room for the next frame (:func:`reserve`): a full disk stops here, not in HDF5."""
+        if nbytes is None:
+            item = np.dtype(self.dtype).itemsize
+            nbytes = 2 * (len(self.fields) * self.n * 3 * item + 16 * self.n + 4096) + self.SLACK
+        reserve(self.path, nbytes)
 
     def append(self, state):
         # frames in permanent-id order: row k is the same particle in every frame although the
         # engine reorders its arrays spatially
         order = np.argsort(state.id, kind="stable") if hasattr(state, "id") else slice(None)
+        self.reserve()
         if "radius" not in self.f:
             self.f["radius"] = np.asarray(state.radius)[order]
             self.f["material"] = np.asarray(state.material)[order]
@@ -375,35 +543,31 @@ def _write_value(g, key, v):
 
 
 def save_checkpoint(path, sim, meta: dict | None = None) -> Path:
-    """Write a checkpoint of ``sim`` atomically; ``meta`` (JSON-able) is stored alongside
+    """Write a checkpoint of ``sim`` atomically (built in memory, then
+    :func:`atomic_write_bytes`: a failed write, a full disk included, is an OSError naming
+    ``path`` and leaves every other file as it was); ``meta`` (JSON-able) is stored alongside
     (the runner keeps its stage position and the scenario text there)."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
-    folder.mkdir(parents=True, exist_ok=True)
-    parts = [(schema, _component_values(schema, obj)) for schema, obj in sim.checkpoint_components()]
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=folder)
-    os.close(fd)
     try:
-        with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = CHECKPOINT_FORMAT
-            f.attrs["meta"] = json.dumps(meta or {})
-            for schema, fields in parts:
-                g = f.create_group(schema.name)
-                g.attrs["schema_version"] = int(schema.version)
-                for k, v in fields.items():
-                    _write_value(g, k, v)
-            f["contacts"].attrs["law_layouts"] = json.dumps(_law_layouts(sim))
-            f.attrs["attrs_crc32"] = _attrs_crc(f)
-            f.flush()
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-        _fsync_dir(folder)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise named_error(exc, folder) from None
+    parts = [(schema, _component_values(schema, obj)) for schema, obj in sim.checkpoint_components()]
+    # the whole file is built in memory (HDF5 never meets the disk: a full disk inside the
+    # library once crashed the process), then written as plain bytes
+    buf = _pyio.BytesIO()
+    with h5py.File(buf, "w") as f:
+        f.attrs["format"] = CHECKPOINT_FORMAT
+        f.attrs["meta"] = json.dumps(meta or {})
+        for schema, fields in parts:
+            g = f.create_group(schema.name)
+            g.attrs["schema_version"] = int(schema.version)
+            for k, v in fields.items():
+                _write_value(g, k, v)
+        f["contacts"].attrs["law_layouts"] = json.dumps(_law_layouts(sim))
+        f.attrs["attrs_crc32"] = _attrs_crc(f)
+    return atomic_write_bytes(path, buf.getbuffer())
 
 
 class CheckpointError(ParameterError):
@@ -715,8 +879,11 @@ def pin_checkpoint(path) -> Path:
             try:
                 os.link(path, tmp)
             except OSError:
-                shutil.copy2(path, tmp)
-            os.replace(tmp, pin)
+                atomic_write_bytes(pin, path.read_bytes())
+            else:
+                os.replace(tmp, pin)
+        except OSError as exc:
+            raise named_error(exc, pin) from None
         finally:
             if tmp.exists():
                 tmp.unlink()

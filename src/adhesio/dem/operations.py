@@ -13,6 +13,7 @@ end (``Simulation.run`` may call it too; closing twice is harmless).
 from __future__ import annotations
 
 import csv
+import io as _pyio
 import math
 import os
 import re
@@ -277,17 +278,27 @@ class ContactWriter(Operation):
         self.path = Path(path)
         self.f = None
 
+    #: room reserved before each frame beyond its data: HDF5's object headers
+    SLACK = 1 << 16
+
     def __call__(self, sim):
         import h5py
 
         if self.f is None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self.f = h5py.File(self.path, "a")
+            if not self.path.exists():
+                io.new_hdf5(self.path)       # (atomic: a full disk leaves no half file)
+            io.reserve(self.path, self.SLACK)
+            self.f = h5py.File(self.path, "r+")
             for name in list(self.f.keys()):  # frames after the step this run starts from
                 if name.startswith("step_") and int(self.f[name].attrs["step"]) >= int(sim.state.step):
                     del self.f[name]
         d = sim.contact_arrays()
         ids = sim.state.id
+        # room for the frame first: a full disk stops here, before HDF5 writes a byte
+        arrays = [a for v in d.values() for a in (v.values() if isinstance(v, dict) else [v])]
+        io.reserve(self.path, 2 * sum(np.asarray(a).nbytes + 4096 for a in arrays)
+                   + 16 * len(d["i"]) + 8 * len(d["wall_i"]) + self.SLACK)
         g = self.f.create_group(f"step_{int(sim.state.step):012d}")
         g.attrs["step"] = int(sim.state.step)
         g.attrs["time"] = float(sim.state.time)
@@ -368,6 +379,27 @@ def check_trajectory(path, n: int, fields=("x", "v")) -> None:
                              str(exc).strip().splitlines()[0] if str(exc).strip() else "damaged") from None
 
 
+def check_contacts(path) -> None:
+    """Refuse (ParameterError naming the file) a contact-frame file (:class:`ContactWriter`)
+    that cannot be appended to: truncated or otherwise unreadable, or holding groups that are
+    not its frames.  Every frame's metadata is read (the datasets' headers, not their data)."""
+    import h5py
+
+    what = "an adhesio contact-frame file (HDF5, groups step_<step>)"
+    try:
+        with h5py.File(path, "r") as f:
+            for name, g in f.items():
+                if not (name.startswith("step_") and isinstance(g, h5py.Group)):
+                    raise ParameterError("contacts", str(path), what, f"it holds {name!r}")
+                int(g.attrs["step"])
+                g.visititems(lambda _, obj: obj.shape if isinstance(obj, h5py.Dataset) else None)
+    except ParameterError:
+        raise
+    except (OSError, KeyError, ValueError, RuntimeError) as exc:
+        raise ParameterError("contacts", str(path), "a readable " + what,
+                             str(exc).strip().splitlines()[0] if str(exc).strip() else "damaged") from None
+
+
 class Checkpointer(Operation):
     """Atomic, checksummed HDF5 checkpoints ``<folder>/checkpoint_<step>.h5`` every ``every``
     steps; the newest ``keep`` are kept.  ``meta`` is a callable returning JSON-able run
@@ -445,7 +477,6 @@ class EnergyLogger(Operation):
         self.path = Path(path)
         self.columns: list[str] | None = None
         self.fh = None
-        self.writer = None
 
     @staticmethod
     def _values(sim) -> dict:
@@ -474,15 +505,18 @@ class EnergyLogger(Operation):
             self.columns = sorted(values)
         # the kept rows go to a temp file that replaces the old one: a kill during this rewrite
         # leaves the old file whole (a torn last row of a killed run is dropped here)
-        import io as _pyio
-
         buf = _pyio.StringIO()
         w = csv.writer(buf)
         w.writerow(["step", "time", *self.columns])
         w.writerows(rows)
         io.atomic_write_text(self.path, buf.getvalue())
-        self.fh = open(self.path, "a", newline="")
-        self.writer = csv.writer(self.fh)
+        # rows are appended with plain unbuffered writes: a full disk fails the row's own write
+        # (an OSError naming the file; a torn row is dropped by the next start), and nothing
+        # is left in a buffer to fail again at close
+        try:
+            self.fh = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        except OSError as exc:
+            raise io.named_error(exc, self.path) from None
 
     def __call__(self, sim):
         steps = (getattr(sim, "energy", None) or {}).get("step")
@@ -493,14 +527,15 @@ class EnergyLogger(Operation):
         values.pop("time", None)
         if self.fh is None:
             self._open(sim, values)
-        self.writer.writerow([int(sim.state.step), repr(float(sim.state.time)),
-                              *(repr(values.get(c, math.nan)) for c in self.columns)])
-        self.fh.flush()
+        buf = _pyio.StringIO()
+        csv.writer(buf).writerow([int(sim.state.step), repr(float(sim.state.time)),
+                                  *(repr(values.get(c, math.nan)) for c in self.columns)])
+        io.write_all(self.fh, buf.getvalue().encode(), self.path)
 
     def close(self):
         if self.fh is not None:
-            self.fh.close()
-            self.fh = None
+            fd, self.fh = self.fh, None
+            os.close(fd)
 
 
 def _energy_rows(path, torn_ok: bool = True) -> tuple[list | None, list]:
@@ -508,12 +543,16 @@ def _energy_rows(path, torn_ok: bool = True) -> tuple[list | None, list]:
     except a torn last row (a run killed while writing it), which is dropped."""
     try:
         with open(path, newline="") as fh:
-            lines = list(csv.reader(fh))
+            text = fh.read()
+        lines = list(csv.reader(_pyio.StringIO(text, newline="")))
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
         raise ParameterError("energy", str(path), "a readable energy CSV (step, time, ...)",
                              str(exc).strip().splitlines()[0] if str(exc).strip() else "unreadable") from None
     if not lines:
         return None, []
+    if torn_ok and len(lines) > 1 and not text.endswith("\n"):
+        lines = lines[:-1]       # a last row without its line end: its write was cut (a kill,
+        #                          a full disk), even where the cut leaves numbers that parse
     header = lines[0]
     if header[:2] != ["step", "time"]:
         raise ParameterError("energy", str(path), "an energy CSV whose header starts with step, time",
@@ -616,4 +655,5 @@ class Guard(Operation):
 __all__ = ["Every", "Operation", "VTKWriter", "TrajectoryWriter", "ContactWriter", "Checkpointer", "EnergyLogger",
            "ProgressBar", "Guard", "SimulationError", "RunawayError", "StopRequested",
            "DeferredSignals", "check_health", "likely_cause", "raise_runaway", "read_energy_csv",
+           "check_contacts", "check_trajectory",
            "BALANCE_LIMIT"]

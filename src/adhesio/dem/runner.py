@@ -43,7 +43,8 @@ from . import io
 from . import scenario as sc
 from .operations import (Checkpointer, ContactWriter, DeferredSignals, EnergyLogger, Guard,
                          ProgressBar, RunawayError, SimulationError, StopRequested,
-                         TrajectoryWriter, VTKWriter, check_health, check_trajectory, raise_runaway)
+                         TrajectoryWriter, VTKWriter, check_contacts, check_health,
+                         check_trajectory, raise_runaway)
 
 EXIT_USAGE, EXIT_FAILED, EXIT_SIGINT, EXIT_SIGTERM = 2, 3, 130, 143
 
@@ -143,17 +144,78 @@ def _legacy_identity(folder: Path):
         return None
 
 
-def _check_series(out: Path):
+def _series_steps(path: Path) -> list[tuple[int, str]]:
+    """(step, file) of each frame of a ``.pvd`` series (frames whose name carries no step are
+    left out)."""
     import xml.etree.ElementTree as ET
 
-    for name in ("particles.pvd", "contacts.pvd"):
+    out = []
+    for d in ET.parse(path).getroot().iter("DataSet"):
+        f = d.get("file") or ""
+        try:
+            out.append((int(Path(f).stem.rsplit("_", 1)[1]), f))
+        except (IndexError, ValueError):
+            continue
+    return out
+
+
+def _check_series(out: Path, start: int, contacts: bool):
+    """The VTK series a resume extends: each ``.pvd`` readable, and every frame it lists up to
+    ``start`` (those the resumed series keeps) a file on disk."""
+    import xml.etree.ElementTree as ET
+
+    for name, wanted in (("particles.pvd", True), ("contacts.pvd", contacts)):
         p = out / "vtk" / name
-        if p.exists():
-            try:
-                ET.parse(p)
-            except (ET.ParseError, OSError) as exc:
-                raise ParameterError("vtk series", str(p), "a readable ParaView collection (.pvd)",
-                                     str(exc)) from None
+        if not wanted:
+            continue
+        if not p.is_file():
+            raise ParameterError("vtk series", str(p), "the ParaView collection (.pvd) of this run",
+                                 "it is missing" if not p.exists() else "it is not a file")
+        try:
+            frames = _series_steps(p)
+        except (ET.ParseError, OSError) as exc:
+            raise ParameterError("vtk series", str(p), "a readable ParaView collection (.pvd)",
+                                 str(exc)) from None
+        for step, f in frames:
+            if step <= start and not (p.parent / f).is_file():
+                raise ParameterError("vtk series", str(p.parent / f),
+                                     f"the frame of step {step} that {name} lists",
+                                     "it is missing" if not (p.parent / f).exists()
+                                     else "it is not a file")
+
+
+def _check_appended(out: Path, scn, start: int):
+    """Every file a resume from ``start`` appends to or rewrites, checked before anything is
+    written: present where the run had written it by then, a regular file, and readable
+    (ParameterError naming the file and what is wrong)."""
+    o = scn.output
+    # (output, period, first step it is written at: energy.csv at the start, the others at
+    # their first trigger)
+    for name, every, first in (("energy.csv", o.energy_every, 0),
+                               ("trajectory.h5", o.trajectory_every, o.trajectory_every),
+                               ("contacts.h5", o.contacts_every, o.contacts_every)):
+        if every <= 0:
+            continue
+        p = out / name
+        if p.exists() and not p.is_file():
+            raise ParameterError("output", str(p), "a file", "it is not a file")
+        if not p.exists():
+            if start >= first:
+                raise ParameterError("output", str(p), f"the {name} of this run up to step {start}",
+                                     "it is missing")
+            continue
+        if name == "energy.csv":
+            from .operations import _energy_rows
+
+            _energy_rows(p, torn_ok=True)
+        elif name == "trajectory.h5":
+            check_trajectory(p, scn.x.shape[0])
+        else:
+            check_contacts(p)
+    if o.vtk_every > 0:
+        if (out / "vtk").exists() and not (out / "vtk").is_dir():
+            raise ParameterError("output", str(out / "vtk"), "a folder", "it is not a folder")
+        _check_series(out, start, o.contacts_vtk)
 
 
 class Prepared:
@@ -182,20 +244,16 @@ def prepare(scn, out: Path, resume: bool = False, overwrite: bool = False,
             raise ParameterError("--resume", str(path), "a checkpoint written by this scenario",
                                  "the scenario file changed since")
 
+    for p in io.list_checkpoints(out):      # checkpoint names: files the rotation replaces
+        if not p.is_file():
+            raise ParameterError("checkpoint", str(p), "a checkpoint file (HDF5)",
+                                 "it is not a file; nothing was changed")
     cp, values, notes = io.find_resumable(out, accept=same_scenario)
     if cp is None:
         why = "; ".join(notes) if notes else "it has no checkpoint_*.h5"
         raise ParameterError("--resume", str(out), "a folder holding an intact checkpoint", why)
     start = int(values[1]["step"])
-    o = scn.output
-    if o.trajectory_every > 0 and (out / "trajectory.h5").exists():
-        check_trajectory(out / "trajectory.h5", scn.x.shape[0])
-    if o.energy_every > 0 and (out / "energy.csv").exists():
-        from .operations import _energy_rows
-
-        _energy_rows(out / "energy.csv", torn_ok=True)
-    if o.vtk_every > 0:
-        _check_series(out)
+    _check_appended(out, scn, start)
     return Prepared(sim, decision, start, cp, values, notes)
 
 
@@ -210,12 +268,16 @@ def run_scenario(scn, out: Path, resume: bool = False, threads: int | None = Non
     p = prepare(scn, out, resume=resume, overwrite=overwrite, threads=threads)
     sim, start = p.sim, p.start
     # ---- from here on files change
-    io.open_output_folder(out, p.decision, _sha(scn.text),
-                          {"scenario": str(scn.path or ""), "kind": "adhesio run"})
+    try:
+        io.open_output_folder(out, p.decision, _sha(scn.text),
+                              {"scenario": str(scn.path or ""), "kind": "adhesio run"})
+        if p.decision != "resume":
+            io.atomic_write_text(out / "scenario.toml", scn.text)
+    except OSError as exc:
+        raise _Failed(_write_failure(exc, sim, out)) from None
     for note in p.notes:
         print(f"adhesio run: {note}; resuming from {p.checkpoint.name} (step {start})", file=err)
     bounds = stage_bounds(scn)
-    total = bounds[-1][1]
     resume = p.decision == "resume"
     if resume:
         k0 = next((k for k, (a, b) in enumerate(bounds) if a <= start < b), len(bounds) - 1)
@@ -226,8 +288,34 @@ def run_scenario(scn, out: Path, resume: bool = False, threads: int | None = Non
             sim.sample_energy()            # the end-of-stage sample the checkpoint came before
         if threads is not None or scn.threads:
             sim.threads = threads if threads is not None else scn.threads
+    try:
+        return _run_stages(scn, sim, out, start, resume, threads, progress, stream, operations)
+    except OSError as exc:      # a write failed (disk full, quota, permissions)
+        raise _Failed(_write_failure(exc, sim, out)) from None
+
+
+def _write_failure(exc: OSError, sim, out: Path) -> str:
+    """The one line of a failed write: the step, the file and the reason, what is kept, and
+    what to do (free space for a full disk)."""
+    try:
+        newest = next(iter(io.list_checkpoints(out)), None)
+    except OSError:
+        newest = None
+    what = f"cannot write {exc.filename}: {exc.strerror}" if exc.filename else f"write failed: {exc}"
+    if newest is not None:
+        kept = f"the checkpoints written before are kept (newest: {newest.name})"
+        then = "resume with --resume"
     else:
-        io.atomic_write_text(out / "scenario.toml", scn.text)
+        kept = "no checkpoint was written"
+        then = "run again with --overwrite"
+    fix = "free space and " if exc.errno in io.NO_SPACE else "make the file writable and "
+    return f"run stopped at step {int(sim.state.step)}: {what}; {kept}; {fix}{then}"
+
+
+def _run_stages(scn, sim, out, start, resume, threads, progress, stream, operations) -> dict:
+    """The stages with their outputs (files change); run_scenario's body after the start."""
+    bounds = stage_bounds(scn)
+    total = bounds[-1][1]
     o = scn.output
     guarded = o.guard_every > 0
     ended = [start if resume else -1]   # the step of the last end-of-stage sample
@@ -283,7 +371,10 @@ def run_scenario(scn, out: Path, resume: bool = False, threads: int | None = Non
             final = ckpt.save(sim)
     except StopRequested as exc:
         for op in ops:
-            op.close()
+            try:
+                op.close()
+            except OSError:
+                pass
         raise _Interrupted(_interrupt_message(sim, ckpt, exc.signum),
                            EXIT_SIGTERM if exc.signum == signal.SIGTERM else EXIT_SIGINT) from None
     except KeyboardInterrupt:
@@ -298,12 +389,6 @@ def run_scenario(scn, out: Path, resume: bool = False, threads: int | None = Non
             raise_runaway(sim, np.zeros(0, np.int64), f"numerical failure ({exc})")
         except RunawayError as rexc:
             raise _Failed(_failure_message(sim, ckpt, rexc)) from None
-    except OSError as exc:  # a write failed (disk full, quota, permissions)
-        newest = next((c for c in io.list_checkpoints(out)), None)
-        what = f"cannot write {exc.filename}: {exc.strerror}" if exc.filename else f"write failed: {exc}"
-        raise _Failed(f"run stopped at step {int(sim.state.step)}: {what}; the checkpoints written "
-                      f"before are kept (newest: {newest.name if newest else 'none'}); free space "
-                      f"and resume with --resume") from None
     finally:
         sim.stop_check = None
         for op in ops:
@@ -342,7 +427,10 @@ def _failure_message(sim, ckpt, exc: RunawayError) -> str:
         msg += f"; failed state in {bad.name}"
     except OSError as e:
         msg += f"; the failed state could not be written ({e.strerror})"
-    pin = ckpt.pin_healthy()
+    try:
+        pin = ckpt.pin_healthy()
+    except OSError as e:
+        return msg + f"; the last healthy checkpoint could not be pinned ({e.strerror})"
     if pin is not None:
         msg += f"; last healthy state {pin.name} (step {io.checkpoint_step(pin)}): resume with --resume"
     else:

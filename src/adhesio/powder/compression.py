@@ -24,10 +24,12 @@ DEFAULT_PATH = (1e3, 2e3, 5e3, 10e3, 5e3, 2e3, 20e3)
 
 def run_compression(material, spec: CellSpec, path=DEFAULT_PATH, out=None, threads=None,
                     resume: bool = False, vtk: bool = True, progress=None,
-                    i_target: float = 5e-3, cell: str = "layers") -> dict:
+                    i_target: float = 5e-3, cell: str = "layers", stop=None) -> dict:
     """Run the load path; returns {'steps': [...], 'prep': {...}} (also written to out).
     ``cell``: "layers" (the bulk between rough boundary layers) or "periodic" (the bulk alone,
-    the period along z servo-controlled: :mod:`periodic`)."""
+    the period along z servo-controlled: :mod:`periodic`).  ``stop()``: asked after every
+    step's checkpoint (``DeferredSignals.check``); its StopRequested leaves with ``.step`` (the
+    engine's), ``.checkpoint`` (that step's) and ``.stage``, and a resume continues exactly."""
     from .periodic import cell_class
 
     cell_type = cell_class(cell)
@@ -52,6 +54,10 @@ def run_compression(material, spec: CellSpec, path=DEFAULT_PATH, out=None, threa
         cell = cell_type(material, spec, sigma_max=max(path), threads=threads)
         meta = io.restore_checkpoint(cell.sim, ck(done - 1))
         h0 = float(meta["h0"])
+        # the cell's servo state (checkpoints of older versions lack it: the servo starts anew)
+        cell.servo_gain, cell.servo_sigma = meta.get("servo_gain"), meta.get("servo_sigma")
+        cell.servo_ierr = float(meta.get("servo_ierr", 0.0))
+        cell.steps_total = int(meta.get("steps_total", 0))
     else:
         rec = StageRecord("step0")
         cell, prep = prepare(material, spec, path[0], sigma_max=max(path), threads=threads, record=rec,
@@ -74,24 +80,30 @@ def run_compression(material, spec: CellSpec, path=DEFAULT_PATH, out=None, threa
         if progress:
             progress(k, row)
         if out:
-            io.save_checkpoint(ck(k), cell.sim, {"h0": h0, "step": k})
+            io.save_checkpoint(ck(k), cell.sim, {"h0": h0, "step": k, "servo_gain": cell.servo_gain,
+                                                 "servo_sigma": cell.servo_sigma,
+                                                 "servo_ierr": cell.servo_ierr,
+                                                 "steps_total": cell.steps_total})
             if vtk:
                 (out / "vtk").mkdir(parents=True, exist_ok=True)
                 io.write_particles_vtk(str(out / "vtk" / f"step{k}"), cell.sim.state)
-            tmp = out / "results.json.tmp"
-            tmp.write_text(json.dumps(res, indent=1, default=float))
-            os.replace(tmp, out / "results.json")
+            io.atomic_write_text(out / "results.json", json.dumps(res, indent=1, default=float))
+            if stop is not None and k < len(path) - 1:
+                from ..dem.operations import StopRequested
+
+                try:
+                    stop()
+                except StopRequested as exc:
+                    exc.step, exc.checkpoint, exc.stage = int(cell.sim.state.step), ck(k), f"step{k}"
+                    raise
     res["wall_time"] = res.get("wall_time", 0.0) + time.perf_counter() - t0
     if out:
         keys = ["sigma_target", "szz", "sxx", "syy", "K0", "strain_axial", "porosity", "bulk_density", "Z", "I",
                 "converged", "unloading", "steps_total"]
-        with open(out / "table.csv", "w") as f:
-            f.write(",".join(keys) + "\n")
-            for r in res["steps"]:
-                f.write(",".join(str(r[k]) if isinstance(r[k], bool) else f"{r[k]:.6g}" for k in keys) + "\n")
-        tmp = out / "results.json.tmp"
-        tmp.write_text(json.dumps(res, indent=1, default=float))
-        os.replace(tmp, out / "results.json")
+        io.atomic_write_text(out / "table.csv", "".join(
+            [",".join(keys) + "\n"] + [",".join(str(r[k]) if isinstance(r[k], bool) else f"{r[k]:.6g}"
+                                               for k in keys) + "\n" for r in res["steps"]]))
+        io.atomic_write_text(out / "results.json", json.dumps(res, indent=1, default=float))
     return res
 
 

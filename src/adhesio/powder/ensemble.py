@@ -33,6 +33,7 @@ the contact's consolidation coefficient kappa (Eq. 17).
 from __future__ import annotations
 
 import csv
+import io as _pyio
 import json
 import math
 from pathlib import Path
@@ -350,17 +351,15 @@ def write_steady_csv(groups: dict, path, label: str = "variant") -> Path:
     path = Path(path)
     keys = [label, "sigma_pre", "n_runs", "n_valid", "n_excluded", "n_localised", "n_I_flag"] + [
         f"{k}_{s}" for k in STEADY_KEYS for s in STATS] + ["runs", "excluded"]
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(keys)
-        for name, rows in groups.items():
-            for r in rows:
-                vals = dict(r, n_runs=len(r["runs"]), runs=" ".join(r["runs"]),
-                            excluded=exclusions_text(r), **{label: name})
-                w.writerow(["" if vals[k] is None else vals[k] for k in keys])
-    tmp.replace(path)
-    return path
+    f = _pyio.StringIO(newline="")
+    w = csv.writer(f)
+    w.writerow(keys)
+    for name, rows in groups.items():
+        for r in rows:
+            vals = dict(r, n_runs=len(r["runs"]), runs=" ".join(r["runs"]),
+                        excluded=exclusions_text(r), **{label: name})
+            w.writerow(["" if vals[k] is None else vals[k] for k in keys])
+    return _write_text(path, f.getvalue())
 
 
 def mean_pm(mean, spread, scale: float = 1.0, fmt: str = ".3g", missing: str = "-") -> str:
@@ -420,25 +419,32 @@ def exclusions_text(row: dict) -> str:
     return "; ".join(f"{lab}: {', '.join(r)}" for lab, r in row["excluded"].items())
 
 
+def _write_text(path, text: str) -> Path:
+    """``text`` to ``path`` atomically (:func:`adhesio.dem.io.atomic_write_text`: a full disk
+    is an OSError naming the file, and the old file stays)."""
+    from ..dem.io import atomic_write_text
+
+    return atomic_write_text(Path(path), text)
+
+
 def write_csv(rows: list[dict], path) -> Path:
     """One line per pre-shear stress; SI units (Pa, degrees); empty cells where undefined."""
     path = Path(path)
     keys = ["sigma_pre", "n_runs", "n_valid", "n_excluded", "n_I_flag"] + [
         f"{k}_{s}" for k in KEYS for s in STATS] + [
         "ff_c_of_means", "ff_c_tensor_of_means", "runs", "excluded"]
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(keys)
-        for r in rows:
-            vals = dict(r, n_runs=len(r["runs"]), runs=" ".join(r["runs"]), excluded=exclusions_text(r))
-            w.writerow(["" if vals[k] is None else vals[k] for k in keys])
-    return path
+    f = _pyio.StringIO(newline="")
+    w = csv.writer(f)
+    w.writerow(keys)
+    for r in rows:
+        vals = dict(r, n_runs=len(r["runs"]), runs=" ".join(r["runs"]), excluded=exclusions_text(r))
+        w.writerow(["" if vals[k] is None else vals[k] for k in keys])
+    return _write_text(path, f.getvalue())
 
 
 def write_json(rows: list[dict], path) -> Path:
-    path = Path(path)
-    path.write_text(json.dumps({"rows": rows}, indent=1))
-    return path
+    """The rows as JSON (written atomically, like every results file)."""
+    return _write_text(Path(path), json.dumps({"rows": rows}, indent=1))
 
 
 def write_files(rows: list[dict], csv_path) -> Path:

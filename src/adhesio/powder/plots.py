@@ -34,6 +34,19 @@ def _plt():
     return plt
 
 
+def _savefig(fig, path, **kw):
+    """``fig`` rendered in memory (format from the suffix of ``path``), then written
+    atomically (:func:`adhesio.dem.io.atomic_write_bytes`: a full disk is an OSError naming
+    the file, and no half image is left)."""
+    import io as _pyio
+
+    from ..dem.io import atomic_write_bytes
+
+    buf = _pyio.BytesIO()
+    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", **kw)
+    atomic_write_bytes(path, buf.getbuffer())
+
+
 def _circle(ax, c, r, **kw):
     t = np.linspace(0, np.pi, 200)
     ax.plot((c + r * np.cos(t)) * KPA, r * np.sin(t) * KPA, **kw)
@@ -116,7 +129,7 @@ def plot_yield_loci(loci, path, title=""):
     ax.set_title(title or "yield loci")
     ax.legend(handles=handles + _marks_legend(ax, [_invalid_handle()] if any_bad else []),
               fontsize=6.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    _savefig(fig, path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
 
@@ -183,7 +196,7 @@ def plot_yield_loci_ensemble(runs, rows, path, title=""):
     ax.set_title(title or f"yield loci of {len(runs)} realisations")
     ax.legend(handles=handles + _marks_legend(ax)[:2] + extra, fontsize=6.5, loc="upper left",
               bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    _savefig(fig, path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
 
@@ -244,7 +257,7 @@ def _finish_flow_function(plt, fig, ax, top, path, title, xlabel):
     else:
         ax.text(0.5, 0.5, "no valid construction: nothing to plot", transform=ax.transAxes,
                 ha="center", va="center", color="C3")
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    _savefig(fig, path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
 
@@ -359,7 +372,7 @@ def plot_shear_curves(folder, path, title="", smooth=5):
     ax.set_title(title or "pre-shear (—) and shear to failure (--): running mean over raw (faint)")
     ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    _savefig(fig, path, dpi=120)
     plt.close(fig)
     return path
 
@@ -383,7 +396,7 @@ def plot_compression(res, path, title=""):
     axs[2].set_ylabel("K0 = σ_lat/σ_zz [-]")
     fig.suptitle(title or "confined uniaxial compression")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    _savefig(fig, path, dpi=120)
     plt.close(fig)
     return path
 

@@ -289,21 +289,35 @@ def _chunk(cell: Cell, gamma_dot: float, strain: float) -> int:
 
 
 def _shear_stage(cell: Cell, sigma: float, proto: ShearProtocol, mode: str, rec: StageRecord,
-                 progress=None) -> dict:
-    """Shear at sigma until steady ('pre') or failure ('sh'); returns the stage summary."""
+                 progress=None, carry: dict | None = None, pause=None) -> dict:
+    """Shear at sigma until steady ('pre') or failure ('sh'); returns the stage summary.
+
+    ``pause(state)``, if given, is called after every chunk that does not end the stage with a
+    function returning the loop's state (JSON types); ``carry``, such a state, continues the
+    stage from it (the cell restored to the step it was taken at): the stage then runs
+    bitwise as if it had not stopped."""
     # 10 % below the target: the stress (and so I) fluctuates about its set value
     gd = qs.shear_rate(0.9 * proto.inertial_number, cell.d50, cell.spec.rho, sigma)
     chunk = _chunk(cell, gd, proto.chunk_strain)
-    g0 = cell.strain
+    carry = carry or {}
+    g0 = float(carry["g0"]) if "g0" in carry else cell.strain
     # servo speed limit: above the dilatancy rate (~ gamma_dot H tan(psi), psi < 45 deg)
     rate = max(3 * gd, qs.shear_rate(1e-2, cell.d50, cell.spec.rho, sigma))
-    taus, sigs, gams, Is, pors = [], [], [], [], []
+    taus, sigs, gams, Is, pors = (list(carry.get(k, ())) for k in ("taus", "sigs", "gams", "Is", "pors"))
     status = "max strain"
     nwin = max(2, int(round(proto.window / proto.chunk_strain)))
     max_strain = proto.max_strain if mode == "pre" else proto.max_strain_sh
-    steps = 0
-    prof = _Profile(cell, _bins(cell, proto), nwin)
-    ss = {"steady": False, "ratio_change": math.nan, "porosity_change": math.nan}
+    steps = int(carry.get("steps", 0))
+    prof = _Profile(cell, _bins(cell, proto), nwin)   # marks the cell as it is: a chunk's end
+    prof.sums = [np.asarray(v, float) for v in carry.get("prof_sums", ())]
+    prof.counts = [np.asarray(v, float) for v in carry.get("prof_counts", ())]
+    ss = dict(carry.get("ss", {"steady": False, "ratio_change": math.nan, "porosity_change": math.nan}))
+
+    def state():
+        return {"g0": g0, "taus": taus, "sigs": sigs, "gams": gams, "Is": Is, "pors": pors,
+                "steps": steps, "ss": ss, "prof_sums": [v.tolist() for v in prof.sums],
+                "prof_counts": [v.tolist() for v in prof.counts]}
+
     while True:
         avg = cell.run(chunk, sigma, gd, max_strain_rate=rate)
         steps += chunk
@@ -336,6 +350,8 @@ def _shear_stage(cell: Cell, sigma: float, proto: ShearProtocol, mode: str, rec:
                 break
         if g >= max_strain:
             break
+        if pause is not None:
+            pause(state)
     taus, sigs, Is = np.array(taus), np.array(sigs), np.array(Is)
     if mode == "pre":
         w = slice(-nwin, None)
@@ -387,9 +403,12 @@ class ShearTest:
 
     def __init__(self, material, spec: CellSpec, proto: ShearProtocol, out, threads=None,
                  label: str = "", progress=None, vtk: bool = True, model: dict | None = None,
-                 cell: str = "layers"):
+                 cell: str = "layers", stop=None):
         from .periodic import cell_class
 
+        #: ``stop()``: raises :class:`~adhesio.dem.operations.StopRequested` when the test is to
+        #: stop (``DeferredSignals.check``: SIGINT, SIGTERM); asked at every consistent state
+        self.stop = stop
         self.material, self.spec, self.proto = material, spec, proto
         self.cell_type = cell_class(cell)   # "layers" (rough boundary layers) or "periodic"
         self.out = Path(out)
@@ -416,9 +435,7 @@ class ShearTest:
 
     def _save_results(self):
         self.out.mkdir(parents=True, exist_ok=True)
-        tmp = self.out / "results.json.tmp"
-        tmp.write_text(json.dumps(self.results, indent=1, default=float))
-        os.replace(tmp, self.out / "results.json")
+        io.atomic_write_text(self.out / "results.json", json.dumps(self.results, indent=1, default=float))
 
     def _finish(self, name, summary, rec: StageRecord | None):
         """Checkpoint + series + result of a finished stage (checkpoint first: a stage counts as
@@ -431,10 +448,9 @@ class ShearTest:
             d = self.out / "series"
             d.mkdir(parents=True, exist_ok=True)
             keys = list(rec.rows[0])
-            with open(d / f"{name}.csv", "w") as f:
-                f.write(",".join(keys) + "\n")
-                for r in rec.rows:
-                    f.write(",".join(f"{r.get(k, float('nan')):.8g}" for k in keys) + "\n")
+            io.atomic_write_text(d / f"{name}.csv", "".join(
+                [",".join(keys) + "\n"] + [",".join(f"{r.get(k, float('nan')):.8g}" for k in keys) + "\n"
+                                          for r in rec.rows]))
         if self.vtk:
             d = self.out / "vtk"
             d.mkdir(parents=True, exist_ok=True)
@@ -445,14 +461,77 @@ class ShearTest:
         summary["wall_time"] = time.perf_counter() - self._t0
         self.results["stages"][name] = summary
         self._save_results()
+        self._drop_partial()              # a stage stopped part-way is finished now
 
     def _load(self, name):
-        meta = io.restore_checkpoint(self.cell.sim, self._ckpt(name))
+        self._restore(self._ckpt(name))
+
+    def _restore(self, path) -> dict:
+        meta = io.restore_checkpoint(self.cell.sim, path)
         self.cell.strain = float(meta.get("strain", 0.0))
         self.cell.servo_gain = meta.get("servo_gain")   # the servo's adapted gain
         self.cell.servo_sigma = meta.get("servo_sigma")
         self.cell.servo_ierr = float(meta.get("servo_ierr", 0.0))
         self.cell.steps_total = int(meta.get("steps_total", 0))
+        return meta
+
+    # ------------------------------------------------------------------ stopping and resuming
+    def _cell_meta(self, stage: str) -> dict:
+        c = self.cell
+        return {"stage": stage, "strain": c.strain, "servo_gain": c.servo_gain,
+                "servo_sigma": c.servo_sigma, "servo_ierr": c.servo_ierr,
+                "steps_total": c.steps_total}
+
+    def _stop_point(self, stage: str, partial=None):
+        """A consistent state: if ``stop`` says so, write a checkpoint of the step reached and
+        raise StopRequested (``.step``, ``.checkpoint``, ``.stage``).  ``partial``: None at the
+        end of a stage (its checkpoint is that step's), else ``(record, consolidation,
+        loop_state)`` of the stage in progress: then ``checkpoints/interrupted.h5`` holds the
+        cell and ``interrupted.json`` the stage's rows and loop state, of the same step."""
+        if self.stop is None:
+            return
+        from ..dem.operations import StopRequested
+
+        try:
+            self.stop()
+        except StopRequested as exc:
+            exc.step, exc.stage = int(self.cell.sim.state.step), stage
+            exc.checkpoint = self._ckpt(stage) if partial is None else self._ckpt(INTERRUPTED)
+            if partial is not None:
+                rec, cons, loop = partial
+                part = {"stage": stage, "step": exc.step, "rows": rec.rows, "consolidation": cons,
+                        "loop": loop()}
+                io.atomic_write_text(self._ckpt(INTERRUPTED).with_suffix(".json"),
+                                     json.dumps(part, default=float))
+                io.save_checkpoint(self._ckpt(INTERRUPTED), self.cell.sim,
+                                   dict(self._cell_meta(stage), interrupted_step=exc.step))
+            raise
+
+    def _partial(self, stage: str) -> dict | None:
+        """The state of ``stage`` stopped part-way (``_stop_point``), restored into the cell, or
+        None (none, of another stage, or its two files not of one step: the stage restarts from
+        the checkpoint before it, as exactly)."""
+        h5, js = self._ckpt(INTERRUPTED), self._ckpt(INTERRUPTED).with_suffix(".json")
+        if not (h5.exists() and js.exists()):
+            return None
+        try:
+            part = json.loads(js.read_text())
+        except (OSError, ValueError):
+            return None
+        if part.get("stage") != stage:
+            return None
+        try:
+            meta = io.read_checkpoint(h5)[1]
+        except (OSError, ValueError, KeyError):
+            return None
+        if meta.get("interrupted_step") != part.get("step") or meta.get("stage") != stage:
+            return None
+        self._restore(h5)
+        return part
+
+    def _drop_partial(self):
+        for p in (self._ckpt(INTERRUPTED), self._ckpt(INTERRUPTED).with_suffix(".json")):
+            p.unlink(missing_ok=True)
 
     # ------------------------------------------------------------------ procedure
     def run(self, resume: bool = False) -> dict:
@@ -497,45 +576,70 @@ class ShearTest:
             summ["I_flag"] = ""
             self._finish("prep", summ, rec)
             last = None
+            self._stop_point("prep")
         for k, s in enumerate(sp):
             pre = f"pre{k}"
             if pre not in done:
-                if last is not None:
-                    self._load(last)
-                if self.proto.dt_per_level:
-                    # forces of level k stay below those of sigma_pre[k]; the shear points of
-                    # the level restart from its checkpoint, which carries this step
-                    self.cell.set_stress_level(s)
-                rec = StageRecord(pre)
-                c = consolidate(self.cell, s, record=rec, i_target=5e-3, max_steps=200000)
-                n_c = self.cell.porosity()
-                summ = _shear_stage(self.cell, s, self.proto, "pre", rec, self.progress)
+                part = self._partial(pre) if resume else None
+                if part is None:
+                    if last is not None:
+                        self._load(last)
+                    if self.proto.dt_per_level:
+                        # forces of level k stay below those of sigma_pre[k]; the shear points
+                        # of the level restart from its checkpoint, which carries this step
+                        self.cell.set_stress_level(s)
+                rec, c, carry = self._stage_start(pre, s, part, 200000)
+                summ = _shear_stage(self.cell, s, self.proto, "pre", rec, self.progress, carry,
+                                    self._pause(pre, rec, c))
                 summ["consolidation_converged"] = c["converged"]
-                summ["porosity_consolidated"] = n_c
-                summ["bulk_density_consolidated"] = self.spec.rho * (1 - n_c)
+                summ["porosity_consolidated"] = c["porosity"]
+                summ["bulk_density_consolidated"] = self.spec.rho * (1 - c["porosity"])
                 self._finish(pre, summ, rec)
+                self._stop_point(pre)
             last = pre
             for m, f in enumerate(self.proto.fractions):
                 name = f"sh{k}_{m}"
                 if name in done:
                     continue
-                self._load(pre)
-                rec = StageRecord(name)
+                part = self._partial(name) if resume else None
+                if part is None:
+                    self._load(pre)
                 ssh = f * s
-                c = consolidate(self.cell, ssh, record=rec, i_target=5e-3, max_steps=100000)
-                n_c = self.cell.porosity()
-                summ = _shear_stage(self.cell, ssh, self.proto, "sh", rec, self.progress)
+                rec, c, carry = self._stage_start(name, ssh, part, 100000)
+                summ = _shear_stage(self.cell, ssh, self.proto, "sh", rec, self.progress, carry,
+                                    self._pause(name, rec, c))
                 summ["unload_converged"] = c["converged"]
-                summ["porosity_unloaded"] = n_c
+                summ["porosity_unloaded"] = c["porosity"]
                 self._finish(name, summ, rec)
+                self._stop_point(name)
         self.results["wall_time"] = self.results.get("wall_time", 0.0) + time.perf_counter() - t_start
         self.evaluate()
         return self.results
+
+    def _stage_start(self, name, sigma, part, max_steps):
+        """(record, consolidation, loop state) of a stage: its consolidation (or unloading) to
+        ``sigma`` -- a stop point after it -- or, ``part``, where the stage stopped."""
+        if part is not None:
+            return StageRecord(name, part["rows"]), part["consolidation"], part["loop"]
+        rec = StageRecord(name)
+        c = consolidate(self.cell, sigma, record=rec, i_target=5e-3, max_steps=max_steps)
+        cons = {"converged": bool(c["converged"]), "porosity": self.cell.porosity()}
+        g0 = self.cell.strain
+        self._stop_point(name, (rec, cons, lambda: {"g0": g0}))
+        return rec, cons, None
+
+    def _pause(self, name, rec, cons):
+        if self.stop is None:
+            return None
+        return lambda state: self._stop_point(name, (rec, cons, state))
 
     def evaluate(self) -> list:
         """Yield loci from the stage results (also usable on a loaded results.json)."""
         return evaluate_results(self.results, self.out)
 
+
+#: the checkpoint (and ``.json``) of a stage stopped part-way, in ``checkpoints/``
+INTERRUPTED = "interrupted"
 
 SMOOTH = 5  # chunks (0.025 strain) of the running mean whose maximum is the yield point
 
@@ -638,9 +742,7 @@ def evaluate_results(results: dict, out=None) -> list:
                                and st[n]["status"] != "steady"]
     if out is not None:
         out = Path(out)
-        tmp = out / "results.json.tmp"
-        tmp.write_text(json.dumps(results, indent=1, default=float))
-        os.replace(tmp, out / "results.json")
+        io.atomic_write_text(out / "results.json", json.dumps(results, indent=1, default=float))
         write_table(results, out / "table.csv")
     return loci
 
@@ -650,11 +752,11 @@ def write_table(results: dict, path) -> None:
     keys = ["sigma_pre", "tau_pre", "sigma_1", "sigma_2", "sigma_c", "ff_c", "phi_e", "phi_i",
             "phi_st", "tau_c", "sigma_1_tensor", "ff_c_tensor", "steady", "porosity_pre",
             "bulk_density_pre", "band_width", "localised", "I_max", "I_flag"]
-    with open(path, "w") as f:
-        f.write(",".join(keys) + "\n")
-        for d in results["loci"]:
-            f.write(",".join(str(d.get(k, "")) if isinstance(d.get(k), (str, bool)) or k not in d
-                             else f"{d[k]:.6g}" for k in keys) + "\n")
+    lines = [",".join(keys) + "\n"]
+    for d in results["loci"]:
+        lines.append(",".join(str(d.get(k, "")) if isinstance(d.get(k), (str, bool)) or k not in d
+                              else f"{d[k]:.6g}" for k in keys) + "\n")
+    io.atomic_write_text(path, "".join(lines))
 
 
 __all__ = ["ShearProtocol", "ShearTest", "evaluate_results", "steady_states", "write_table", "steady_state",
