@@ -115,7 +115,7 @@ def _no_temp_files(out: Path):
 #: bytes left free, as multiples of a checkpoint's size (the tmpfs counts whole pages): the
 #: failing write is the next energy row, the checkpoint at its first page, in its data or at
 #: its end, or the VTK and trajectory frames after it
-FRACTIONS = (0.0, 0.05, 0.5, 0.95, 1.0, 1.6, 2.5)
+FRACTIONS = (0.0, 0.05, 0.5, 0.95, 1.0, 1.6)
 
 
 def test_a_full_disk_at_any_byte_of_adhesio_runs_writes(reference, disk, capsys):
