@@ -624,11 +624,29 @@ def warm_up(material):
     fig.draw_without_rendering()
 
 
+#: an ETA shorter than this [s] is not printed: it would only say "now"
+ETA_MIN = 1.0
+
+
+def eta(elapsed: float, done: int, total: int) -> float | None:
+    """Seconds left after ``done`` of ``total`` figures took ``elapsed`` seconds, or None when
+    nothing is known yet (no figure done) or it is below :data:`ETA_MIN`.
+
+    After :func:`warm_up` every figure costs about the same (tens of milliseconds: the same
+    lab paths, one figure each), so the figures done measure the ones left; the one-time
+    costs that made a first figure seem a hundred times dearer are paid before it."""
+    if done <= 0 or done >= total:
+        return None
+    left = elapsed / done * (total - done)
+    return left if left >= ETA_MIN else None
+
+
 def render_all(material, forces=None, stress_range=DEFAULT_STRESS_RANGE, names=None, progress=None):
     """Compute and draw every figure; returns {name: (data, Figure)} (nothing written).
 
     With ``progress``, the one-time costs (kernels, fonts) are paid first (:func:`warm_up`),
-    and the progress lines from the second figure on carry an ETA from the figures so far."""
+    and the progress lines from the second figure on carry an ETA from the figures so far
+    (:func:`eta`; none while it is under a second)."""
     out = {}
     todo = list(names or FIGURES)
     if progress:
@@ -637,9 +655,9 @@ def render_all(material, forces=None, stress_range=DEFAULT_STRESS_RANGE, names=N
     t0 = time.perf_counter()
     for k, name in enumerate(todo):
         if progress:
-            el = time.perf_counter() - t0
-            eta = f", ETA {el / k * (len(todo) - k):.0f} s" if k else ""
-            progress(f"computing {name} ... (figure {k + 1}/{len(todo)}{eta})")
+            left = eta(time.perf_counter() - t0, k, len(todo))
+            progress(f"computing {name} ... (figure {k + 1}/{len(todo)}"
+                     + (f", ETA {left:.0f} s)" if left is not None else ")"))
         data = figure_data(name, material, forces, stress_range)
         out[name] = (data, draw(name, data))
     return out
