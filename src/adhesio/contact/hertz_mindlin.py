@@ -97,8 +97,7 @@ def damping_factor(e) -> float:
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
 def rotate_into_plane(hist, k, nx, ny, nz):
     """The stored spring hist[k:k+3] projected into the plane normal to n, its length kept
-    (objectivity: the contact plane turns with the pair).  The springs of jkr and luding use
-    it; :func:`hm_contact` writes the same steps inline."""
+    (objectivity: the contact plane turns with the pair)."""
     sx, sy, sz = hist[k], hist[k + 1], hist[k + 2]
     old2 = sx * sx + sy * sy + sz * sz
     if old2 > 0.0:
@@ -114,6 +113,62 @@ def rotate_into_plane(hist, k, nx, ny, nz):
             sz *= f
     return sx, sy, sz
 
+
+@njit(cache=True, error_model="numpy", fastmath=True, inline="always")
+def advance_in_plane(hist, k, nx, ny, nz, ux, uy, uz, dt):
+    """The stored spring hist[k:k+3] turned into the current contact plane
+    (:func:`rotate_into_plane`) and advanced by the in-plane velocity u over dt."""
+    sx, sy, sz = rotate_into_plane(hist, k, nx, ny, nz)
+    sx += ux * dt
+    sy += uy * dt
+    sz += uz * dt
+    return sx, sy, sz
+
+
+@njit(cache=True, error_model="numpy", fastmath=True, inline="always")
+def cap_total(sx, sy, sz, k, g, ux, uy, uz, cap, dt):
+    """Coulomb's limit on the total force of a spring-dashpot, spring k s (already within
+    the limit) plus dashpot g u: where |k s + g u| > cap the dashpot part is cut so that the
+    total is cap.  Returns (F (3), the dashpot's dissipation over dt [J]: the work of what is
+    left of the damping force)."""
+    Fx, Fy, Fz = k * sx + g * ux, k * sy + g * uy, k * sz + g * uz
+    F2 = Fx * Fx + Fy * Fy + Fz * Fz
+    if F2 > cap * cap:
+        f = cap / math.sqrt(F2)
+        Fx *= f
+        Fy *= f
+        Fz *= f
+        w_dash = ((Fx - k * sx) * ux + (Fy - k * sy) * uy + (Fz - k * sz) * uz) * dt
+    else:
+        w_dash = g * (ux * ux + uy * uy + uz * uz) * dt
+    return Fx, Fy, Fz, w_dash
+
+
+@njit(cache=True, error_model="numpy", fastmath=True, inline="always")
+def spring_slider(hist, k_s, nx, ny, nz, k, g, ux, uy, uz, cap, dt):
+    """A Coulomb-capped 3-vector spring-dashpot-slider whose spring is stored at
+    hist[k_s:k_s+3]: turned into the current plane and advanced by u dt
+    (:func:`advance_in_plane`); in gross sliding (|k s| > cap) the spring is shortened to the
+    limit and the cut is the slip, dissipating the limit force times the slip length; then
+    the dashpot part is cut where the total exceeds the limit (:func:`cap_total`).  The
+    tangential springs of Hertz-Mindlin and JKR and JKR's rolling spring; Luding's springs
+    dissipate the slip under a falling limit in their own way (``luding._spring3``).
+
+    Returns (s (3), |s|^2, F (3), slip dissipation, dashpot dissipation) [m, m^2, N, J, J];
+    the caller stores s."""
+    sx, sy, sz = advance_in_plane(hist, k_s, nx, ny, nz, ux, uy, uz, dt)
+    s2 = sx * sx + sy * sy + sz * sz
+    w_slip = 0.0
+    if k * k * s2 > cap * cap:
+        sm = math.sqrt(s2)
+        f = cap / (k * sm)
+        w_slip = cap * sm * (1.0 - f)  # the force at the limit times the slip length
+        sx *= f
+        sy *= f
+        sz *= f
+        s2 *= f * f
+    Fx, Fy, Fz, w_dash = cap_total(sx, sy, sz, k, g, ux, uy, uz, cap, dt)
+    return sx, sy, sz, s2, Fx, Fy, Fz, w_slip, w_dash
 
 
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
@@ -152,49 +207,14 @@ def hm_contact(p, q, hist, row, delta, r_eff, m_eff, nx, ny, nz, vn, vtx, vty, v
     if F0 > 0.0:  # a branch, not "Fl - 0": keeps the plain law's rounding (fastmath) bitwise
         Fn = Fl - F0
     w_damp = gn * vn * vn * dt
-    # shear displacement: project the stored s into the current plane, keep its length
+    # shear displacement: the stored s turned into the current plane (its length kept) and
+    # advanced; Coulomb's limit mu F_n^+ on the spring (gross sliding shortens it, the cut is
+    # dissipated) and on the total force, spring plus damping (the damping part is cut)
     s0 = HM_S
-    sx, sy, sz = hist[row + s0], hist[row + s0 + 1], hist[row + s0 + 2]
-    old2 = sx * sx + sy * sy + sz * sz
-    if old2 > 0.0:
-        sn = sx * nx + sy * ny + sz * nz
-        sx -= sn * nx
-        sy -= sn * ny
-        sz -= sn * nz
-        new2 = sx * sx + sy * sy + sz * sz
-        if new2 > 0.0:
-            f = math.sqrt(old2 / new2)
-            sx *= f
-            sy *= f
-            sz *= f
-    sx += vtx * dt
-    sy += vty * dt
-    sz += vtz * dt
-    s2 = sx * sx + sy * sy + sz * sz
     Fcap = p[q, HM_MU] * max(Fl, 0.0)
-    w_fric = 0.0
-    if kt * kt * s2 > Fcap * Fcap:
-        # gross sliding: shorten the spring to the Coulomb limit; the cut is dissipated
-        sm = math.sqrt(s2)
-        f = Fcap / (kt * sm)
-        w_fric = Fcap * sm * (1.0 - f)  # force at the limit times the slip length
-        sx *= f
-        sy *= f
-        sz *= f
-        s2 *= f * f
-    # Coulomb's limit holds for the total force, spring plus damping: the damping part is cut
-    # where the sum would exceed mu F_n^+ (the spring alone never does, above)
-    Ftx, Fty, Ftz = kt * sx + gt * vtx, kt * sy + gt * vty, kt * sz + gt * vtz
-    F2 = Ftx * Ftx + Fty * Fty + Ftz * Ftz
-    if F2 > Fcap * Fcap:
-        f = Fcap / math.sqrt(F2)
-        Ftx *= f
-        Fty *= f
-        Ftz *= f
-        # the work of what is left of the damping force
-        w_damp += ((Ftx - kt * sx) * vtx + (Fty - kt * sy) * vty + (Ftz - kt * sz) * vtz) * dt
-    else:
-        w_damp += gt * (vtx * vtx + vty * vty + vtz * vtz) * dt
+    sx, sy, sz, s2, Ftx, Fty, Ftz, w_fric, wd = spring_slider(hist, row + s0, nx, ny, nz, kt, gt,
+                                                              vtx, vty, vtz, Fcap, dt)
+    w_damp += wd
     hist[row + s0] = sx
     hist[row + s0 + 1] = sy
     hist[row + s0 + 2] = sz
@@ -255,6 +275,6 @@ def hm_contact_array(p, hist_row, delta, r_eff, m_eff, n, vn, vt, wroll, dt, out
         out[8 + k] = r[7 + k]
 
 
-__all__ = ["hm_contact", "hm_tail", "rotate_into_plane", "hm_contact_array", "hm_parameters", "damping_factor", "HM_E", "HM_G",
+__all__ = ["hm_contact", "hm_tail", "rotate_into_plane", "advance_in_plane", "cap_total", "spring_slider", "hm_contact_array", "hm_parameters", "damping_factor", "HM_E", "HM_G",
            "HM_MU", "HM_DAMP", "HM_MUR", "HM_GTR", "HM_ADH", "HM_RANGE", "HM_NPARAM", "HM_S", "HM_NHIST", "OUT_DAMP", "OUT_FRIC",
            "OUT_ROLL", "OUT_ELASTIC", "HM_NOUT"]

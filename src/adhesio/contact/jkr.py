@@ -100,7 +100,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .hertz_mindlin import damping_factor, rotate_into_plane
+from .hertz_mindlin import damping_factor, spring_slider
 
 # ---- parameter row of one pair
 J_E = 0          # E_eff [Pa]
@@ -229,34 +229,6 @@ def _energy(a, y, E, w, K, reff):
 
 
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
-def _spring_slider(sx, sy, sz, k, g, vx, vy, vz, cap, dt):
-    """A 3-vector spring-dashpot-slider: spring displacement s (already advanced by v dt),
-    stiffness k, damping g, velocity v, limit ``cap`` on the total.  Returns the (cut) spring,
-    the total force, the slider's dissipation and the dashpot's: (sx, sy, sz, Fx, Fy, Fz,
-    w_slip, w_dash)."""
-    s2 = sx * sx + sy * sy + sz * sz
-    w_slip = 0.0
-    if k * k * s2 > cap * cap:
-        sm = math.sqrt(s2)
-        f = cap / (k * sm)
-        w_slip = cap * sm * (1.0 - f)  # the force at the limit times the slip length
-        sx *= f
-        sy *= f
-        sz *= f
-    Fx, Fy, Fz = k * sx + g * vx, k * sy + g * vy, k * sz + g * vz
-    F2 = Fx * Fx + Fy * Fy + Fz * Fz
-    if F2 > cap * cap:
-        f = cap / math.sqrt(F2)
-        Fx *= f
-        Fy *= f
-        Fz *= f
-        w_dash = ((Fx - k * sx) * vx + (Fy - k * sy) * vy + (Fz - k * sz) * vz) * dt
-    else:
-        w_dash = g * (vx * vx + vy * vy + vz * vz) * dt
-    return sx, sy, sz, Fx, Fy, Fz, w_slip, w_dash
-
-
-@njit(cache=True, error_model="numpy", fastmath=True, inline="always")
 def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
              vtx, vty, vtz, wrx, wry, wrz, wrn, dt):
     """One JKR contact over one step (the engine's step signature, :mod:`adhesio.dem.laws.base`).
@@ -338,12 +310,8 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
     else:
         w_damp = gn * vn * vn * dt
     # ---- tangential: Mindlin spring in the current plane, Coulomb's limit on the total
-    sx, sy, sz = rotate_into_plane(hist, row + JH_S, nx, ny, nz)
-    sx += vtx * dt
-    sy += vty * dt
-    sz += vtz * dt
-    sx, sy, sz, Ftx, Fty, Ftz, w_fric, wd = _spring_slider(sx, sy, sz, kt, gt, vtx, vty, vtz,
-                                                           tab[q, J_MU] * Fl, dt)
+    sx, sy, sz, s2, Ftx, Fty, Ftz, w_fric, wd = spring_slider(hist, row + JH_S, nx, ny, nz, kt, gt,
+                                                              vtx, vty, vtz, tab[q, J_MU] * Fl, dt)
     w_damp += wd
     hist[row + JH_S] = sx
     hist[row + JH_S + 1] = sy
@@ -353,14 +321,11 @@ def jkr_step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn,
     Mx = My = Mz = 0.0
     w_roll = 0.0
     if tab[q, J_MUR] > 0.0:
-        rx, ry, rz = rotate_into_plane(hist, row + JH_XI, nx, ny, nz)
         ux, uy, uz = reff * wrx, reff * wry, reff * wrz
-        rx += ux * dt
-        ry += uy * dt
-        rz += uz * dt
         kr = tab[q, J_KR]
-        rx, ry, rz, Frx, Fry, Frz, ws, wd = _spring_slider(rx, ry, rz, kr, tab[q, J_GR], ux, uy, uz,
-                                                           tab[q, J_MUR] * Fl, dt)
+        rx, ry, rz, r2, Frx, Fry, Frz, ws, wd = spring_slider(hist, row + JH_XI, nx, ny, nz, kr,
+                                                              tab[q, J_GR], ux, uy, uz,
+                                                              tab[q, J_MUR] * Fl, dt)
         Mx, My, Mz = reff * Frx, reff * Fry, reff * Frz
         w_roll += ws + wd
         hist[row + JH_XI] = rx

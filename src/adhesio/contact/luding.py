@@ -71,7 +71,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .hertz_mindlin import rotate_into_plane
+from .hertz_mindlin import advance_in_plane, cap_total
 
 # ---- parameter row of one pair
 LU_K1 = 0     # loading stiffness k_1 [N/m]
@@ -228,10 +228,7 @@ def _spring3(hist, o, k, g, cap, cap_old, nx, ny, nz, ux, uy, uz, dt):
     the new limit (``hm_contact`` books the slip length only, which loses that energy from
     the ledger when the load falls).  Returns (F (3), slip dissipation, damping dissipation,
     stored energy)."""
-    sx, sy, sz = rotate_into_plane(hist, o, nx, ny, nz)
-    sx += ux * dt
-    sy += uy * dt
-    sz += uz * dt
+    sx, sy, sz = advance_in_plane(hist, o, nx, ny, nz, ux, uy, uz, dt)
     s2 = sx * sx + sy * sy + sz * sz
     w_slip = 0.0
     if k * k * s2 > cap * cap:
@@ -247,16 +244,7 @@ def _spring3(hist, o, k, g, cap, cap_old, nx, ny, nz, ux, uy, uz, dt):
         sy *= f
         sz *= f
         s2 *= f * f
-    Fx, Fy, Fz = k * sx + g * ux, k * sy + g * uy, k * sz + g * uz
-    F2 = Fx * Fx + Fy * Fy + Fz * Fz
-    if F2 > cap * cap:
-        f = cap / math.sqrt(F2)
-        Fx *= f
-        Fy *= f
-        Fz *= f
-        w_damp = ((Fx - k * sx) * ux + (Fy - k * sy) * uy + (Fz - k * sz) * uz) * dt
-    else:
-        w_damp = g * (ux * ux + uy * uy + uz * uz) * dt
+    Fx, Fy, Fz, w_damp = cap_total(sx, sy, sz, k, g, ux, uy, uz, cap, dt)
     hist[o] = sx
     hist[o + 1] = sy
     hist[o + 2] = sz
@@ -311,18 +299,11 @@ def luding_contact(tab, q, hist, row, h, reff, nx, ny, nz, vn, vtx, vty, vtz, wr
     ko = tab[q, LU_KO]
     h_old = hist[row + LH_OVERLAP]
     m_old = hist[row + LH_DMAX]
-    # the stored energies before the step (the old point lies on its k_2(m_old) branch)
-    if dp > 0.0:
-        k2o = unloading_stiffness(k1, kp, dp, m_old)
-        fo = k2o * h_old - (k2o - k1) * m_old
-        en_old = 0.5 * fo * fo / k2o
-    else:
-        en_old = 0.5 * k1 * h_old * h_old
+    # the stored energies before the step (the old point lies on its k_2(m_old) branch; the
+    # scratch row is not read)
+    en_old, et_old, er_old, eo_old = luding_stored_energy(tab, q, hist, hist, row, reff)
     s0 = row + LH_S
     r0 = row + LH_XR
-    et_old = 0.5 * kt * (hist[s0] * hist[s0] + hist[s0 + 1] * hist[s0 + 1] + hist[s0 + 2] * hist[s0 + 2])
-    er_old = 0.5 * kr * (hist[r0] * hist[r0] + hist[r0 + 1] * hist[r0 + 1] + hist[r0 + 2] * hist[r0 + 2])
-    eo_old = 0.5 * ko * hist[row + LH_XO] * hist[row + LH_XO]
     fel, m, st, w_pl, en = normal_force(k1, kp, kc, dp, h_old, m_old, h)
     if h <= 0.0:
         for k in range(LU_NHIST):

@@ -79,6 +79,21 @@ def _reset(hist, live, fo, c):
         live[c] = 0
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _leave(hist, live, fo, flat, nh, c, model_id, mi, mj, ptab, nmat, pair, a, b):
+    """Row ``c`` is out of range on this step: if it was interacting, its law books the work
+    of the step that leaves (``laws.law_release``) and the row is reset.  Returns that work
+    [J] (0 for a row that was not interacting).  The overlap is a - sqrt(b) for a particle
+    pair (a = r_i + r_j, b = |x_j - x_i|^2) and a - b for a wall (a = r_i, b = the distance),
+    computed only for an interacting row."""
+    if not live[c]:
+        return 0.0
+    h = a - math.sqrt(b) if pair else a - b
+    w = law_release(model_id[mi, mj], ptab, mi * nmat + mj, flat, np.int64(c) * nh, h)
+    _reset(hist, live, fo, c)
+    return w
+
+
 @njit(cache=True, error_model="numpy")
 def _add6(a, k, f0, f1, f2, f3, f4, f5):
     """a[k:k+6] += f: plain IEEE adds (not fastmath), in the order the rows come, so the sums
@@ -170,11 +185,9 @@ def contact_forces(P: Particles, C: Contacts, W: Walls, F: Frame, T: Tables, dt,
                 d2 = dx * dx + dy * dy + dz * dz
                 rs = ri + rj + cut
                 if d2 >= rs * rs:
-                    if live[c]:
-                        # the step that leaves the range: the law books its work, then reset
-                        w_n += law_release(model_id[mi, mj], ptab, mi * nmat + mj, flat,
-                                           np.int64(c) * nh, ri + rj - math.sqrt(d2))
-                        _reset(hist, live, fo, c)
+                    # the step that leaves the range: the law books its work, then reset
+                    w_n += _leave(hist, live, fo, flat, nh, c, model_id, mi, mj, ptab, nmat,
+                                  True, ri + rj, d2)
                     continue
                 d = math.sqrt(d2)
                 inv = 1.0 / d
@@ -198,10 +211,8 @@ def contact_forces(P: Particles, C: Contacts, W: Walls, F: Frame, T: Tables, dt,
                 dist = ((x[i, 0] - wp[k, 0]) * wn[k, 0] + (x[i, 1] - wp[k, 1]) * wn[k, 1]
                         + (x[i, 2] - wp[k, 2]) * wn[k, 2])
                 if dist >= ri + cut:
-                    if live[c]:
-                        w_n += law_release(model_id[mi, mj], ptab, mi * nmat + mj, flat,
-                                           np.int64(c) * nh, ri - dist)
-                        _reset(hist, live, fo, c)
+                    w_n += _leave(hist, live, fo, flat, nh, c, model_id, mi, mj, ptab, nmat,
+                                  False, ri, dist)
                     continue
                 nx, ny, nz = -wn[k, 0], -wn[k, 1], -wn[k, 2]
                 h = ri - dist
