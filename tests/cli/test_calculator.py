@@ -9,7 +9,7 @@ from importlib import resources
 import pytest
 
 from adhesio import cli, limestone, limits_at, preset, preset_names, range_warnings
-from adhesio.contact.limits import HK_RATIO_LIMIT, RK_RATIO_LIMIT, limits_table
+from adhesio.contact.tomas.limits import HK_RATIO_LIMIT, RK_RATIO_LIMIT, limits_table
 
 
 def run(capsys, *argv):
@@ -129,7 +129,7 @@ def test_negative_forces_are_parsed_like_any_value(capsys):
     rc, out, err = run(capsys, "limits", "--fn", "-1nN", "--json")
     assert rc == 0 and json.loads(out)["points"][0]["F_N"] == pytest.approx(-1e-9)
     rc, out, err = run(capsys, "limits", "--fn", "-5nN")           # beyond -F_H0 = -2.64 nN
-    assert rc == 2 and "F_N" in err and len(err.strip().splitlines()) == 1
+    assert rc == 2 and "--fn = '-5nN'" in err and "-F_H0" in err and len(err.strip().splitlines()) == 1
 
 
 # ----------------------------------------------------------------------------- presets

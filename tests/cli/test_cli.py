@@ -7,7 +7,7 @@ import sys
 import pytest
 
 from adhesio import cli, limestone
-from adhesio.contact.limits import MATERIAL_KEYS, POINT_KEYS, limits_table
+from adhesio.contact.tomas.limits import MATERIAL_KEYS, POINT_KEYS, limits_table
 
 REQUIRED_MATERIAL = {"r12", "E_star", "G", "G_star", "p_vdw", "kappa_p", "kappa", "kappa_A", "F_H0",
                      "h_yield", "F_N_yield", "mu_i"}
@@ -32,11 +32,30 @@ def test_limits_json_is_the_library_document(capsys):
         assert REQUIRED_POINT <= set(p) and set(POINT_KEYS) <= set(p)
     ref = limits_table(limestone(), [20e-9, 50e-9])
     for k, v in ref["material"].items():
-        assert doc["material"][k] == pytest.approx(v, rel=1e-15)
+        assert doc["material"][k] == pytest.approx(v, rel=1e-9)       # 10 significant digits
     for p, q in zip(doc["points"], ref["points"]):
         for k in REQUIRED_POINT:
-            assert p[k] == pytest.approx(q[k], rel=1e-15), k
+            assert p[k] == pytest.approx(q[k], rel=1e-9), k
     assert doc["points"][0]["F_N"] == pytest.approx(20e-9)
+
+
+def test_limits_json_states_its_units_and_rounds(capsys):
+    rc, out, _ = run(capsys, "limits", "--fn", "50nN", "--json")
+    assert rc == 0
+    assert "5e-08" in out and "5.0000000000000004e-08" not in out
+    doc = json.loads(out)
+    units = doc["units"]
+    assert units["system"] == "SI"
+    # every number has its unit, and the units are those of the quantities
+    assert set(units["material"]) == set(doc["material"])
+    assert set(units["points"]) == set(doc["points"][0]) - {"warnings"}
+    assert units["points"]["F_N"] == "N" and units["points"]["r_K"] == "m"
+    assert units["points"]["M_R_C"] == "N m" and units["points"]["gamma_C"] == "rad"
+    assert units["points"]["k_T0"] == "N/m" and units["material"]["E_star"] == "Pa"
+    # no float carries more than 10 significant digits
+    for v in [*doc["points"][0].values(), *doc["material"].values()]:
+        if isinstance(v, float):
+            assert float(f"{v:.10g}") == v, v
 
 
 def test_limits_json_with_overrides_and_file(capsys, tmp_path):

@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from adhesio.contact import history as H
-from adhesio.contact import kernels as K
-from adhesio.contact.limits import MATERIAL_KEYS, POINT_KEYS, limits_at, limits_table
-from adhesio.contact.params import contact_parameters
+from adhesio.contact.tomas import history as H
+from adhesio.contact.tomas import kernels as K
+from adhesio.contact.tomas.limits import MATERIAL_KEYS, POINT_KEYS, limits_at, limits_table
+from adhesio.contact.tomas.params import contact_parameters
 
 
 def test_batch_equals_scalar(lime):
@@ -59,6 +59,20 @@ def test_limits_table_keys_and_values(lime):
         limits_at(lime, -1e-6)
 
 
+def test_limits_at_takes_arrays(lime):
+    F = np.array([[20e-9, 50e-9], [80e-9, 120e-9]])
+    arr = limits_at(lime, F)
+    assert set(arr) == set(limits_at(lime, 20e-9))
+    for idx in np.ndindex(F.shape):
+        one = limits_at(lime, F[idx])
+        for k, v in arr.items():
+            assert v.shape == F.shape, k
+            assert v[idx] == pytest.approx(one[k], rel=1e-12, nan_ok=True), k
+    assert limits_at(lime, [50e-9])["r_K"].shape == (1,)
+    with pytest.raises(ValueError, match="F_N"):
+        limits_at(lime, [20e-9, -1e-6])
+
+
 def test_nonlinear_adhesion_option(lime):
     m = lime.with_(adhesion_in_limits="nonlinear")
     pt = limits_at(m, 50e-9)
@@ -76,7 +90,7 @@ def test_constant_adhesion_limit_kappa_p_zero(lime):
 
 @pytest.mark.parametrize("adhesion", ["linear", "nonlinear"])
 def test_energy_and_limit_queries_do_not_change_history(lime, adhesion):
-    from adhesio.contact.normal import unloading_stiffness
+    from adhesio.contact.tomas.normal import unloading_stiffness
     p = contact_parameters(lime.with_(adhesion_in_limits=adhesion))
     hist = H.new_history(1)[0]
     out = np.zeros(K.NOUT)
@@ -95,8 +109,8 @@ def test_energy_and_limit_queries_do_not_change_history(lime, adhesion):
 @pytest.mark.parametrize("adhesion", ["linear", "nonlinear"])
 def test_friction_limits_closed_forms_equal_the_equations(lime, adhesion):
     # the kernel's limits are constants times r_K (no divisions): they must equal Eqs. 26, 34, 50
-    from adhesio.contact import rolling, tangential, twisting
-    from adhesio.contact.adhesion import contact_radius
+    from adhesio.contact.tomas import rolling, tangential, twisting
+    from adhesio.contact.tomas.adhesion import contact_radius
     m = lime.with_(adhesion_in_limits=adhesion)
     p = contact_parameters(m)
     for F_N in (-0.5 * m.F_H0, 0.0, 3e-8, 2e-7):
@@ -131,9 +145,9 @@ def test_separated_potential_at_reads_the_contact_state(lime):
     own state (the engine's energy zero at the cut-off uses it): Eq. 1 integrated before
     yield, Eq. 15 integrated with the row's h_K,A after; on a detached row at its own overlap
     it equals normal_stored_energy; never_yielded flips exactly past h_K,f."""
-    from adhesio.contact import params as P
-    from adhesio.contact.normal import (never_yielded, normal_stored_energy,
-                                        separated_potential, separated_potential_at)
+    from adhesio.contact.tomas import params as P
+    from adhesio.contact.tomas.normal import (never_yielded, normal_stored_energy,
+                                              separated_potential, separated_potential_at)
     p = contact_parameters(lime)
     F_H0, a0, h_f = p[P.F_H0], p[P.A0], p[P.H_F]
     out, z, n = np.zeros(K.NOUT), np.zeros(3), np.array([0.0, 0.0, 1.0])
