@@ -17,9 +17,9 @@ import numba
 import numpy as np
 
 from adhesio import limestone
-from adhesio.contact import history as H
-from adhesio.contact import kernels as K
-from adhesio.contact.params import contact_parameters
+from adhesio.contact.tomas import history as H
+from adhesio.contact.tomas import kernels as K
+from adhesio.contact.tomas.params import contact_parameters
 
 
 def make_inputs(C, steps, seed=0):

@@ -9,11 +9,11 @@ import pytest
 
 from adhesio import figures as FIG
 from adhesio import limestone
-from adhesio.contact import normal as N
-from adhesio.contact import rolling as R
-from adhesio.contact import tangential as T
-from adhesio.contact import twisting as W
-from adhesio.contact.limits import limits_at
+from adhesio.contact.tomas import normal as N
+from adhesio.contact.tomas import rolling as R
+from adhesio.contact.tomas import tangential as T
+from adhesio.contact.tomas import twisting as W
+from adhesio.contact.tomas.limits import limits_at
 from adhesio.errors import ParameterError
 
 M = limestone()
@@ -265,7 +265,7 @@ def test_default_forces_for_a_material_that_yields_late():
 
 # ----------------------------------------------------------------------------- what a reviewer reads
 def test_fig6_draws_unload_reload_and_detachment_apart():
-    from adhesio.contact.normal import detachment_force
+    from adhesio.contact.tomas.normal import detachment_force
 
     m = limestone()
     d = data("fig6")

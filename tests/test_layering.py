@@ -33,6 +33,6 @@ def test_contact_imports_neither_dem_nor_boundary_libraries():
 def test_contact_imports_without_dem():
     import subprocess
     import sys
-    code = ("import sys, adhesio.contact.lab, adhesio.contact.kernels; "
+    code = ("import sys, adhesio.contact.tomas.lab, adhesio.contact.tomas.kernels; "
             "assert not any(m.startswith('adhesio.dem') for m in sys.modules), 'dem imported'")
     subprocess.run([sys.executable, "-c", code], check=True)

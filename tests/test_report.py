@@ -15,8 +15,8 @@ import pytest
 from adhesio import figures as FIG
 from adhesio import limestone
 from adhesio import report as REP
-from adhesio.contact import normal as N
-from adhesio.contact.limits import limits_at
+from adhesio.contact.tomas import normal as N
+from adhesio.contact.tomas.limits import limits_at
 
 M = limestone()
 

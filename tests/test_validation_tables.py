@@ -244,7 +244,7 @@ def test_contact_consolidation_by_hand(tmp_path, capsys):
     an approaching one do not count.  Level 1: forces 6 and 10 (mean 8), F_N,U 40 and 60 (mean
     50).  At failure F_N,U is 18 and 45: slope (50 - 20)/(8 - 3) = 6 at the pre-shears, 5.4 at
     failure, kept 0.9 at both levels."""
-    from adhesio.contact import history as H
+    from adhesio.contact.tomas import history as H
 
     mod = _script("contact_consolidation")
     (tmp_path / "study.json").write_text(json.dumps({"seeds": [1], "variants": {

@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from adhesio import ContactLab, cycle, limestone, limits_at
-from adhesio.contact import masing
+from adhesio.contact.tomas import masing
 
 m = limestone()
 lim = limits_at(m, 50e-9)                       # pre-consolidation to F_N,U = 50 nN

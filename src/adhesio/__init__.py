@@ -52,10 +52,10 @@ __version__ = "0.1.0"
 #: the DEM engine and the powder tests load only when asked for)
 _LAZY = {
     # the single-contact lab and the calculator (adhesio limits)
-    "ContactLab": "adhesio.contact.lab", "LabResult": "adhesio.contact.lab",
-    "cycle": "adhesio.contact.lab",
-    "limits_at": "adhesio.contact.limits", "limits_table": "adhesio.contact.limits",
-    "range_warnings": "adhesio.contact.limits",
+    "ContactLab": "adhesio.contact.tomas.lab", "LabResult": "adhesio.contact.tomas.lab",
+    "cycle": "adhesio.contact.tomas.lab",
+    "limits_at": "adhesio.contact.tomas.limits", "limits_table": "adhesio.contact.tomas.limits",
+    "range_warnings": "adhesio.contact.tomas.limits",
     # the DEM engine and its contact models
     "Simulation": "adhesio.dem", "ParticleState": "adhesio.dem", "ContactModel": "adhesio.dem",
     "HertzMindlin": "adhesio.dem", "Tomas2007": "adhesio.dem", "PlaneWall": "adhesio.dem",

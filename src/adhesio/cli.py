@@ -104,12 +104,12 @@ def _hint_of(exc) -> str:
 def force_limit(material) -> float:
     """The largest normal force [N] that ``limits``, ``figures`` and ``report`` take: a power of
     ten three decades below the force at which a quantity of the limits table
-    (:func:`adhesio.contact.limits.limits_at`) stops being finite in double precision (for
+    (:func:`adhesio.contact.tomas.limits.limits_at`) stops being finite in double precision (for
     limestone ~1e35 N: the unloading's elastic recovery h_K,U - h_K,A is lost against h_K,U).
     Above ``r_K > 0.1 r`` the results are computed but flagged as outside the model's range."""
     import numpy as np
 
-    from .contact.limits import limits_at
+    from .contact.tomas.limits import limits_at
 
     def finite(f):
         try:
@@ -251,7 +251,7 @@ def _json_safe(x):
 
 
 def cmd_limits(args) -> int:
-    from .contact.limits import limits_table
+    from .contact.tomas.limits import limits_table
 
     m = _material(args)
     forces = _forces(args.fn or ["20nN", "50nN"], m)

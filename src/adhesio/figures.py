@@ -1,9 +1,9 @@
 """The paper's Figs. 5-10, computed by the library and drawn in the paper's units.
 
 Every curve comes from the contact-law library: the normal, tangential, rolling and twisting
-paths from the single-contact lab (:class:`adhesio.contact.lab.ContactLab`, i.e. the very kernel
+paths from the single-contact lab (:class:`adhesio.contact.tomas.lab.ContactLab`, i.e. the very kernel
 the DEM engine calls), the limit lines from the equation functions of :mod:`adhesio.contact`, and
-the limits of Fig. 10 from :func:`adhesio.contact.limits.limits_table`.  Nothing here evaluates a
+the limits of Fig. 10 from :func:`adhesio.contact.tomas.limits.limits_table`.  Nothing here evaluates a
 contact law of its own.
 
 :func:`figure_data` returns the data of one figure as a dict of SI arrays (so tests can check the
@@ -27,11 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .contact import masing
-from .contact.adhesion import adhesion_force_linear, adhesion_force_nonlinear
-from .contact.lab import ContactLab, cycle
-from .contact.limits import limits_at, limits_table
-from .contact.normal import adhesion_limit_force, hertz_force, yield_limit_force
+from .contact.tomas import masing
+from .contact.tomas.adhesion import adhesion_force_linear, adhesion_force_nonlinear
+from .contact.tomas.lab import ContactLab, cycle
+from .contact.tomas.limits import limits_at, limits_table
+from .contact.tomas.normal import adhesion_limit_force, hertz_force, yield_limit_force
 from .errors import ParameterError
 
 #: contact radii that set the default F_N,U of Figs. 6-9 (Fig. 7 caption: r_K = 6-14 nm)

@@ -63,8 +63,8 @@ class DerivedOverflow(ParameterError):
 
 def _derived_problem(m) -> str | None:
     """None if every derived quantity of ``m`` (its summary and the kernel parameter vector of
-    :func:`adhesio.contact.params.contact_parameters`) is finite, else why not."""
-    from .contact.params import contact_parameters
+    :func:`adhesio.contact.tomas.params.contact_parameters`) is finite, else why not."""
+    from .contact.tomas.params import contact_parameters
 
     try:
         with np.errstate(all="ignore"):

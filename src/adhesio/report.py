@@ -10,7 +10,7 @@ Dissipated energy per closed cycle, each computed two ways:
   unloading curve encloses 2/5 of the chord rectangle below the chord's top, the reloading 3/5);
   numerically, the work the lab integrates around that loop;
 * tangential, rolling, twisting: a symmetric cycle of amplitude x_U at fixed F_N.  Closed form
-  :func:`adhesio.contact.masing.symmetric_loop_energy`; numerically, the lab's integral.
+  :func:`adhesio.contact.tomas.masing.symmetric_loop_energy`; numerically, the lab's integral.
 """
 from __future__ import annotations
 
@@ -26,9 +26,9 @@ import numpy as np
 
 from . import __version__
 from . import figures as FIG
-from .contact import masing
-from .contact.lab import ContactLab, cycle
-from .contact.limits import limits_table
+from .contact.tomas import masing
+from .contact.tomas.lab import ContactLab, cycle
+from .contact.tomas.limits import limits_table
 from .errors import ParameterError
 from .units import LIMIT_ROWS, MATERIAL_ROWS, fmt_number
 

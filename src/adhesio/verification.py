@@ -3,7 +3,7 @@
 The targets are the numbers the paper quotes, numbered as in the list of quoted numbers of the
 project's equation sheet (``docs/equations.md``), plus derived checks of the limestone data set
 (Sect. 3.7 of the paper).  Each check computes
-its value through the library (material properties, :func:`adhesio.contact.limits.limits_at`,
+its value through the library (material properties, :func:`adhesio.contact.tomas.limits.limits_at`,
 the equation functions, the lab), states the assumption it needs and passes or fails.
 
 Rules (written into verification.md):
@@ -29,12 +29,12 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .contact.adhesion import adhesion_force_linear, contact_radius_yield_limit
-from .contact.lab import ContactLab
-from .contact.limits import limits_at, limits_table
-from .contact.normal import hertz_force
-from .contact.tangential import tangent_limit_displacement
-from .contact.twisting import critical_twist_angle_closed
+from .contact.tomas.adhesion import adhesion_force_linear, contact_radius_yield_limit
+from .contact.tomas.lab import ContactLab
+from .contact.tomas.limits import limits_at, limits_table
+from .contact.tomas.normal import hertz_force
+from .contact.tomas.tangential import tangent_limit_displacement
+from .contact.tomas.twisting import critical_twist_angle_closed
 from .errors import ParameterError
 from .figures import force_at_contact_radius, particle_diameter, write_text_atomic
 from .material import TomasMaterial, limestone

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from adhesio.contact import masing, rolling, tangential, twisting
-from adhesio.contact.lab import ContactLab, cycle
+from adhesio.contact.tomas import masing, rolling, tangential, twisting
+from adhesio.contact.tomas.lab import ContactLab, cycle
 
 FN_LEVELS = (20e-9, 50e-9, 125e-9)
 DOF = {
@@ -250,8 +250,8 @@ def test_2d_path_is_isotropic_and_bounded(lime):
 
 
 def test_layout_1_upgrade_leaves_other_widths_and_refuses_bad_depths():
-    from adhesio.contact import history as H
-    from adhesio.contact.masing import upgrade_layout_1
+    from adhesio.contact.tomas import history as H
+    from adhesio.contact.tomas.masing import upgrade_layout_1
     hm = np.arange(12.0).reshape(2, 6)
     assert np.array_equal(upgrade_layout_1(hm.copy()), hm)
     row = np.zeros((1, H.NHIST))

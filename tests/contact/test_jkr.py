@@ -1,7 +1,7 @@
 """JKR two-body case file (LAMMPS unittest/granular style): one contact driven through approach,
 load, unload, pull-off, slide, roll and twist with prescribed kinematics, the njit step called
 directly on a 1-row table and a flat history; closed-form JKR checks (J1-J8 of
-adhesio.contact.jkr), tight regression values and the energy ledger of closed loops."""
+adhesio.contact.peers.jkr), tight regression values and the energy ledger of closed loops."""
 from __future__ import annotations
 
 import math
@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from adhesio.contact import jkr as J
-from adhesio.contact.hertz_mindlin import HM_NHIST, HM_NOUT, hm_contact_array, hm_parameters
+from adhesio.contact.peers import jkr as J
+from adhesio.contact.peers.hertz_mindlin import HM_NHIST, HM_NOUT, hm_contact_array, hm_parameters
 from adhesio.errors import ParameterError
 
 E, NU, MU, W = 1e8, 0.3, 0.3, 0.05

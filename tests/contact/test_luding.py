@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from adhesio.contact import luding as L
+from adhesio.contact.peers import luding as L
 from adhesio.errors import ParameterError
 
 #: the material, mixing and engine tests need the engine's law registry (adhesio.dem.laws)

@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from adhesio.contact import history as H
-from adhesio.contact import normal as N
-from adhesio.contact.adhesion import adhesion_force_nonlinear
-from adhesio.contact.lab import ContactLab, cycle
-from adhesio.contact.params import contact_parameters
+from adhesio.contact.tomas import history as H
+from adhesio.contact.tomas import normal as N
+from adhesio.contact.tomas.adhesion import adhesion_force_nonlinear
+from adhesio.contact.tomas.lab import ContactLab, cycle
+from adhesio.contact.tomas.params import contact_parameters
 
 REL = 1e-10
 

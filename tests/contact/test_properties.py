@@ -6,8 +6,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from adhesio import TomasMaterial
-from adhesio.contact import history as H
-from adhesio.contact.lab import ContactLab
+from adhesio.contact.tomas import history as H
+from adhesio.contact.tomas.lab import ContactLab
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

@@ -6,8 +6,8 @@ import numba
 import numpy as np
 import pytest
 
-from adhesio.contact import history as H
-from adhesio.contact.hertz_mindlin import HM_S
+from adhesio.contact.tomas import history as H
+from adhesio.contact.peers.hertz_mindlin import HM_S
 from adhesio.dem import (ContactModel, HertzMindlin, ParticleState, PlaneWall, Servo, Simulation,
                          box_walls, rayleigh_time)
 from adhesio.errors import ParameterError

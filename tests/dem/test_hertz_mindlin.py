@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from adhesio.contact import history as H
+from adhesio.contact.tomas import history as H
 from adhesio.dem import ContactModel, HertzMindlin, ParticleState, PlaneWall, Simulation
 
 R, RHO, E, NU = 1e-3, 2500.0, 1e8, 0.3

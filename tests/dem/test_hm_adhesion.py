@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from adhesio.contact import history as H
-from adhesio.contact.hertz_mindlin import (HM_ADH, HM_NHIST, HM_NOUT, HM_RANGE, hm_contact_array,
-                                           hm_parameters)
+from adhesio.contact.tomas import history as H
+from adhesio.contact.peers.hertz_mindlin import (HM_ADH, HM_NHIST, HM_NOUT, HM_RANGE,
+                                                 hm_contact_array, hm_parameters)
 from adhesio.dem import ContactModel, HertzMindlin, ParticleState, PlaneWall, Simulation
 from adhesio.dem.models import DEFAULT_ADHESION_RANGE
 from adhesio.errors import ParameterError

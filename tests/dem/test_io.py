@@ -17,7 +17,7 @@ import h5py
 import numpy as np
 import pytest
 
-from adhesio.contact import history as H
+from adhesio.contact.tomas import history as H
 from adhesio.dem import io
 from adhesio.dem.schema import Schema
 from adhesio.dem.operations import (Checkpointer, EnergyLogger, Every, Guard, ProgressBar,

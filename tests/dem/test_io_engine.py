@@ -117,7 +117,7 @@ def test_checkpoint_of_history_layout_1_resumes(tmp_path):
     import shutil
 
     import h5py
-    from adhesio.contact import history as H
+    from adhesio.contact.tomas import history as H
     data = Path(__file__).parent / "data"
     old = np.load(data / "layout1_after300.npz")
 
@@ -211,7 +211,7 @@ def test_corrupt_layout_1_checkpoint_is_refused_by_name(tmp_path):
     import shutil
 
     import h5py
-    from adhesio.contact import history as H
+    from adhesio.contact.tomas import history as H
     from adhesio.errors import ParameterError
     bad = tmp_path / "bad.h5"
     shutil.copy(Path(__file__).parent / "data" / "checkpoint_layout1.h5", bad)

@@ -189,9 +189,9 @@ def test_the_engine_gives_the_library_kernels_normal_force():
     A different law or parameter row would be off by far more."""
     from numba import njit
 
-    from adhesio.contact import params as P
-    from adhesio.contact.history import NHIST, N_F, N_H
-    from adhesio.contact.normal import normal_update
+    from adhesio.contact.tomas import params as P
+    from adhesio.contact.tomas.history import NHIST, N_F, N_H
+    from adhesio.contact.tomas.normal import normal_update
     from adhesio.dem import Tomas2007
     from adhesio.material import TomasMaterial
 

@@ -256,7 +256,7 @@ def test_unlike_tomas_pair_is_refused_before_the_run():
 def test_hertz_mindlin_adhesion_keys():
     """adhesion_work / adhesion_range reach the Hertz-Mindlin law in SI; mixed with a Tomas
     material's Hertz-Mindlin side (w = 0 there) the pair is not adhesive (geometric mean)."""
-    from adhesio.contact.hertz_mindlin import HM_ADH, HM_RANGE
+    from adhesio.contact.peers.hertz_mindlin import HM_ADH, HM_RANGE
 
     text = BASE.replace('model = "tomas2007"', 'model = "hertz-mindlin"').replace(
         "restitution = 0.5", 'restitution = 0.5\nadhesion_work = "1.4 mJ/m^2"\nadhesion_range = "2 nm"')

@@ -233,7 +233,7 @@ def _run(text, steps=None):
 
 
 def test_hertz_mindlin_material_needs_no_tomas_key():
-    from adhesio.contact.hertz_mindlin import HM_ADH, HM_E, HM_RANGE
+    from adhesio.contact.peers.hertz_mindlin import HM_ADH, HM_E, HM_RANGE
     from adhesio.dem import HertzMindlin, Rigid
     from adhesio.dem.laws import by_name
 
@@ -258,7 +258,7 @@ def test_hertz_mindlin_material_needs_no_tomas_key():
 
 
 def test_jkr_scenario_sizes_the_neck_range_from_the_particles():
-    from adhesio.contact.jkr import J_E, J_W, critical_overlap
+    from adhesio.contact.peers.jkr import J_E, J_W, critical_overlap
 
     scn, sim = _run(_scenario(JKR, walls=WALLS))
     rmax = float(scn.radius.max())
@@ -280,7 +280,7 @@ def test_jkr_scenario_sizes_the_neck_range_from_the_particles():
 
 
 def test_luding_scenario_with_walls_of_its_law():
-    from adhesio.contact.luding import LU_K1, LU_KC
+    from adhesio.contact.peers.luding import LU_K1, LU_KC
 
     scn, sim = _run(_scenario(LUDING, walls=WALLS))
     m = sim.model

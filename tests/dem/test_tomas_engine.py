@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from adhesio.contact import history as H
-from adhesio.contact.lab import ContactLab, cycle
+from adhesio.contact.tomas import history as H
+from adhesio.contact.tomas.lab import ContactLab, cycle
 from adhesio.dem import ContactModel, ParticleState, Simulation, Tomas2007
 from adhesio.material import limestone
 
@@ -67,7 +67,7 @@ def test_tangential_path_under_load_matches_lab():
 def test_tangential_damping_keeps_the_total_force_within_coulombs_limit():
     """|F_T| <= F_T,C,H = mu_i (F_N + F_H) (Eq. 25) holds for the law's force plus its viscous
     damping: below the limit the damping adds to the law's force, at the limit it is cut."""
-    from adhesio.contact.kernels import L_FTC
+    from adhesio.contact.tomas.kernels import L_FTC
 
     n = 160
     h = np.full(n, 0.8e-9)
@@ -116,7 +116,7 @@ def test_adhesive_pair_sticks_when_slow_and_bounces_when_fast(v, sticks):
 def test_pair_parameters_rescale_like_the_material(r1, r2):
     """The engine's per-contact rescaling equals the parameter vector of a TomasMaterial built
     for that pair (F_H0 given for the reference size scales with r_1,2, Eq. 1)."""
-    from adhesio.contact.params import NPARAM, contact_parameters
+    from adhesio.contact.tomas.params import NPARAM, contact_parameters
     from adhesio.dem.laws.tomas2007 import Tomas2007Law, scale
 
     r12 = r1 if np.isinf(r2) else r1 * r2 / (r1 + r2)  # a wall: r_1,2 = r_particle

@@ -6,8 +6,8 @@ Every pair closer than ``r_i + r_j + cutoff + skin`` at the last rebuild owns on
 * ``i[c]`` the particle of lower ``id``; ``j[c]`` the other particle, or ``-1 - k`` for wall ``k``;
 * ``img[c]`` (int8, 3) the periodic image of j: the engine uses ``x[j] + img * box_length``
   (plus ``img_z`` times the Lees-Edwards shift along x: ``Simulation.image_offset``);
-* ``hist[c]`` the history row (layout :mod:`adhesio.contact.history`; width ``model.nhist`` =
-  NHIST with Tomas pairs, else :data:`~adhesio.contact.hertz_mindlin.HM_NHIST`); a row of zeros
+* ``hist[c]`` the history row (layout :mod:`adhesio.contact.tomas.history`; width ``model.nhist`` =
+  NHIST with Tomas pairs, else :data:`~adhesio.contact.peers.hertz_mindlin.HM_NHIST`); a row of zeros
   is a fresh contact.  Column ``N_F`` holds the last normal force and ``N_BR`` the branch
   (Hertz-Mindlin: ``ELASTIC`` while touching);
 * ``live[c]`` 1 while the pair interacts (within its interaction range), else 0 and the row is zero;
@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contact import history as H
+from ..contact.tomas import history as H
 from ..errors import ParameterError
 from .schema import Schema
 

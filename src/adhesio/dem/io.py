@@ -49,7 +49,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ..contact import history as H
+from ..contact.tomas import history as H
 from ..errors import ParameterError
 
 CHECKPOINT_FORMAT = "adhesio-checkpoint-2"

@@ -28,7 +28,7 @@ peer codes, and so that it can be used without :mod:`adhesio.dem`.
   at -h_0.  Its potential, counted in the stored energy, is U = -F_0 (delta + h_0/2) touching
   and -F_0 (delta + h_0)^2 / (2 h_0) apart (zero beyond h_0: energy closes over a collision).
 
-Sign convention (shared with :func:`adhesio.contact.kernels.tomas_contact`): F_N compression
+Sign convention (shared with :func:`adhesio.contact.tomas.kernels.tomas_contact`): F_N compression
 positive; F_T and M_R point along the relative displacement/rotation of body j with respect to
 body i that loaded them, so the force on j is ``+F_N n - F_T`` and on i ``-F_N n + F_T``.
 
@@ -43,7 +43,7 @@ import math
 import numpy as np
 from numba import njit
 
-from . import history as H
+from ..tomas import history as H
 
 # ---- parameter vector of one pair
 HM_E = 0         # E_eff [Pa]

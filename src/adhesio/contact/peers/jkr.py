@@ -9,7 +9,7 @@ J. S. Marshall, J. Comput. Phys. 228 (2009) 1541-1561 (the DEM form, twisting re
 (the same models, in the notation below).
 
 Notation (SI): E = E_eff = [(1-nu1^2)/E1 + (1-nu2^2)/E2]^-1 -- the Hertz modulus of
-:mod:`adhesio.contact.hertz_mindlin` (Hertz: F = 4/3 E sqrt(R*) delta^(3/2); LAMMPS' ``E`` is
+:mod:`adhesio.contact.peers.hertz_mindlin` (Hertz: F = 4/3 E sqrt(R*) delta^(3/2); LAMMPS' ``E`` is
 this E_eff, Tomas' E* is 2 E_eff); G = G_eff = [(2-nu1)/G1 + (2-nu2)/G2]^-1; R* the effective
 radius; w the work of adhesion (Dupre; w = 2 gamma for two like surfaces of surface energy
 gamma -- LAMMPS' ``gamma`` parameter is gamma = w/2: its delta = a^2/R - 2 sqrt(pi gamma a/E)
@@ -74,7 +74,7 @@ is the J1 below).
   (J8)  F_load = max(F_N + 2 |F_c|, 0) = max(F_e + F_d + 3 pi w R*, 0)
 
   (Thornton & Yin's / LAMMPS' F_N + 2 F_pulloff; LAMMPS takes the elastic force F_e alone, here
-  the damping counts as it does in :func:`adhesio.contact.hertz_mindlin.hm_contact`, so that
+  the damping counts as it does in :func:`adhesio.contact.peers.hertz_mindlin.hm_contact`, so that
   w = 0 is exactly that law).  The spring is cut to the limit when sliding (the cut is W_fric),
   then the damping part where the sum would exceed it.
 * rolling (optional, LAMMPS ``sds``): a spring-dashpot-slider on the rolling displacement

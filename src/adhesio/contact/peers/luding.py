@@ -35,7 +35,7 @@ dashpot gamma_t v_t; Coulomb's limit on the total force, |F_T| <= mu F_L with th
 adhesion-augmented load F_L = max(F_N + k_c delta, 0) (F_N the total normal force, damping
 included; Luding's f_n + k_c delta): the spring is shortened to the limit (the cut is the slip),
 then the dashpot part is cut where the sum would pass it (as
-:func:`adhesio.contact.hertz_mindlin.hm_contact`).  One coefficient mu (no static/dynamic split).
+:func:`adhesio.contact.peers.hertz_mindlin.hm_contact`).  One coefficient mu (no static/dynamic split).
 
 Rolling and twisting (Luding 2008, Sect. 2: rolling and torsion resistance), optional (k = gamma = 0: off): the same spring,
 dashpot and Coulomb cut on the rolling displacement xi_r = sum R* omega_r dt (a vector in the

@@ -79,7 +79,7 @@ def adhesion_force_nonlinear(F_NU, material, rtol=1e-13, max_iter=200, return_it
     return_iterations : bool
         Also return the number of iterations.
     """
-    from ..errors import ConvergenceError
+    from ...errors import ConvergenceError
 
     m = material
     arr = np.asarray(F_NU, dtype=float)

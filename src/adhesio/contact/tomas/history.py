@@ -21,7 +21,7 @@ N_FR   force at that reversal point [N]
 ====== ==============================================================================
 
 Hysteretic windows (tangential ``T_``, rolling ``R_``, twisting ``W_``), Eqs. 19-54, all with
-the Masing state of :mod:`adhesio.contact.masing`:
+the Masing state of :mod:`adhesio.contact.tomas.masing`:
 
 ========= ===========================================================================
 +MS_S     normalised elastic displacement s = x / x_C along the loading axis

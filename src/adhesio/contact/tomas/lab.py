@@ -4,7 +4,7 @@ Paths are sequences sampled at the same instants: the normal path as centre appr
 *or* as normal force ``F_N`` [N] (force control), and optionally the tangential displacement
 ``delta`` [m], rolling angle ``gamma`` [rad] and twist angle ``phi`` [rad] — each a 1D sequence
 (one axis) or an (n, 2) array (two in-plane components).  The lab calls exactly the kernel that
-the DEM engine calls (:func:`adhesio.contact.kernels.tomas_contact`) with the normal along z.
+the DEM engine calls (:func:`adhesio.contact.tomas.kernels.tomas_contact`) with the normal along z.
 
 The work done on the contact per DOF is integrated with the trapezoidal rule on the sampled
 path; the dissipated work is that work minus the change of the stored elastic energy
@@ -13,7 +13,7 @@ path; the dissipated work is that work minus the change of the stored elastic en
 Examples
 --------
 >>> from adhesio import limestone
->>> from adhesio.contact.lab import ContactLab, cycle
+>>> from adhesio.contact.tomas.lab import ContactLab, cycle
 >>> lab = ContactLab(limestone())
 >>> res = lab.drive(h=cycle(0.0, 0.4e-9, 0.2e-9, 0.4e-9, n=400))   # load, unload, reload
 >>> bool(res.F_N.max() > 0)
@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from ..errors import ParameterError
+from ...errors import ParameterError
 from . import history as H
 from . import kernels as K
 from . import masing

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ..errors import ParameterError
+from ...errors import ParameterError
 from . import history as H
 from . import kernels as K
 from .adhesion import adhesion_force_linear, adhesion_force_nonlinear

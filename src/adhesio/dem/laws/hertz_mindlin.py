@@ -1,6 +1,6 @@
 """``hertz-mindlin``: the peer-standard law, optionally with a constant (DMT-type) adhesion.
 
-The physics is :mod:`adhesio.contact.hertz_mindlin` (Hertz normal force with LIGGGHTS-form
+The physics is :mod:`adhesio.contact.peers.hertz_mindlin` (Hertz normal force with LIGGGHTS-form
 damping, Mindlin tangential spring with Coulomb's limit on the total force, constant directional
 rolling torque, Dugdale adhesive tail); this file declares it to the engine.
 
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ...contact.hertz_mindlin import (HM_E, HM_NHIST, HM_NPARAM, HM_S, hm_contact,
-                                      hm_parameters, hm_tail)
+from ...contact.peers.hertz_mindlin import (HM_E, HM_NHIST, HM_NPARAM, HM_S, hm_contact,
+                                            hm_parameters, hm_tail)
 from ...errors import ParameterError
 from .base import HEADER, POISSON, YOUNG, ContactLaw, HistoryField, SpecKey, check_fields
 

@@ -1,7 +1,7 @@
 """``jkr``: the JKR adhesive elastic contact (Johnson, Kendall & Roberts 1971) with Mindlin
 friction and optional rolling (spring-dashpot-slider) and twisting (Marshall 2009) resistance.
 
-The physics is :mod:`adhesio.contact.jkr` (equations J1-J8 and their sources there); this file
+The physics is :mod:`adhesio.contact.peers.jkr` (equations J1-J8 and their sources there); this file
 declares it to the engine.
 
 Mixing rule for unlike materials (as ``hertz-mindlin``): moduli combined as in Hertz/Mindlin
@@ -22,8 +22,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from ...contact.jkr import (J_E, J_NPARAM, J_W, JH_A, JH_PHI, JH_S, JH_XI, JKR_NHIST,
-                            critical_overlap, jkr_parameters, jkr_root, jkr_step, scales)
+from ...contact.peers.jkr import (J_E, J_NPARAM, J_W, JH_A, JH_PHI, JH_S, JH_XI, JKR_NHIST,
+                                  critical_overlap, jkr_parameters, jkr_root, jkr_step, scales)
 from ...errors import ParameterError
 from .base import HEADER, POISSON, YOUNG, ContactLaw, HistoryField, SpecKey, check_fields
 
@@ -161,7 +161,7 @@ class JKRLaw(ContactLaw):
 
     @classmethod
     def pack(cls, a, b, rigid_b=False):
-        """:func:`adhesio.contact.jkr.jkr_parameters` of the pair (the mixing rule in the module
+        """:func:`adhesio.contact.peers.jkr.jkr_parameters` of the pair (the mixing rule in the module
         docstring) and the interaction range 2 |delta_c| at R* = max_radius (0 without
         adhesion)."""
         like = a is b

@@ -1,6 +1,6 @@
 """``luding``: Luding's hysteretic linear (elasto-plastic adhesive) law, the peer cohesive law.
 
-The physics is :mod:`adhesio.contact.luding` (S. Luding, Granular Matter 10 (2008) 235-246,
+The physics is :mod:`adhesio.contact.peers.luding` (S. Luding, Granular Matter 10 (2008) 235-246,
 Sect. 2; MercuryDPM's ``LinearPlasticViscoelastic`` species): loading on k_1, unloading and
 reloading on k_2(delta_max) up to k2_max at the plastic flow limit
 delta_p = k2_max/(k2_max - k_1) phi_f 2 R*, the adhesive limit -k_c delta, viscous damping, a
@@ -24,9 +24,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ...contact.luding import (LH_DMAX, LH_S, LH_XO, LH_XR, LU_KC, LU_KO, LU_KP, LU_KR, LU_KT,
-                               LU_NHIST, LU_NPARAM, STATE_NAMES, luding_parameters, luding_step,
-                               luding_stored_energy)
+from ...contact.peers.luding import (LH_DMAX, LH_S, LH_XO, LH_XR, LU_KC, LU_KO, LU_KP, LU_KR,
+                                     LU_KT, LU_NHIST, LU_NPARAM, STATE_NAMES, luding_parameters,
+                                     luding_step, luding_stored_energy)
 from ...errors import ParameterError
 from .base import HEADER, ContactLaw, HistoryField, SpecKey, check_fields, real, release_normal_work
 
@@ -132,7 +132,7 @@ class LudingLaw(ContactLaw):
 
     @classmethod
     def pack(cls, a, b, rigid_b=False):
-        """:func:`adhesio.contact.luding.luding_parameters` of the pair (the mixing rule in the
+        """:func:`adhesio.contact.peers.luding.luding_parameters` of the pair (the mixing rule in the
         module docstring); no interaction beyond contact (range 0)."""
         if a is b or a == b:
             return luding_parameters(a.k1, a.k2_max, a.kc, a.phi_f, a.mu, a.k_t, a.gamma_n, a.gamma_t,

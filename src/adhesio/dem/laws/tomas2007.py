@@ -1,7 +1,7 @@
 """``tomas2007``: the Tomas (2007) 6-DOF adhesive elastic-plastic law.
 
-The physics is :func:`adhesio.contact.kernels.tomas_step` (Eqs. 1-54); this file declares it to
-the engine: the pair's parameter row (:func:`adhesio.contact.params.contact_parameters` plus
+The physics is :func:`adhesio.contact.tomas.kernels.tomas_step` (Eqs. 1-54); this file declares it to
+the engine: the pair's parameter row (:func:`adhesio.contact.tomas.params.contact_parameters` plus
 four engine entries), its rescaling to the size of each contact, the optional relaxation
 damping, the work terms of the energy ledger and the stored energy.
 
@@ -20,11 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ...contact import history as H
-from ...contact import params as P
-from ...contact.kernels import contact_stored_energy_at, limit_adhesion_at, tomas_step
-from ...contact.normal import separated_potential_at
-from ...contact.tangential import coulomb_limit
+from ...contact.tomas import history as H
+from ...contact.tomas import params as P
+from ...contact.tomas.kernels import contact_stored_energy_at, limit_adhesion_at, tomas_step
+from ...contact.tomas.normal import separated_potential_at
+from ...contact.tomas.tangential import coulomb_limit
 from ...errors import ParameterError
 from ...material import TomasMaterial, preset, preset_names
 from .base import ContactLaw, HistoryField, NoMixingRule, SpecKey, real, release_normal_work
@@ -146,11 +146,11 @@ def step(tab, q, sc, hist, row, live, h, reff, meff, nx, ny, nz, vn, vtx, vty, v
 @njit(cache=True, error_model="numpy", inline="always")
 def stored_energy(tab, q, sc, hist, row, reff):
     """Elastic energy stored per DOF (normal, tangential, rolling, twisting) [J]
-    (:func:`adhesio.contact.kernels.contact_stored_energy`, with the parameters ``prepare``
+    (:func:`adhesio.contact.tomas.kernels.contact_stored_energy`, with the parameters ``prepare``
     left in ``sc``), the normal one relative to the interaction range: the library's potential
     is relative to infinite separation, but the engine cuts the force at h = -cutoff, so a row
     that forms or is reset there holds nothing; the potential of the contact's separated branch
-    at the cut-off (:func:`adhesio.contact.normal.separated_potential_at`) is subtracted."""
+    at the cut-off (:func:`adhesio.contact.tomas.normal.separated_potential_at`) is subtracted."""
     e_n, e_t, e_r, e_w = contact_stored_energy_at(sc, hist, row)
     return (e_n - separated_potential_at(sc, hist, row + H.NORMAL, -tab[q, T_CUTOFF]),
             e_t, e_r, e_w)
@@ -210,7 +210,7 @@ class Tomas2007Law(ContactLaw):
 
     @classmethod
     def pack(cls, a, b, rigid_b=False):
-        """The pair row (:func:`adhesio.contact.params.contact_parameters` and the engine
+        """The pair row (:func:`adhesio.contact.tomas.params.contact_parameters` and the engine
         entries) of a like pair; a TomasMaterial is itself a pair, so an unlike pair has no
         rule (give it in ``pairs``).  A rigid wall side: the TomasMaterial's E2 is the wall's,
         so it is the user's to set (the contact point moves to R - delta)."""
@@ -307,7 +307,7 @@ class Tomas2007Law(ContactLaw):
     @classmethod
     def migrate(cls, hist, layout):
         if layout == 1:
-            from ...contact.masing import upgrade_layout_1
+            from ...contact.tomas.masing import upgrade_layout_1
 
             return upgrade_layout_1(hist)
         return super().migrate(hist, layout)
