@@ -273,12 +273,15 @@ def test_fig6_draws_unload_reload_and_detachment_apart():
     ax = fig.axes[0]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     for want in ("unloading U→A, Eq. 12", "reloading A→U, Eq. 14", "detachment beyond A, Eq. 15 (R3)",
-                 "secant U–A, labelled with its stiffness", "Hertz, Eq. 3 (R1)"):
+                 "secant U–A, labelled with its stiffness"):
         assert want in labels, labels
-    styles = {ln.get_linestyle() for ln in ax.lines if ln.get_color() == FIG._loop_color(0)}
+    assert not any("Hertz" in l for l in labels)           # a dot at this scale: Fig. 5's inset
+    first = FIG.force_colors([L["F_NU"] for L in d["loops"]])[d["loops"][0]["F_NU"]]
+    styles = {ln.get_linestyle() for ln in ax.lines if ln.get_color() == first}
     assert {"-", "--", ":"} <= styles                      # unload, reload, detachment differ
-    hertz = [ln for ln in ax.lines if ln.get_label() == "Hertz, Eq. 3 (R1)"][0]
-    assert hertz.get_color() not in FIG._LOOP_COLORS       # no loop shares the Hertz colour
+    # no reference line wears a force's colour (tests/test_figures_style.py: one per force)
+    refs = [ln for ln in ax.lines if ln.get_label() in ("yield limit, Eq. 7", "adhesion limit, Eq. 11")]
+    assert len(refs) == 2 and not {ln.get_color() for ln in refs} & set(FIG.FORCE_COLORS)
     for L in d["loops"]:                                   # the detachment branch is Eq. 15
         h = L["h_detach"]
         assert h.max() <= L["h_A"] + 1e-18 and h.min() < L["h_A"] - m.a0

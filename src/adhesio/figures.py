@@ -124,13 +124,14 @@ def data_fig5(material, forces=None, **_):
     res = ContactLab(m).drive(h=path)
     if forces is None:
         r_K = math.sqrt(m.r12 * h_U)
-        note = (f"U: the largest default force, on the yield limit at $r_K$ = {r_K / NM:.0f} nm\n"
-                f"(the paper gives no $F_{{N,U}}$; it quotes $r_K$ = 6–14 nm)")
+        note = (f"U: the largest default force,\non the yield limit at $r_K$ = {r_K / NM:.0f} nm (the paper\n"
+                f"gives no $F_{{N,U}}$; it quotes $r_K$ = 6–14 nm)")
     else:
-        note = "U: the largest of the forces asked for (--fn / --fn-range)"
+        note = "U: the largest of the forces\nasked for (--fn / --fn-range)"
     return {"h": res.h, "F_N": res.F_N, "branch": res.branch,
             "Y": (m.h_yield, m.F_N_yield), "U": (h_U, F_NU), "A": (h_A, lim["F_A"]),
-            "jump_in": (0.0, -m.F_H0), "F_NU": F_NU, "F_NU_note": note, "material": m.name}
+            "jump_in": (0.0, -m.F_H0), "F_NU": F_NU, "F_NU_note": note, "material": m.name,
+            "forces": [float(f) for f in _forces(m, forces)]}
 
 
 def data_fig6(material, forces=None, **_):
@@ -272,29 +273,47 @@ def _new_figure(size=(6.8, 4.8)):
     return fig, fig.add_subplot()
 
 
-_COLORS = ("#1f77b4", "#2ca02c", "#ff7f0e", "#d62728", "#9467bd", "#8c564b")
+#: the colours of the forces F_N (F_N,U) of Figs. 5-9, by rank among the figure's forces (the
+#: same list in every figure of a run, so one force has one colour throughout); no reference
+#: line or branch of the figures uses one of them
+FORCE_COLORS = ("#1f77b4", "#ff7f0e", "#d62728", "#9467bd", "#17becf", "#bcbd22")
+#: colours of what is not a force: the Hertz branch, the quantities of Figs. 6b and 10
+_HERTZ_COLOR, _BROWN = "#2ca02c", "#8c564b"
 
 
-def _color(i):
-    return _COLORS[i % len(_COLORS)]
+def force_colors(forces) -> dict:
+    """{F_N: colour} of the forces of a run of the figures (sorted, as :func:`figure_data`
+    uses them): the colours of :data:`FORCE_COLORS` by rank, or, for more forces than those,
+    as many distinct colours of the viridis map."""
+    F = sorted(float(f) for f in np.atleast_1d(forces))
+    if len(F) <= len(FORCE_COLORS):
+        cols = FORCE_COLORS[:len(F)]
+    else:
+        from matplotlib import colormaps
+        from matplotlib.colors import to_hex
+
+        cols = [to_hex(c) for c in colormaps["viridis"](np.linspace(0.0, 0.92, len(F)))]
+    return dict(zip(F, cols))
 
 
-_BRANCH_STYLE = {"approach": ("0.45", "approach, Eq. 1"), "elastic": ("#2ca02c", "Hertz, Eq. 3 (R1)"),
-                 "plastic": ("#d62728", "yield limit Y–U, Eq. 7"),
-                 "unload": ("#1f77b4", "unloading U–A, Eq. 12"),
-                 "reload": ("#9467bd", "reloading A–U, Eq. 14"),
-                 "detached": ("0.15", "detachment, Eq. 15 (R3)")}
+#: the branches of the normal path (Fig. 5): colour (None: the colour of its force), line style
+_BRANCH_STYLE = {"approach": ("0.45", "-", "approach, Eq. 1"),
+                 "elastic": (_HERTZ_COLOR, "-", "Hertz, Eq. 3 (R1)"),
+                 "plastic": ("k", "-", "yield limit Y–U, Eq. 7"),
+                 "unload": (None, "-", "unloading U–A, Eq. 12"),
+                 "reload": (None, "--", "reloading A–U, Eq. 14"),
+                 "detached": (None, ":", "detachment, Eq. 15 (R3)")}
 
 
-def _plot_branches(ax, h, F, br, lw=1.8, labels=True):
+def _plot_branches(ax, h, F, br, force_color, lw=1.8, labels=True):
     seen = set()
     start = 0
     for k in range(1, len(h) + 1):
         if k == len(h) or br[k] != br[start]:
             b = br[start]
             s = slice(max(start - 1, 0), k)
-            color, label = _BRANCH_STYLE[b]
-            ax.plot(h[s], F[s], color=color, lw=lw, ls=":" if b == "detached" else "-",
+            color, ls, label = _BRANCH_STYLE[b]
+            ax.plot(h[s], F[s], color=color or force_color, lw=lw, ls=ls,
                     label=None if (b in seen or not labels) else label)
             seen.add(b)
             start = k
@@ -303,7 +322,8 @@ def _plot_branches(ax, h, F, br, lw=1.8, labels=True):
 def draw_fig5(d):
     fig, ax = _new_figure()
     h, F = d["h"] / NM, d["F_N"] / NN
-    _plot_branches(ax, h, F, d["branch"])
+    fc = force_colors(d["forces"])[d["F_NU"]]
+    _plot_branches(ax, h, F, d["branch"], fc)
     for key, off in (("U", (-14, 2)), ("A", (6, -6)), ("Y", (6, -12))):
         x, y = d[key]
         ax.plot(x / NM, y / NN, "o", color="k", ms=5, zorder=5)
@@ -313,14 +333,15 @@ def draw_fig5(d):
            "\n(compression +, tension −)")
     ax.set_title(f"Fig. 5 – normal force–displacement ($F_{{N,U}}$ = {d['F_NU'] / NN:.0f} nN)\n"
                  f"{d['material']}", fontsize=10)
-    ax.text(0.99, 0.02, d.get("F_NU_note", ""), transform=ax.transAxes, ha="right", va="bottom",
+    # the note stands in the empty lower left: under the legend, left of h_K = 0 and the detachment
+    ax.text(0.01, 0.02, d.get("F_NU_note", ""), transform=ax.transAxes, ha="left", va="bottom",
             fontsize=7, color="0.3")
     ax.legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 0.2))
     # inset: the neighbourhood of the jump-in and of Y
     hy, Fy = d["Y"]
     span = max(3 * hy, 0.01 * NM)
     ins = ax.inset_axes([0.08, 0.6, 0.36, 0.33])
-    _plot_branches(ins, h, F, d["branch"], lw=1.3, labels=False)
+    _plot_branches(ins, h, F, d["branch"], fc, lw=1.3, labels=False)
     ins.plot(hy / NM, Fy / NN, "ko", ms=4, zorder=5)
     ins.annotate("Y", (hy / NM, Fy / NN), textcoords="offset points", xytext=(5, -9), fontsize=9,
                  fontweight="bold")
@@ -340,21 +361,13 @@ def draw_fig5(d):
     return fig
 
 
-#: colours of the curves of Figs. 6-9, one per force; none is used for a reference line
-_LOOP_COLORS = ("#1f77b4", "#ff7f0e", "#d62728", "#9467bd", "#17becf", "#bcbd22")
-_HERTZ_COLOR = "#8c564b"
-
-
-def _loop_color(i):
-    return _LOOP_COLORS[i % len(_LOOP_COLORS)]
-
-
 def draw_fig6(d):
     from matplotlib.lines import Line2D
 
     fig, ax = _new_figure(size=(7.2, 5.2))
-    for i, L in enumerate(d["loops"]):
-        c = _loop_color(i)
+    colors = force_colors([L["F_NU"] for L in d["loops"]])
+    for L in d["loops"]:
+        c = colors[L["F_NU"]]
         h, F, br = L["h"] / NM, L["F_N"] / NN, np.asarray(L["branch"])
         k_A = int(np.argmin(F))                       # the loop turns at A
         ax.plot(h[:k_A + 1], F[:k_A + 1], color=c, lw=1.7, ls="-")            # unload U-A
@@ -371,10 +384,10 @@ def draw_fig6(d):
     ax.plot(h / NM, F / NN, color="k", lw=1.3, ls="--", label="yield limit, Eq. 7")
     h, F = d["adhesion_limit"]
     ax.plot(h / NM, F / NN, color="0.45", lw=1.3, ls="-.", label="adhesion limit, Eq. 11")
-    h, F = d["hertz"]
-    ax.plot(h / NM, F / NN, color=_HERTZ_COLOR, lw=1.4, label="Hertz, Eq. 3 (R1)")
+    # the Hertz branch (d["hertz"], up to h_K,Y of a few pm) is not drawn: at this scale it is
+    # a dot at the origin; Fig. 5's inset shows it
     handles, labels = ax.get_legend_handles_labels()
-    handles = [Line2D([], [], color=_loop_color(i), lw=2.5) for i in range(len(d["loops"]))] + [
+    handles = [Line2D([], [], color=colors[L["F_NU"]], lw=2.5) for L in d["loops"]] + [
         Line2D([], [], color="0.2", lw=1.7, ls="-"), Line2D([], [], color="0.2", lw=1.4, ls="--"),
         Line2D([], [], color="0.2", lw=1.1, ls=":"),
         Line2D([], [], color="0.35", lw=0.9, ls=(0, (1, 3)))] + handles
@@ -389,9 +402,14 @@ def draw_fig6(d):
 
 def draw_adhesion(d):
     fig, ax = _new_figure()
-    ax.plot(d["F_N"] / NN, d["F_H_linear"] / NN, lw=1.8, label=r"linear, Eq. 17: $(1+\kappa)F_{H0}+\kappa F_N$")
-    ax.plot(d["F_N"] / NN, d["F_H_nonlinear"] / NN, lw=1.8, ls="--", label="non-linear, Eq. 16 (R8)")
-    ax.plot(d["F_NU_lab"] / NN, d["F_H_lab"] / NN, "ko", ms=5, label=r"lab: $-F_N(A)$ after unloading")
+    ax.plot(d["F_N"] / NN, d["F_H_linear"] / NN, lw=1.8, color="k",
+            label=r"linear, Eq. 17: $(1+\kappa)F_{H0}+\kappa F_N$")
+    ax.plot(d["F_N"] / NN, d["F_H_nonlinear"] / NN, lw=1.8, ls="--", color=_BROWN,
+            label="non-linear, Eq. 16 (R8)")
+    colors = force_colors(d["F_NU_lab"])
+    for F_NU, F_H in zip(d["F_NU_lab"], d["F_H_lab"]):       # each force in its colour
+        ax.plot(F_NU / NN, F_H / NN, "o", ms=6, color=colors[float(F_NU)], mec="k", zorder=5)
+    ax.plot([], [], "o", ms=6, color="0.5", mec="k", label=r"lab: $-F_N(A)$ after unloading from $F_{N,U}$")
     ax.axhline(d["F_H0"] / NN, color="0.5", lw=0.9, ls=":", label=r"$F_{H0}$")
     _style(ax, r"pre-consolidation force $F_{N,U}$ (nN)", r"adhesion force $F_H$ (nN)")
     ax.set_title(f"Load-dependent adhesion force (κ = {d['kappa']:.3f})\n{d['material']}", fontsize=10)
@@ -414,22 +432,23 @@ _HYST_AXES = {
 def _draw_hysteretic(name, d):
     xs, ys, xl, yl, title, Xname, xname = _HYST_AXES[name]
     fig, ax = _new_figure()
-    for i, c in enumerate(d["curves"]):
-        col = _color(i)
+    colors = force_colors([c["F_N"] for c in d["curves"]])
+    for c in d["curves"]:
+        col = colors[c["F_N"]]
         ax.plot(c["x"] / xs, c["X"] / ys, color=col, lw=1.7, label=rf"$F_N$ = {c['F_N'] / NN:.0f} nN")
         ax.plot(c["x_C"] / xs, c["X_C"] / ys, "o", color="0.55", ms=6, zorder=5)
     ax.plot([], [], "o", color="0.55", label=f"limit ({xname}, {Xname})")
     L = d["loop"]
-    ax.plot(L["x"] / xs, L["X"] / ys, color="k", lw=1.0, ls="--",
+    ax.plot(L["x"] / xs, L["X"] / ys, color=colors[L["F_N"]], lw=1.0, ls="--",
             label=rf"load/unload/reload, $F_N$ = {L['F_N'] / NN:.0f} nN")
     for sgn in (1, -1):
         ax.axhline(sgn * L["X_C"] / ys, color="0.6", lw=0.8, ls=":")
     if name == "fig9":
         # Sect. 3.5: the elastic part "can be approached as linear relation", M_to = k_to,H0 phi
-        for i, c in enumerate(d["curves"]):
+        for c in d["curves"]:
             k0 = 3.0 * c["X_C"] / c["x_C"]                     # Eq. 52: phi_C,H = 3 M_to,C,H / k_to,H0
             x = np.linspace(0.0, c["X_C"] / k0, 20)
-            ax.plot(x / xs, k0 * x / ys, color=_color(i), lw=1.0, ls=":")
+            ax.plot(x / xs, k0 * x / ys, color=colors[c["F_N"]], lw=1.0, ls=":")
         ax.plot([], [], color="0.3", lw=1.0, ls=":",
                 label=r"linear approximation $k_{to,H0}\varphi$ (Sect. 3.5)")
     if name == "fig8":
@@ -462,11 +481,12 @@ def draw_fig10(d):
     top, bot = fig.subplots(2, 1, sharex=True)
     F = d["F_N"] / NN
     below = d["F_N"][0] < d["F_N_yield"]
-    top.plot(F, d["F_H_linear"] / NN, lw=1.8,
+    # none of these is a force of Figs. 5-9: no colour of FORCE_COLORS
+    top.plot(F, d["F_H_linear"] / NN, lw=1.8, color="k",
              label=r"adhesion $F_H$, Eq. 17" + (r" ($F_{H0}$ below yield, R7)" if below else ""))
-    top.plot(F, d["F_T_C"] / NN, lw=1.8, ls="--", label=r"sliding limit $F_{T,C,H}$, Eq. 25")
-    bot.plot(F, d["M_R_C"] / M17, lw=1.8, color="#2ca02c", label=r"rolling limit $M_{R,C,H}$, Eq. 37")
-    bot.plot(F, d["M_to_C"] / M17, lw=1.8, ls="-.", color="#9467bd",
+    top.plot(F, d["F_T_C"] / NN, lw=1.8, ls="--", color=_BROWN, label=r"sliding limit $F_{T,C,H}$, Eq. 25")
+    bot.plot(F, d["M_R_C"] / M17, lw=1.8, color=_HERTZ_COLOR, label=r"rolling limit $M_{R,C,H}$, Eq. 37")
+    bot.plot(F, d["M_to_C"] / M17, lw=1.8, ls="-.", color="0.35",
              label=r"twisting limit $M_{to,C,H}$, Eq. 46")
     for ax in (top, bot):
         if below and d["F_N_yield"] < d["F_N"][-1]:
@@ -692,6 +712,6 @@ def write_figures(material, out_dir, fmt="png", forces=None, stress_range=DEFAUL
 
 
 __all__ = ["FIGURES", "figure_data", "draw", "write_figures", "write_rendered", "render_all", "warm_up",
-           "default_forces",
+           "default_forces", "force_colors", "FORCE_COLORS", "eta", "ETA_MIN",
            "force_at_contact_radius", "save_atomic", "write_text_atomic", "DEFAULT_RK_RANGE",
            "DEFAULT_STRESS_RANGE", "particle_diameter"]

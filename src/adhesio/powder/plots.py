@@ -2,8 +2,10 @@
 
 * :func:`plot_yield_loci` -- tau over sigma: shear-to-failure points, pre-shear point, fitted
   yield locus, the Mohr circles of sigma_1 and sigma_c, the effective yield locus (phi_e); a
-  legend entry for every mark; invalid constructions grey and crossed, with their reasons;
-* :func:`plot_yield_loci_ensemble` -- the loci of many realisations and the circles of the means;
+  legend entry for every mark drawn, and none for a mark that is not; invalid constructions
+  grey and crossed, with their reasons;
+* :func:`plot_yield_loci_ensemble` -- the loci of many realisations and the circles of the means
+  (its legend, too, lists only what is drawn);
 * :func:`plot_flow_function` -- sigma_c over sigma_1 with the ff_c = 1, 2, 4, 10 lines and
   Jenike's regimes named between them (ff_c < 1 not flowing, 1-2 very cohesive, 2-4 cohesive,
   4-10 easy-flowing, > 10 free flowing);
@@ -66,18 +68,22 @@ def _square_axes(ax, smax):
     ax.set_ylabel("shear stress τ [kPa]")
 
 
-def _marks_legend(ax, extra=()):
-    """Legend entries explaining every mark of a yield-loci plot (proxies in black)."""
+#: the marks of a yield-loci plot and their legend entries (proxies in dark grey), in order
+_MARKS = {"points": (dict(ls="", marker="o"), "shear-to-failure points"),
+          "pre": (dict(ls="", marker="s", mfc="none"), "pre-shear point (steady state)"),
+          "locus": (dict(ls="-"), "yield locus (least squares)"),
+          "circle_1": (dict(ls="-", lw=0.8), "Mohr circle of σ1 (consolidation)"),
+          "circle_c": (dict(ls="--", lw=0.8), "Mohr circle of σc (unconfined)"),
+          "phi_e": (dict(ls=":", lw=0.8), "effective yield locus (φe)")}
+
+
+def _marks_legend(drawn, extra=()):
+    """Legend entries explaining the marks of a yield-loci plot that are drawn (``drawn``: keys
+    of :data:`_MARKS`), in their order; none for a mark that is not in the plot."""
     from matplotlib.lines import Line2D
 
-    k = "0.2"
-    h = [Line2D([], [], ls="", marker="o", color=k, label="shear-to-failure points"),
-         Line2D([], [], ls="", marker="s", mfc="none", color=k, label="pre-shear point (steady state)"),
-         Line2D([], [], ls="-", color=k, label="yield locus (least squares)"),
-         Line2D([], [], ls="-", lw=0.8, color=k, marker="", label="Mohr circle of σ1 (consolidation)"),
-         Line2D([], [], ls="--", lw=0.8, color=k, label="Mohr circle of σc (unconfined)"),
-         Line2D([], [], ls=":", lw=0.8, color=k, label="effective yield locus (φe)")]
-    return h + list(extra)
+    return [Line2D([], [], color="0.2", label=label, **style)
+            for key, (style, label) in _MARKS.items() if key in drawn] + list(extra)
 
 
 def _invalid_handle(label="invalid construction (not a result)"):
@@ -95,6 +101,7 @@ def plot_yield_loci(loci, path, title=""):
     smax = 0.0
     handles = []
     any_bad = False
+    drawn = set()
     for d, col in zip(loci, cols):
         pts = np.array(d["points"])
         m = np.tan(np.radians(d["phi_i"]))
@@ -110,8 +117,10 @@ def plot_yield_loci(loci, path, title=""):
                          label=f"σ_pre={d['sigma_pre'] * KPA:.3g} kPa INVALID: "
                                + "; ".join(d.get("reasons", [])))
             handles.append(h)
+            drawn.add("pre")
             smax = max(smax, float(x[-1]))
             continue
+        drawn |= {"points", "pre", "locus", "circle_1", "phi_e"}
         ax.plot(pts[:, 0] * KPA, pts[:, 1] * KPA, "o", color=col)
         ax.plot(d["sigma_pre"] * KPA, d["tau_pre"] * KPA, "s", color=col, mfc="none")
         x = np.linspace(0, s1 if _finite(s1) else d["sigma_pre"], 50)
@@ -121,13 +130,14 @@ def plot_yield_loci(loci, path, title=""):
         handles.append(h)
         _circle(ax, 0.5 * (d["sigma_1"] + d["sigma_2"]), 0.5 * (d["sigma_1"] - d["sigma_2"]), color=col, lw=0.8)
         if d["sigma_c"] > 0:
+            drawn.add("circle_c")
             _circle(ax, 0.5 * d["sigma_c"], 0.5 * d["sigma_c"], color=col, lw=0.8, ls="--")
         te = np.tan(np.radians(d["phi_e"]))
         ax.plot([0, s1 * KPA], [0, te * s1 * KPA], ":", color=col, lw=0.8)
         smax = max(smax, s1)
     _square_axes(ax, smax)
     ax.set_title(title or "yield loci")
-    ax.legend(handles=handles + _marks_legend(ax, [_invalid_handle()] if any_bad else []),
+    ax.legend(handles=handles + _marks_legend(drawn, [_invalid_handle()] if any_bad else []),
               fontsize=6.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     _savefig(fig, path, dpi=120, bbox_inches="tight")
     plt.close(fig)
@@ -149,12 +159,14 @@ def plot_yield_loci_ensemble(runs, rows, path, title=""):
     cols = dict(zip(targets, plt.cm.viridis(np.linspace(0.1, 0.85, max(1, len(targets))))))
     smax = 0.0
     any_bad = False
+    drawn = set()                     # what is in the plot, for a legend of only that
     for loci in runs.values():
         for d in loci:
             pts = np.array(d["points"])
             m, c = np.tan(np.radians(d["phi_i"])), d["tau_c"]
             bad = bool(exclusion_reasons(d))
             any_bad |= bad
+            drawn |= {"pre"} if bad else {"points", "pre", "loci"}
             col = "0.6" if bad else cols[float(d["sigma_pre_target"])]
             xe = d["sigma_1"] if (not bad and _finite(d["sigma_1"])) else d["sigma_pre"]
             x = np.linspace(0, xe, 30)
@@ -173,10 +185,13 @@ def plot_yield_loci_ensemble(runs, rows, path, title=""):
             # the mean consolidation circle: sigma_1 and phi_e give centre and radius
             R = s1 * np.sin(np.radians(pe)) / (1 + np.sin(np.radians(pe)))
             _circle(ax, s1 - R, R, color=col, lw=1.4)
+            drawn.add("mean_circle_1")
         if sc is not None and sc > 0:
             _circle(ax, 0.5 * sc, 0.5 * sc, color=col, lw=1.4, ls="--")
+            drawn.add("mean_circle_c")
         for v, e in ((s1, r["sigma_1_ci95"]), (sc, r["sigma_c_ci95"])):
             if v is not None and e is not None:
+                drawn.add("ci")
                 ax.errorbar([v * KPA], [0], xerr=[e * KPA], fmt="|", color=col, capsize=3, lw=1.2,
                             clip_on=False)
         h, = ax.plot([], [], "-", color=col, lw=1.4,
@@ -187,15 +202,17 @@ def plot_yield_loci_ensemble(runs, rows, path, title=""):
         smax = max(smax, s1 + (r["sigma_1_ci95"] or 0.0))
     from matplotlib.lines import Line2D
 
-    extra = [Line2D([], [], ls="", marker="|", color="0.2", ms=8, label="95 % CI of σ1, σc (mean)"),
-             Line2D([], [], ls="-", lw=1.4, color="0.2", label="Mohr circles of the means"),
-             Line2D([], [], ls="-", lw=0.6, color="0.2", alpha=0.6, label="realisations' loci")]
+    entries = {"ci": dict(ls="", marker="|", ms=8, label="95 % CI of the mean σ1, σc"),
+               "mean_circle_1": dict(ls="-", lw=1.4, label="Mohr circle of the mean σ1 (consolidation)"),
+               "mean_circle_c": dict(ls="--", lw=1.4, label="Mohr circle of the mean σc (unconfined)"),
+               "loci": dict(ls="-", lw=0.6, alpha=0.6, label="realisations' loci")}
+    extra = [Line2D([], [], color="0.2", **kw) for key, kw in entries.items() if key in drawn]
     if any_bad:
         extra.append(_invalid_handle("excluded: invalid construction or pre-shear not steady"))
     _square_axes(ax, smax)
     ax.set_title(title or f"yield loci of {len(runs)} realisations")
-    ax.legend(handles=handles + _marks_legend(ax)[:2] + extra, fontsize=6.5, loc="upper left",
-              bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    ax.legend(handles=handles + _marks_legend(drawn & {"points", "pre"}) + extra, fontsize=6.5,
+              loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     _savefig(fig, path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
