@@ -417,3 +417,45 @@ def test_pull_off_table_of_the_contact_model_page_is_the_library():
         for shown, value in ((pull_off, -lim["F_A"]), (eq16, lim["F_H_nonlinear"]),
                              (eq17, lim["F_H_linear"])):
             assert float(shown) == pytest.approx(value * 1e9, rel=6e-4), (F_NU, shown, value)
+
+
+# ----------------------------------------------------------------------------- reference, not diary
+#: wording of a work log: what changed and when belongs in CHANGELOG.md, not in a reference page
+DIARY = [re.compile(p, re.I) for p in (
+    r"\b20\d\d-[01]\d(?:-[0-3]\d)?\b",                         # a date
+    r"\b(?:\d{1,2}:\d\d)[–-]\d{1,2}:\d\d UTC\b",              # a timed run's clock
+    r"\bno longer\b",
+    r"\b(?:the|an?|its|adhesio's) (?:earlier|previous|former|old) (?:version|rule|estimate|default|"
+    r"code|study|layout|kernel|single time step)\b",
+    r"(?:^|[.;:-]\s+)the new one\b",                         # "The new one is ...", not "the new file"
+    r"\bsince (?:then|20\d\d)\b",
+    r"\b(?:is|are) now\b",
+    r"\bnow (?:is|are|takes|gives|brings|holds)\b",
+    r"\bsuperseded\b",
+    r"\bwhat was changed\b",
+    r"\bwe\b",
+)]
+
+
+def diary_wording(text: str) -> list[str]:
+    """The diary phrases of a Markdown page, code blocks and inline code left out (file names
+    and output may carry dates)."""
+    text = re.sub(r"```.*?```", " ", text, flags=re.S)
+    text = re.sub(r"`[^`\n]*`", " ", text)
+    return [m.group(0) for p in DIARY for m in p.finditer(text)]
+
+
+def test_diary_wording_is_seen():
+    assert diary_wording("Since then the engine no longer goes through BLAS.") == ["no longer", "Since then"]
+    assert diary_wording("The earlier version flipped; the new one is robust; measured on 2026-12-12, "
+                         "17:12–17:40 UTC, and the default is now 3000.") == [
+        "2026-12-12", "17:12–17:40 UTC", "The earlier version", "; the new one", "is now"]
+    assert diary_wording("`results/run_2026-12-17.jsonl` since the last build, we see") == ["we"]
+    assert diary_wording("```console\n$ date\n2026-12-12\n```\nthe rebuild since the build") == []
+    assert diary_wording("the old file stays until the new one is complete") == []
+
+
+def test_reference_pages_have_no_diary_wording():
+    pages = sorted((ROOT / "docs").rglob("*.md")) + [ROOT / "README.md"]
+    found = {str(p.relative_to(ROOT)): diary_wording(p.read_text()) for p in pages}
+    assert {p: w for p, w in found.items() if w} == {}
