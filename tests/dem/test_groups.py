@@ -116,6 +116,7 @@ def _run_case(name):
     return _figures(_walled(HM if name == "hertz-mindlin" else _tomas()), 300)
 
 
+@pytest.mark.numerics
 @pytest.mark.parametrize("name", list(REFERENCE))
 def test_grouped_kernels_give_the_numbers_of_the_positional_ones(name):
     got = _run_case(name)

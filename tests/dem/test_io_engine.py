@@ -105,6 +105,7 @@ def test_contact_view_and_vtk_of_engine(tmp_path):
     assert len(w.files) == 2 and all((tmp_path / f).exists() for f in w.files)
 
 
+@pytest.mark.numerics
 def test_checkpoint_of_history_layout_1_resumes(tmp_path):
     # the checkpoint was written by adhesio at commit 0e3daaa (Masing stacks oldest first, MS_N
     # the bare depth): _sim() run 200 steps.  The .npz is its continuation to step 500; it was

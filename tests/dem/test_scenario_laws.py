@@ -106,28 +106,64 @@ def run_old(text: str) -> dict:
             "v": st.v[order].copy(), "omega": st.omega[order].copy()}
 
 
+#: tolerances against the numbers stored in data/scenario_laws_head.npz, written on another
+#: CPU.  Numba compiles for the host CPU (AVX-512, AVX2 or generic x86-64 code) and the contact
+#: passes use fastmath, so a compiler may contract a*b+c into an FMA or reassociate a sum: the
+#: last bit of a step's force moves, and 400 steps of a contact-rich bed amplify that ulp
+#: (2.2e-16) about a thousandfold -- measured against the stored numbers, at most 1.6e-13 of the
+#: largest value for Hertz-Mindlin on AVX2 and 4e-14 with NUMBA_CPU_NAME=generic.  The
+#: tolerances leave a margin of about 600 over that, and stay far below any change of the
+#: physics (a changed law or parameter moves these numbers by 1e-6 or more).
+TRAJECTORY_ATOL = {"hm": 1e-10, "tomas": 1e-7}
+#: the parameter rows, time step and ranges are computed in Python and numpy without fastmath;
+#: numpy's vectorised transcendental functions may round differently by one ulp on another
+#: instruction set, which a few ulps cover
+PARAM_RTOL = 8 * np.finfo(float).eps
+
+
+@pytest.mark.numerics
 def test_old_tomas_based_scenarios_give_the_numbers_they_gave_before():
     """Scenario files written before materials had a law run unchanged: the hertz-mindlin twin
     of a Tomas section (with a wall of a second Tomas section through [[contacts.pair]] and a
-    rigid floor) gives bitwise the trajectory recorded before the change
-    (data/scenario_laws_head.npz); the tomas2007 one bitwise the same time step, pair rows,
-    ranges and contact-point split, and its trajectory to rounding (the Tomas pass is compiled
-    with fastmath, whose last bits may move with the code around it)."""
+    rigid floor) and the tomas2007 one give the time step, pair rows, ranges and contact-point
+    split, and the trajectory, recorded before the change (data/scenario_laws_head.npz), to the
+    tolerances the arithmetic of another CPU justifies (``TRAJECTORY_ATOL``, ``PARAM_RTOL``);
+    bitwise only between two runs on this machine (:func:`test_old_scenarios_are_bitwise_repeatable`)."""
     ref = np.load(DATA / "scenario_laws_head.npz")
     for key, text in (("hm", OLD_HM), ("tomas", OLD_TOMAS)):
         got = run_old(text)
-        for k in ("dt", "cutoff", "arm", "model_id"):
-            np.testing.assert_array_equal(got[k], ref[f"{key}_{k}"], err_msg=f"{key} {k}")
+        np.testing.assert_array_equal(got["model_id"], ref[f"{key}_model_id"], err_msg=key)
+        for k in ("dt", "cutoff", "arm"):
+            np.testing.assert_allclose(got[k], ref[f"{key}_{k}"], rtol=PARAM_RTOL, atol=0,
+                                       err_msg=f"{key} {k}")
         n = ref[f"{key}_params"].shape[-1]
-        np.testing.assert_array_equal(got["params"][..., :n], ref[f"{key}_params"], err_msg=key)
+        np.testing.assert_allclose(got["params"][..., :n], ref[f"{key}_params"], rtol=PARAM_RTOL,
+                                   atol=0, err_msg=key)
         assert not got["params"][..., n:].any()
         assert np.abs(ref[f"{key}_omega"]).max() > 100.0   # the bed has contacts: spinning spheres
         for k in ("x", "v", "omega"):
-            if key == "hm":
-                np.testing.assert_array_equal(got[k], ref[f"{key}_{k}"], err_msg=f"{key} {k}")
-            else:
-                scale = np.abs(ref[f"{key}_{k}"]).max()
-                np.testing.assert_allclose(got[k], ref[f"{key}_{k}"], rtol=0, atol=1e-7 * scale)
+            scale = np.abs(ref[f"{key}_{k}"]).max()
+            np.testing.assert_allclose(got[k], ref[f"{key}_{k}"], rtol=0,
+                                       atol=TRAJECTORY_ATOL[key] * scale, err_msg=f"{key} {k}")
+
+
+def test_old_scenarios_are_bitwise_repeatable():
+    """Two runs of the same scenario on the same machine agree to the last bit (the engine is
+    deterministic: fixed contact order, no atomics, one thread)."""
+    for text in (OLD_HM, OLD_TOMAS):
+        a, b = run_old(text), run_old(text)
+        for k in a:
+            np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+@pytest.mark.numerics
+def test_trajectory_tolerance_can_fail():
+    """The tolerance rejects a physical change: the same bed with the lid 1 % faster moves the
+    positions far beyond ``TRAJECTORY_ATOL``."""
+    ref = np.load(DATA / "scenario_laws_head.npz")
+    got = run_old(OLD_HM.replace('"-2 m/s"', '"-2.02 m/s"'))
+    scale = np.abs(ref["hm_x"]).max()
+    assert np.abs(got["x"] - ref["hm_x"]).max() > 1e3 * TRAJECTORY_ATOL["hm"] * scale
 
 
 # ----------------------------------------------------------------------------- each law

@@ -30,10 +30,27 @@ def test_contact_stress_equals_boundary_stress(prepared):
     assert np.allclose(s, s.T)
 
 
+#: coordination of the bulk of this 150-sphere sample (mu = 0.5, 5 kPa on 1 GPa spheres: just
+#: jammed), measured over seeds 3-8: all contacts 2.82-3.35 (mean 3.08, sd 0.19); without the
+#: rattlers (fewer than two contacts), 3.94-4.31 (mean 4.17, sd 0.13), the frictional jamming
+#: range between the isostatic limits 4 (mu -> inf) and 6 (mu = 0).  The bands are about five
+#: standard deviations wide on either side: the last bits of a trajectory differ between CPUs,
+#: so the seed's sample is one draw of that spread, while a loose (unjammed, Z < 2) or
+#: over-compressed (Z -> 6) sample falls outside.
+Z_BAND = (2.0, 4.5)
+Z_MECHANICAL_BAND = (3.5, 5.0)
+
+
+@pytest.mark.numerics
 def test_sample_statistics_are_physical(prepared):
+    from adhesio.powder.analysis import coordination_number
+
     cell, out = prepared
     assert 0.3 < out["porosity"] < 0.5        # frictional spheres: random loose to dense
-    assert 3.0 < out["Z"] < 7.0               # coordination of a jammed frictional packing
+    assert Z_BAND[0] < out["Z"] < Z_BAND[1]
+    z_mech = coordination_number(cell.sim, exclude=cell.boundary_mask(), rattler_min=2)
+    assert Z_MECHANICAL_BAND[0] < z_mech < Z_MECHANICAL_BAND[1]
+    assert z_mech > coordination_number(cell.sim, exclude=cell.boundary_mask())  # rattlers
     # layers stay layers: no bulk particle above the top or below the bottom layer
     blk, b, t = cell.rows()
     z = cell.sim.state.x[:, 2]

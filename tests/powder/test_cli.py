@@ -43,6 +43,7 @@ def test_refuses_to_overwrite_without_resume(tmp_path, capsys):
     assert "--resume" in capsys.readouterr().err
 
 
+@pytest.mark.numerics
 def test_compression_run_writes_table_plot_and_resumes(tmp_path, capsys):
     out = tmp_path / "c"
     argv = ["compression", "--model", "hertz-mindlin", "--set", "d=1mm", "--set", "E=1GPa",
@@ -52,7 +53,14 @@ def test_compression_run_writes_table_plot_and_resumes(tmp_path, capsys):
     res = json.loads((out / "results.json").read_text())
     assert [r["sigma_target"] for r in res["steps"]] == [2e3, 5e3, 2e3]
     for r in res["steps"]:
-        assert r["szz"] == pytest.approx(r["sigma_target"], rel=0.05)
+        # the servo holds the boundary stress (averaged over the hold) at the target; the
+        # contact stress of the hold (the mean of its snapshots) agrees within 5 % or two
+        # standard deviations of its snapshots, whichever is wider: a sample of 120 particles
+        # rings, and where its last bits differ (another CPU) it rings differently
+        assert r["converged"]
+        assert r["sigma"] == pytest.approx(r["sigma_target"], rel=0.05)
+        assert 0 < r["szz_sd"] < 0.5 * r["sigma_target"]
+        assert abs(r["szz"] - r["sigma_target"]) <= max(0.05 * r["sigma_target"], 2 * r["szz_sd"])
     s = res["steps"]
     assert s[1]["strain_axial"] > s[0]["strain_axial"]      # loading compresses
     assert s[2]["unloading"] and s[2]["porosity"] < s[0]["porosity"] + 1e-3  # irreversible

@@ -22,6 +22,33 @@ from .sample import CellSpec, StageRecord, consolidate, prepare, record_row
 DEFAULT_PATH = (1e3, 2e3, 5e3, 10e3, 5e3, 2e3, 20e3)
 
 
+#: the hold after each load step: HOLD_STEPS steps at the step's stress, the contact stress
+#: sampled every HOLD_STEPS / HOLD_SAMPLES steps
+HOLD_STEPS, HOLD_SAMPLES = 200, 10
+
+
+def _hold(cell, sigma: float) -> dict:
+    """The row of a load step: the cell held at ``sigma`` for HOLD_STEPS steps; the boundary
+    stress averaged over the hold, the contact stress tensor (``sxx, syy, szz``) the mean of
+    HOLD_SAMPLES snapshots, ``szz_sd`` their standard deviation (a sample of a hundred
+    particles rings: one snapshot may lie 20 % from the mean), the rest of the hold's end."""
+    import numpy as np
+
+    per = HOLD_STEPS // HOLD_SAMPLES
+    sig, tau, snaps = [], [], []
+    for _ in range(HOLD_SAMPLES):
+        a = cell.run(per, sigma, 0.0)
+        sig.append(a["sigma"])
+        tau.append(a["tau"])
+        snaps.append(cell.contact_stress())
+    a = dict(a, sigma=float(np.mean(sig)), tau=float(np.mean(tau)))
+    row = record_row(cell, a, 0.0)
+    mean = np.mean(snaps, axis=0)
+    row.update(sxx=float(mean[0, 0]), syy=float(mean[1, 1]), szz=float(mean[2, 2]),
+               szz_sd=float(np.std([t[2, 2] for t in snaps], ddof=1)))
+    return row
+
+
 def run_compression(material, spec: CellSpec, path=DEFAULT_PATH, out=None, threads=None,
                     resume: bool = False, vtk: bool = True, progress=None,
                     i_target: float = 5e-3, cell: str = "layers", stop=None) -> dict:
@@ -71,7 +98,7 @@ def run_compression(material, spec: CellSpec, path=DEFAULT_PATH, out=None, threa
             avg = consolidate(cell, s, record=rec, i_target=i_target, max_steps=300000)
         else:
             avg = {"converged": res["prep"]["converged"]}
-        row = record_row(cell, cell.run(200, s, 0.0), 0.0)
+        row = _hold(cell, s)
         row.update(sigma_target=s, strain_axial=1 - cell.height() / h0,
                    K0=0.5 * (row["sxx"] + row["syy"]) / row["szz"], converged=bool(avg["converged"]),
                    unloading=bool(k > 0 and s < path[k - 1]), steps_total=cell.steps_total,
@@ -98,7 +125,7 @@ def run_compression(material, spec: CellSpec, path=DEFAULT_PATH, out=None, threa
                     raise
     res["wall_time"] = res.get("wall_time", 0.0) + time.perf_counter() - t0
     if out:
-        keys = ["sigma_target", "szz", "sxx", "syy", "K0", "strain_axial", "porosity", "bulk_density", "Z", "I",
+        keys = ["sigma_target", "szz", "szz_sd", "sxx", "syy", "K0", "strain_axial", "porosity", "bulk_density", "Z", "I",
                 "converged", "unloading", "steps_total"]
         io.atomic_write_text(out / "table.csv", "".join(
             [",".join(keys) + "\n"] + [",".join(str(r[k]) if isinstance(r[k], bool) else f"{r[k]:.6g}"
