@@ -33,7 +33,8 @@ validation:
   unrecognized_links: warn
   anchors: warn
   nav:
-    omitted_files: info
+    # a page left out of the nav fails the strict build (an INFO line was easy to miss)
+    omitted_files: warn
     not_found: warn
 
 hooks:
@@ -100,6 +101,7 @@ nav:
       - The calculator: guide/calculator.md
       - Figures, verification, report: figures.md
       - The DEM engine: dem.md
+      - Walls and geometry: geometry.md
       - Powder tests: powder.md
       - Studies: study.md
       - The micro–macro study: micro-macro.md

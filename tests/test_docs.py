@@ -64,6 +64,9 @@ def test_build_noise_detects_banners_and_hints():
     hint = "INFO    -  mkdocstrings_handlers: Formatting signatures requires either Black or Ruff\n"
     assert build_noise(clean + banner) == [banner.rstrip("\n")]
     assert build_noise(hint + clean) == [hint.rstrip("\n")]
+    omitted = ("INFO    -  The following pages exist in the docs directory, but are not included in "
+               "the \"nav\" configuration:\n  - geometry.md\n")
+    assert build_noise(clean + omitted) == omitted.rstrip("\n").splitlines()
 
 
 @needs_mkdocs
