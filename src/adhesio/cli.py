@@ -80,7 +80,8 @@ def _material(args):
 
 def material_of(spec, overrides=(), table=None):
     """:func:`adhesio.units.resolve_material`, its refusal of an override naming ``--set KEY``
-    and the value as typed."""
+    and the value as typed, and of the material file or its table naming ``--material`` or
+    ``--table``."""
     from .errors import ParameterError
     from .units import canonical_key, resolve_material
 
@@ -91,6 +92,8 @@ def material_of(spec, overrides=(), table=None):
         if exc.name in typed:
             raise ParameterError(f"--set {exc.name}", typed[exc.name], exc.valid,
                                  _hint_of(exc)) from None
+        if exc.name in ("material", "table"):   # the file or table itself: its option
+            raise ParameterError(f"--{exc.name}", exc.value, exc.valid, _hint_of(exc)) from None
         raise
 
 

@@ -216,6 +216,9 @@ def load_material_toml(path: str | Path, table: str | None = None):
     if tables:
         bad = next(iter(tables))
         raise ParameterError(bad, "(a table)", "a value", f"{path} mixes keys and tables")
+    if table is not None:
+        raise ParameterError("table", table, "no table with this file",
+                             f"{path} holds one material, not tables of several")
     return TomasMaterial.from_dict(convert_material_mapping(data), name=path.stem)
 
 
@@ -229,6 +232,9 @@ def resolve_material(spec: str = "limestone", overrides=(), table: str | None = 
     spec = str(spec)
     p = Path(spec)
     if spec in preset_names():
+        if table is not None:
+            raise ParameterError("table", table, "no table with a preset material",
+                                 "a table names one material of a TOML file holding several")
         m = preset(spec)
     elif p.suffix.lower() == ".toml" or p.exists() or "/" in spec or "\\" in spec:
         m = load_material_toml(p, table)

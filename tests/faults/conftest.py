@@ -121,3 +121,61 @@ def long_reference(tmp_path_factory):
     (d / "s.toml").write_text(LONG)
     assert run_cli(d / "s.toml", "--out", d / "out") == 0
     return d
+
+
+# ----------------------------------------------------------------------------- fuzz campaign
+#: examples per fuzzer: the default suite's quick pass, and the campaign's (``pytest -m faults``)
+QUICK_EXAMPLES, CAMPAIGN_EXAMPLES = 12, 400
+#: {fuzzer (budget): examples run} of this session, printed at its end
+FUZZ_COUNTS: dict[str, int] = {}
+
+
+class Validated(BaseException):
+    """Raised by a patched entry point of a command (the run, the figures, the report): the
+    command line passed validation and the command would start its work now.  A BaseException,
+    so that no ``except Exception`` of a command turns it into an exit status."""
+
+
+@pytest.fixture(params=[pytest.param(QUICK_EXAMPLES, id="quick"),
+                        pytest.param(CAMPAIGN_EXAMPLES, id="campaign", marks=pytest.mark.faults)])
+def budget(request) -> int:
+    """Examples per fuzzer: the same fuzzer at two budgets, the long one under ``-m faults``."""
+    return request.param
+
+
+def fuzz(name: str, examples: int, check, **strategies):
+    """Run ``check(**drawn)`` on ``examples`` examples drawn from ``strategies`` (hypothesis),
+    counting them in :data:`FUZZ_COUNTS` under ``name``."""
+    from hypothesis import HealthCheck, given, settings
+
+    count = [0]
+
+    @settings(max_examples=examples, deadline=None, database=None,
+              suppress_health_check=list(HealthCheck))
+    @given(**strategies)
+    def one(**drawn):
+        count[0] += 1
+        check(**drawn)
+
+    try:
+        one()
+    finally:
+        key = f"{name} ({examples})"
+        FUZZ_COUNTS[key] = FUZZ_COUNTS.get(key, 0) + count[0]
+
+
+def pytest_terminal_summary(terminalreporter):
+    if FUZZ_COUNTS:
+        terminalreporter.section("fuzz examples (fuzzer (budget): examples run)")
+        for k, v in sorted(FUZZ_COUNTS.items()):
+            terminalreporter.write_line(f"{k}: {v}")
+        terminalreporter.write_line(f"total: {sum(FUZZ_COUNTS.values())}")
+
+
+def tree_state(folder: Path) -> dict:
+    """{relative path: (kind, size, mtime)} of everything under ``folder`` (nothing written?)."""
+    out = {}
+    for p in sorted(folder.rglob("*")):
+        st = p.lstat()
+        out[str(p.relative_to(folder))] = (p.is_dir(), st.st_size, st.st_mtime_ns)
+    return out

@@ -1,18 +1,18 @@
 """Fuzzed scenario values and command lines: every bad value is refused before the run with
-exit 2 and ONE line that names its key -- never a traceback, never a run."""
+exit 2 and ONE line that names its key -- never a traceback, never a run.  Each fuzzer runs at
+two budgets (conftest.budget): a few examples in the default suite, the campaign's under
+``pytest -m faults``."""
 from __future__ import annotations
 
 import tomllib
 
-import pytest
-from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from adhesio.dem import scenario as sc
 from adhesio.dem.runner import main
 from adhesio.errors import ParameterError
 
-from .conftest import SCENARIO
+from .conftest import SCENARIO, fuzz
 
 # (dotted key, how to write it back into the TOML text)
 KEYS = ["simulation.dt", "simulation.gravity", "simulation.seed", "simulation.threads",
@@ -81,9 +81,11 @@ def test_dump_round_trips():
     assert tomllib.loads(_dump(doc)) == doc
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(key=st.sampled_from(KEYS), value=BAD_VALUES)
-def test_fuzzed_scenario_value_is_refused_naming_its_key_or_runs_valid(key, value):
+def test_fuzzed_scenario_value_is_refused_naming_its_key_or_runs_valid(budget):
+    fuzz("scenario values", budget, check_scenario_value, key=st.sampled_from(KEYS), value=BAD_VALUES)
+
+
+def check_scenario_value(key, value):
     doc = tomllib.loads(SCENARIO)
     _set(doc, key, value)
     text = _dump(doc)
@@ -109,10 +111,12 @@ ARGS = st.lists(st.one_of(st.sampled_from(["--out", "--resume", "--overwrite", "
                           st.text(alphabet="-abc0123456789=", max_size=6)), max_size=5)
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(args=ARGS)
-def test_fuzzed_command_line_runs_or_exits_2_with_one_line(args, capsys):
+def test_fuzzed_command_line_runs_or_exits_2_with_one_line(budget, capsys):
     """Any command line: a (tiny) run that succeeds, or exit 2 with one line -- nothing else."""
+    fuzz("run command lines", budget, lambda args: check_command_line(args, capsys), args=ARGS)
+
+
+def check_command_line(args, capsys):
     import os
     import tempfile
 

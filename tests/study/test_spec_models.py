@@ -43,7 +43,7 @@ def test_a_jkr_variant_takes_mu_mu_roll_and_adhesion_work(write):
     (BASE.replace('material = "limestone"\n', 'material = "limestone"\nmu = -0.3\n'), "[[variant]] limestone: mu"),
     (BASE.replace('material = "limestone"\n', 'material = "limestone"\nmu_roll = 0.1\nadhesion_work = 0\n'),
      "[[variant]] limestone: mu_roll"),
-    (BASE.replace('model = "jkr"', 'model = "luding"'), "[[variant]] limestone: model"),
+    (BASE.replace('model = "jkr"', 'model = "luding"'), "[study] model = 'luding'"),  # inherited: named where given
 ])
 def test_bad_model_options_are_one_line(write, tmp_path, capsys, text, key):
     out = tmp_path / "out"

@@ -513,12 +513,13 @@ def _models_named(doc) -> set:
     """The contact models a raw scenario names (for the memory estimate, before validation)."""
     ct = doc.get("contacts", {}) if isinstance(doc.get("contacts", {}), dict) else {}
     mats = doc.get("materials", {}) if isinstance(doc.get("materials", {}), dict) else {}
-    models = {ct["model"]} if "model" in ct else {
-        t.get("law", DEFAULT_LAW) for t in mats.values() if isinstance(t, dict)} or {DEFAULT_LAW}
+    models = [ct["model"]] if "model" in ct else [
+        t.get("law", DEFAULT_LAW) for t in mats.values() if isinstance(t, dict)] or [DEFAULT_LAW]
     for p in ct.get("pair", []) if isinstance(ct.get("pair", []), list) else []:
         if isinstance(p, dict):
-            models.add(p.get("model"))
-    return {m if m in MODELS else DEFAULT_LAW for m in models}
+            models.append(p.get("model"))
+    # (a name of the wrong kind, e.g. a table, is refused naming its key later)
+    return {m if isinstance(m, str) and m in MODELS else DEFAULT_LAW for m in models}
 
 
 def _read_xyz(key, path: Path) -> np.ndarray:
@@ -549,6 +550,9 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
                              f"TOML error: {exc}") from None
     base = Path(path).parent if path is not None else Path.cwd()
     _check_keys("", doc, _TOP, ["domain", "materials", "particles", "stages"])
+    for k in ("title", "description"):
+        if k in doc:
+            _str(k, doc[k])
 
     # -- simulation
     sim = _table("simulation", doc.get("simulation", {}))
@@ -589,7 +593,7 @@ def loads(text: str, path: str | Path | None = None) -> Scenario:
     names = list(materials)
 
     def mat_ref(key, value):
-        if value not in materials:
+        if not isinstance(value, str) or value not in materials:
             raise ParameterError(key, value, "one of the materials defined: " + ", ".join(names),
                                  "missing material")
         return value

@@ -635,9 +635,30 @@ def _stopped(exc) -> int:
     return 143 if exc.signum == signal.SIGTERM else 130
 
 
+def _as_option(exc, args):
+    """A refusal by a field of the sample or the protocol (``sigma_ln``, ``fractions``) named
+    by the option that gave it (``--sigma-ln``, ``--fractions``) and the value as typed."""
+    name = getattr(exc, "name", None)
+    if not isinstance(exc, ParameterError) or args is None or not isinstance(name, str) \
+            or not name.isidentifier() or not hasattr(args, name):
+        return exc
+    option = "--" + name.replace("_", "-")
+    sub = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+    if option not in sub.choices[args.test]._option_string_actions:
+        return exc
+    return ParameterError(option, getattr(args, name), exc.valid, _hint_of(exc))
+
+
+def _hint_of(exc) -> str:
+    from ..cli import _hint_of as hint
+
+    return hint(exc)
+
+
 def main(argv=None) -> int:
     global _OUT
     _OUT = None
+    args = None
     argv = join_negative_values(list(sys.argv[1:] if argv is None else argv), _VALUE_OPTIONS)
     try:
         args = _parser().parse_args(argv)
@@ -652,7 +673,7 @@ def main(argv=None) -> int:
         print(str(exc), file=sys.stderr)
         return EXIT_USAGE
     except AdhesioError as exc:
-        print(f"adhesio: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        print(f"adhesio: error: {str(_as_option(exc, args)).splitlines()[0]}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:  # unwritable folder, disk full ...
         return _write_failed(exc)

@@ -18,7 +18,7 @@ shear, the period along z servo-controlled), is :class:`adhesio.powder.periodic.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
@@ -84,8 +84,20 @@ class CellSpec:
         # may slip through a hole of the square lattice (< sqrt(2) (1 + d_min/d50)/2)
         hole = math.sqrt(2) * (0.5 + 0.5 * math.exp(-2.0 * self.sigma_ln))
         if not (1.01 <= self.layer_spacing <= 0.98 * hole):
+            widest = 0.98 * math.sqrt(2)          # the hole of equal spheres (sigma_ln = 0)
+            default = next(f.default for f in fields(self) if f.name == "layer_spacing")
+            if 0.98 * hole < 1.01 or self.layer_spacing == default and self.layer_spacing <= widest:
+                # no spacing works, or the spacing is the default one: the spread of the sizes
+                # is what lets the smallest particles through
+                ls = min(max(self.layer_spacing, 1.01), widest)
+                top = -0.5 * math.log(2.0 * ls / widest - 1.0)
+                raise ParameterError("sigma_ln", self.sigma_ln,
+                                     f"[0, {math.floor(top * 1e3) / 1e3:.3g}] with layer_spacing = "
+                                     f"{ls:.3g} d50",
+                                     "wider size distributions have particles small enough to slip "
+                                     "through the holes of the boundary layers")
             raise ParameterError("layer_spacing", self.layer_spacing,
-                                 f"[1.01, {0.98 * hole:.3g}] d50")
+                                 f"[1.01, {0.98 * hole:.3g}] d50 with sigma_ln = {self.sigma_ln:g}")
         if not (0 < self.dt_fraction <= 0.2):
             raise ParameterError("dt_fraction", self.dt_fraction, "(0, 0.2]")
         if not (0 <= self.damping <= 1):

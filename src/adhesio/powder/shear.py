@@ -81,7 +81,9 @@ class ShearProtocol:
                                  "states alone)")
         if not (0 < self.inertial_number <= 0.1):
             raise ParameterError("inertial_number", self.inertial_number, "(0, 0.1]")
-        if not (0 < self.min_strain <= self.max_strain):
+        if not (0 < self.min_strain):
+            raise ParameterError("min_strain", self.min_strain, f"(0, max_strain = {self.max_strain}]")
+        if not (self.min_strain <= self.max_strain):
             raise ParameterError("max_strain", self.max_strain, f"[min_strain = {self.min_strain}, inf)")
         if not (0 < self.window <= self.min_strain):
             raise ParameterError("window", self.window, f"(0, min_strain = {self.min_strain}]")

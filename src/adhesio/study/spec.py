@@ -232,8 +232,8 @@ def _variant(v: dict, k: int, study: dict, base: Path) -> Variant:
             _fail(f"{where} set.{key}", value, "a number or a quantity with its unit")
         overrides.append(f"{key}={value!r}" if isinstance(value, float) else f"{key}={value}")
     model = v.get("model", study.get("model", "tomas2007"))
-    if model not in MODELS:
-        _fail(f"{where} model", model, " | ".join(MODELS))
+    if model not in MODELS:   # the variant's own, or the [study] model it inherits
+        _fail(f"{where} model" if "model" in v else "[study] model", model, " | ".join(MODELS))
     opts = powder_law(model).powder_options
     for key in ("mu", "mu_roll", "adhesion_work"):
         if key in v and key not in opts:
