@@ -27,6 +27,16 @@ POINT_KEYS = ("F_N", "F_H_linear", "F_H_nonlinear", "r_K", "h_U", "h_A", "F_A", 
               "F_T_C", "delta_C", "k_T0", "F_R_C", "M_R_C", "gamma_C", "k_R0", "M_to_C", "phi_C",
               "k_to0")
 
+#: SI unit of every material field of :func:`material_table` ("1": dimensionless)
+MATERIAL_UNITS = {"r12": "m", "E_star": "Pa", "G": "Pa", "G_star": "Pa", "p_vdw": "Pa",
+                  "kappa_p": "1", "kappa": "1", "kappa_A": "1", "F_H0": "N", "h_yield": "m",
+                  "F_N_yield": "N", "mu_i": "1"}
+#: SI unit of every field of a :func:`limits_at` result
+POINT_UNITS = {"F_N": "N", "F_H_linear": "N", "F_H_nonlinear": "N", "F_H_used": "N", "r_K": "m",
+               "h_U": "m", "h_A": "m", "F_A": "N", "k_unload_secant": "N/m", "F_T_C": "N",
+               "delta_C": "m", "k_T0": "N/m", "F_R_C": "N", "M_R_C": "N m", "gamma_C": "rad",
+               "k_R0": "N", "M_to_C": "N m", "phi_C": "rad", "k_to0": "N m"}
+
 
 def material_table(material) -> dict:
     """The material block of `adhesio limits --json` (SI)."""
@@ -51,7 +61,8 @@ def unloading_point(material, F_N):
 def limits_at(material, F_N) -> dict:
     """All quantities of a contact pre-consolidated to ``F_N`` on the yield limit.
 
-    The Python form of ``adhesio limits``.  ``F_H_linear`` is Eq. 17 and ``F_H_nonlinear``
+    The Python form of ``adhesio limits``.  ``F_N`` may be an array: each field is then an
+    array of its shape, one value per force.  ``F_H_linear`` is Eq. 17 and ``F_H_nonlinear``
     Eq. 16, both under reading R7: below the yield force the contact has no plastic flattening
     and both are F_H0.  ``F_H_used`` is the one the friction limits use (the material's
     ``adhesion_in_limits``).  :func:`range_warnings` says whether the result lies inside the
@@ -61,13 +72,14 @@ def limits_at(material, F_N) -> dict:
     ----------
     material : TomasMaterial
         The contact pair.
-    F_N : float
+    F_N : float or array_like
         Normal force at the unloading point U [N], at least -F_H0.
 
     Returns
     -------
     dict
-        SI floats: forces [N] ``F_N, F_H_linear, F_H_nonlinear, F_H_used, F_A, F_T_C, F_R_C``;
+        SI floats (arrays of the shape of ``F_N`` for an array; units in
+        :data:`POINT_UNITS`): forces [N] ``F_N, F_H_linear, F_H_nonlinear, F_H_used, F_A, F_T_C, F_R_C``;
         lengths [m] ``r_K, h_U, h_A, delta_C``; angles [rad] ``gamma_C, phi_C``; moments [N m]
         ``M_R_C, M_to_C``; stiffnesses ``k_unload_secant, k_T0`` [N/m], ``k_R0`` [N],
         ``k_to0`` [N m].
@@ -82,7 +94,14 @@ def limits_at(material, F_N) -> dict:
     >>> from adhesio import limestone, limits_at
     >>> round(limits_at(limestone(), 50e-9)["r_K"] * 1e9, 2)     # contact radius [nm]
     9.06
+    >>> limits_at(limestone(), [20e-9, 50e-9])["F_H_linear"].shape
+    (2,)
     """
+    if np.ndim(F_N) > 0:
+        F = np.asarray(F_N, dtype=float)
+        rows = [limits_at(material, f) for f in F.ravel()]
+        return {k: np.array([r[k] for r in rows]).reshape(F.shape) for k in rows[0]} if rows \
+            else {k: np.zeros(F.shape) for k in POINT_UNITS}
     m = material
     F_N = float(F_N)
     if not math.isfinite(F_N):
@@ -185,16 +204,20 @@ def limits_table(material, forces) -> dict:
     Returns
     -------
     dict
-        ``{"material": material_table(material), "points": [...]}``: one :func:`limits_at`
-        dict per force, each with its ``"warnings"`` (:func:`range_warnings`).
+        ``{"units": ..., "material": material_table(material), "points": [...]}``: one
+        :func:`limits_at` dict per force, each with its ``"warnings"`` (:func:`range_warnings`);
+        ``"units"`` states that every number is SI and names the unit of each field
+        (``{"system": "SI", "material": MATERIAL_UNITS, "points": POINT_UNITS}``).
     """
     points = []
     for f in np.atleast_1d(forces):
         pt = limits_at(material, f)
         pt["warnings"] = range_warnings(material, pt)
         points.append(pt)
-    return {"material": material_table(material), "points": points}
+    units = {"system": "SI", "material": dict(MATERIAL_UNITS), "points": dict(POINT_UNITS)}
+    return {"units": units, "material": material_table(material), "points": points}
 
 
 __all__ = ["limits_at", "limits_table", "material_table", "unloading_point", "range_warnings",
-           "MATERIAL_KEYS", "POINT_KEYS", "RK_RATIO_LIMIT", "HK_RATIO_LIMIT"]
+           "MATERIAL_KEYS", "POINT_KEYS", "MATERIAL_UNITS", "POINT_UNITS", "RK_RATIO_LIMIT",
+           "HK_RATIO_LIMIT"]
