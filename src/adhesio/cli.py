@@ -259,6 +259,16 @@ def cmd_limits(args) -> int:
     m = _material(args)
     forces = _forces(args.fn or ["20nN", "50nN"], m)
     doc = limits_table(m, forces)
+    lost = sorted({k for p in doc["points"] for k, v in p.items()
+                   if isinstance(v, float) and not math.isfinite(v)})
+    if lost:        # a material so stiff (or soft) that a limit is lost at every force
+        from .errors import ParameterError
+
+        raise ParameterError("--set" if args.overrides else "--material",
+                             ", ".join(args.overrides) or args.material,
+                             "a material whose limits are finite in double precision",
+                             f"{', '.join(lost)} not finite at F_N = "
+                             + ", ".join(f"{f:.3g} N" for f in forces))
     if args.json:
         print(json.dumps(_json_safe(doc), indent=2))
     else:

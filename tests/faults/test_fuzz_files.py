@@ -536,6 +536,10 @@ def study_file(table, key, value) -> dict:
     return doc
 
 
+#: protocol fields whose range is another's: a value of the key may be refused naming it
+STUDY_RELATED = {"window": ("chunk_strain",), "min_strain": ("window", "max_strain")}
+
+
 def check_study(table, key, value, refused, capsys):
     with workdir() as d:
         shutil.copy(EXAMPLES / "studies" / "glass.toml", "glass.toml")
@@ -549,8 +553,10 @@ def check_study(table, key, value, refused, capsys):
     label = {"": f"[{key}]", "variant": "[[variant]]"}.get(table, f"[{table}]")
     leaf = key.split(".")[-1]
     if rc == 2:
+        leaves = (leaf, *STUDY_RELATED.get(leaf, ()))
         one_line_naming(err, lambda ln: (label in ln or table == "" and key in ln)
-                        and (table == "" or re.search(rf"(^|[\s.]){re.escape(leaf)}($|[\s=.])", ln)
+                        and (table == "" or any(re.search(rf"(^|[\s.]){re.escape(q)}($|[\s=.])", ln)
+                                                    for q in leaves)
                              or table == "variant" and key in ("name",)))
         return
     assert not refused, ("a refused value was accepted", table, key, value, rc, err[-1500:])

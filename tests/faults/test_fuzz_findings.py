@@ -134,3 +134,22 @@ def test_a_zero_min_strain_is_named(tmp_path, monkeypatch, capsys):
     Path("st.toml").write_text(text)
     line = refused(capsys, study_cli.main, ["st.toml", "--out", "o", "--dry-run"])
     assert "parameter [protocol] min_strain = 0" in line and "valid range is (0, max_strain = " in line
+
+
+def test_limits_refuse_a_material_whose_limits_are_lost(tmp_path, monkeypatch, capsys):
+    """E = 1e300 Pa (SI, in a file): the unloading's secant stiffness is 0/0 at every force;
+    `limits` printed n/a in its table and exited 0."""
+    monkeypatch.chdir(tmp_path)
+    text = (STUDIES / "glass.toml").read_text().replace('E = "1GPa"', "E = 1e300")
+    Path("m.toml").write_text(text)
+    line = refused(capsys, cli.main, ["limits", "--material", "m.toml"])
+    assert "parameter --material = 'm.toml'" in line and "k_unload_secant not finite" in line
+
+
+def test_a_material_file_key_is_not_taken_for_an_option(tmp_path, monkeypatch, capsys):
+    """A bad key 'mu' of the material file was named as the option --mu (value None)."""
+    monkeypatch.chdir(tmp_path)
+    Path("m.toml").write_text((STUDIES / "glass.toml").read_text() + "mu = { zzz = 1 }\n")
+    line = refused(capsys, powder_cli.main, ["shear", "--material", "m.toml", "--n", "20",
+                                             "--out", "o", "--quiet"])
+    assert "parameter mu = " in line and "--mu" not in line

@@ -638,9 +638,15 @@ def _stopped(exc) -> int:
 def _as_option(exc, args):
     """A refusal by a field of the sample or the protocol (``sigma_ln``, ``fractions``) named
     by the option that gave it (``--sigma-ln``, ``--fractions``) and the value as typed."""
+    import dataclasses
+
+    from .sample import CellSpec
+    from .shear import ShearProtocol
+
+    fields = {f.name for c in (CellSpec, ShearProtocol) for f in dataclasses.fields(c)}
     name = getattr(exc, "name", None)
-    if not isinstance(exc, ParameterError) or args is None or not isinstance(name, str) \
-            or not name.isidentifier() or not hasattr(args, name):
+    if not isinstance(exc, ParameterError) or args is None or name not in fields \
+            or not hasattr(args, name):
         return exc
     option = "--" + name.replace("_", "-")
     sub = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
