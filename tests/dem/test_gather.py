@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from adhesio.dem import ContactModel, HertzMindlin, ParticleState, Simulation, Tomas2007, box_walls
-from adhesio.dem import groups
-from adhesio.dem.forces import NTALLY, contact_forces
-from adhesio.dem.integrate import gather_kick
+from adhesio.dem.engine import groups
+from adhesio.dem.engine.forces import NTALLY, contact_forces
+from adhesio.dem.engine.integrate import gather_kick
 from adhesio.material import TomasMaterial
 
 R, RHO = 0.5e-3, 2700.0

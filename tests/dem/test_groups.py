@@ -1,4 +1,4 @@
-"""The kernels' grouped arguments (adhesio.dem.groups): the groups hold the very arrays the
+"""The kernels' grouped arguments (adhesio.dem.engine.groups): the groups hold the very arrays the
 engine owns, a group made before the contact list replaced its arrays is detected as stale and
 the engine makes new ones, and the grouped kernels reproduce the numbers of the kernels they
 replaced (the long positional argument lists)."""
@@ -151,7 +151,7 @@ def _engine_arrays(sim) -> dict:
 
 
 def test_groups_hold_the_engine_arrays_themselves():
-    from adhesio.dem import groups
+    from adhesio.dem.engine import groups
 
     sim = _walled(HM)
     sim.run(20)
@@ -166,7 +166,7 @@ def test_groups_hold_the_engine_arrays_themselves():
     assert g.contacts.n_rows == sim.contacts.n_active > 0
     assert g.contacts.n_wall == sim.contacts.n_wall > 0
     # a kernel writes through the group into the simulation
-    from adhesio.dem.integrate import wall_update
+    from adhesio.dem.engine.integrate import wall_update
 
     sim._wf[...] = 0.0
     wall_update(g.contacts, g.walls, 0.0, np.zeros_like(sim.tally))
@@ -174,7 +174,7 @@ def test_groups_hold_the_engine_arrays_themselves():
 
 
 def test_a_group_made_before_the_list_changes_is_stale_and_the_engine_makes_new_ones():
-    from adhesio.dem import groups
+    from adhesio.dem.engine import groups
 
     sim = _walled(HM)
     sim.run(20)
@@ -223,15 +223,15 @@ def test_the_kernel_modules_import_the_groups_so_editing_them_drops_the_cached_k
     from adhesio.dem._cache import _compiled_sources
 
     here = Path(dem.__file__).resolve().parent
-    assert here / "groups.py" in _compiled_sources(here)
+    assert here / "engine" / "groups.py" in _compiled_sources(here)
 
 
 def test_the_contact_pass_refuses_groups_that_do_not_belong_together():
     """A group mixed from two generations of the contact list (or from another simulation)
     would make the pass read rows its arrays do not have: it raises instead, and a matching
     set of groups from the same simulation runs."""
-    from adhesio.dem import groups
-    from adhesio.dem.forces import contact_forces
+    from adhesio.dem.engine import groups
+    from adhesio.dem.engine.forces import contact_forces
 
     sim = _walled(HM)
     sim.run(20)

@@ -11,7 +11,7 @@ from adhesio.contact.tomas import history as H
 from adhesio.contact.peers.hertz_mindlin import (HM_ADH, HM_NHIST, HM_NOUT, HM_RANGE,
                                                  hm_contact_array, hm_parameters)
 from adhesio.dem import ContactModel, HertzMindlin, ParticleState, PlaneWall, Simulation
-from adhesio.dem.models import DEFAULT_ADHESION_RANGE
+from adhesio.dem.sim.models import DEFAULT_ADHESION_RANGE
 from adhesio.errors import ParameterError
 
 R, RHO, E, NU = 1e-4, 2500.0, 1e8, 0.3

@@ -2,7 +2,7 @@
 
 The fake has what the engine exposes (state arrays, a contact list with history, walls with a
 servo state, an RNG, an energy dict), each declaring its checkpoint schema as the engine's
-components do (adhesio.dem.schema), and a deterministic step that uses all of it, so a restore
+components do (adhesio.dem.sim.schema), and a deterministic step that uses all of it, so a restore
 that forgets any of it changes the continued trajectory.  The same restart test on the real
 engine is in test_io_engine.py.
 """
@@ -19,7 +19,7 @@ import pytest
 
 from adhesio.contact.tomas import history as H
 from adhesio.dem import io
-from adhesio.dem.schema import Schema
+from adhesio.dem.sim.schema import Schema
 from adhesio.dem.operations import (Checkpointer, EnergyLogger, Every, Guard, ProgressBar,
                                     SimulationError, TrajectoryWriter, VTKWriter, read_energy_csv)
 

@@ -6,7 +6,7 @@ import pytest
 
 from adhesio.dem import ContactModel, HertzMindlin, ParticleState, Simulation
 from adhesio.dem.io import restore_checkpoint, save_checkpoint
-from adhesio.dem.neighbors import brute_force_pairs
+from adhesio.dem.engine.neighbors import brute_force_pairs
 from adhesio.errors import ParameterError
 
 HM = HertzMindlin(E=1e7, nu=0.3, mu=0.5, restitution=0.5)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from adhesio.dem import ContactModel, HertzMindlin, ParticleState, PlaneWall, Simulation
-from adhesio.dem.neighbors import brute_force_pairs
+from adhesio.dem.engine.neighbors import brute_force_pairs
 
 HM = HertzMindlin(E=1e7, nu=0.3, mu=0.5, restitution=0.5)
 

@@ -1,11 +1,11 @@
-"""The Love-Weber stress (adhesio.dem.stress): the compiled kernel of a periodic cell and the
+"""The Love-Weber stress (adhesio.dem.engine.stress): the compiled kernel of a periodic cell and the
 general numpy form give the same tensor for one sheared, frictional, fully periodic cell."""
 import numpy as np
 import pytest
 
 from adhesio.dem import ContactModel, HertzMindlin, ParticleState, Simulation
 from adhesio.dem.scenario import random_packing
-from adhesio.dem.stress import love_weber
+from adhesio.dem.engine.stress import love_weber
 
 RATE = 40.0          # Lees-Edwards shear rate [1/s]
 
@@ -75,7 +75,7 @@ def test_the_default_z0_is_the_box_centre(cell):
 
 
 def test_the_powder_analysis_name_is_the_stress_module_function():
-    from adhesio.dem import integrate, stress
+    from adhesio.dem.engine import integrate, stress
     from adhesio.powder import analysis
 
     assert analysis.love_weber is stress.love_weber

@@ -11,17 +11,29 @@ A simulation in a few lines::
 
 See docs/dem.md for the design, the sign conventions and the validation.
 """
+import sys as _sys
+
 from ._cache import drop_stale_engine_caches
 
 drop_stale_engine_caches()
 
-from .contacts import ContactList  # noqa: E402
-from .models import ContactModel, HertzMindlin, Rigid, Tomas2007  # noqa: E402
-from .simulation import ENERGY_KEYS, Simulation  # noqa: E402
-from .state import ParticleState  # noqa: E402
-from .timestep import estimate as estimate_timestep  # noqa: E402
-from .timestep import rayleigh_time  # noqa: E402
-from .walls import PlaneWall, Servo, box_walls  # noqa: E402
+from .sim.contacts import ContactList  # noqa: E402
+from .sim.models import ContactModel, HertzMindlin, Rigid, Tomas2007  # noqa: E402
+from .sim.simulation import ENERGY_KEYS, Simulation  # noqa: E402
+from .sim.state import ParticleState  # noqa: E402
+from .sim.timestep import estimate as estimate_timestep  # noqa: E402
+from .sim.timestep import rayleigh_time  # noqa: E402
+from .sim.walls import PlaneWall, Servo, box_walls  # noqa: E402
+from .engine import _views, forces, groups, integrate, neighbors, stress  # noqa: E402
+from .sim import (contacts, frame, ledger, models, rebuild, schema, simulation, state,  # noqa: E402
+                  timestep, walls)
+
+# the modules' former paths (adhesio.dem.forces, adhesio.dem.simulation, ...) name the same
+# module objects
+for _m in (_views, forces, groups, integrate, neighbors, stress, contacts, frame, ledger, models,
+           rebuild, schema, simulation, state, timestep, walls):
+    _sys.modules.setdefault(f"{__name__}.{_m.__name__.rsplit('.', 1)[1]}", _m)
+del _m
 
 __all__ = ["ParticleState", "ContactList", "ContactModel", "HertzMindlin", "Tomas2007", "Rigid",
            "Simulation", "ENERGY_KEYS", "PlaneWall", "Servo", "box_walls", "estimate_timestep",

@@ -20,7 +20,7 @@
   refuse a folder holding another run (or anything else) before any file is touched, then
   clear it (``overwrite``) or remove the temp files of killed writes.
 
-What a checkpoint holds is declared by the engine's components (:mod:`adhesio.dem.schema`):
+What a checkpoint holds is declared by the engine's components (:mod:`adhesio.dem.sim.schema`):
 each of the particle state, the contact list, the periodic frame, the walls, the energy
 ledger, the simulation's own counters and the contact model names its group, a schema version
 and its fields.  A file has one group per component (``/state``, ``/contacts``, ``/frame``,

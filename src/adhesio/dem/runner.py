@@ -79,7 +79,7 @@ def apply_stage(sim, scn, k: int) -> None:
     """Set the walls for stage k: every wall back to its ``[[walls]]`` velocity and no servo,
     then the stage's own wall motion (a prescribed velocity, or the servo); and the periodic
     box: the stage's shear rate, the period along z servoed, moving or still."""
-    from .walls import Servo
+    from .sim.walls import Servo
 
     stage = scn.stages[k]
     for kw, spec in enumerate(scn.walls):

@@ -860,7 +860,7 @@ def build_simulation(scn: Scenario, threads: int | None = None):
     the runner applies the stages).  ``threads`` overrides ``simulation.threads``."""
     from . import ParticleState, PlaneWall, Rigid, Simulation, estimate_timestep
     from .laws import by_name as law_by_name
-    from .models import NO_INTERACTION, ContactModel
+    from .sim.models import NO_INTERACTION, ContactModel
 
     names = scn.material_names
     dens = np.array([scn.materials[n].density for n in names])[scn.material]
@@ -941,7 +941,7 @@ def build_simulation(scn: Scenario, threads: int | None = None):
 
 def _check_periodic_box(scn: Scenario, sim):
     """A periodic axis holds at least three interaction ranges 2 r_max + cutoff + skin (the
-    cell list's minimum, :func:`adhesio.dem.neighbors.make_grid`), refused naming the domain."""
+    cell list's minimum, :func:`adhesio.dem.engine.neighbors.make_grid`), refused naming the domain."""
     nb = sim.neighbours
     rc = 2.0 * float(scn.radius.max()) + float(nb.max_cutoff) + float(nb.skin)
     for ax in scn.periodic:

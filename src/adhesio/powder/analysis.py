@@ -3,7 +3,7 @@
 Sign convention: compressive stress positive (soil and powder mechanics).
 
 * :func:`love_weber` -- the Love-Weber stress tensor of a sample (with exclusions, a kinetic
-  part, a velocity field and walls): :func:`adhesio.dem.stress.love_weber`, where the equation
+  part, a velocity field and walls): :func:`adhesio.dem.engine.stress.love_weber`, where the equation
   and its conventions are written, re-exported here;
 * :func:`fit_yield_locus` -- linear yield locus tau = tan(phi_i) sigma + tau_c, least squares
   through the shear-to-failure points (the Jenike/Schulze evaluation).
@@ -35,7 +35,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..dem.stress import love_weber
+from ..dem.engine.stress import love_weber
 from ..errors import ParameterError
 
 

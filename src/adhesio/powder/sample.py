@@ -24,7 +24,7 @@ import numpy as np
 
 from .. import dem
 from ..dem.laws import law_of
-from ..dem.models import engine_material
+from ..dem.sim.models import engine_material
 from ..errors import ParameterError
 from . import quasistatic as qs
 
@@ -119,7 +119,7 @@ class CellSpec:
 
 def make_law(material, damping: float, max_radius: float | None = None):
     """Engine material of a cell's material through the law registry
-    (:func:`adhesio.dem.models.engine_material`): a TomasMaterial -> Tomas2007 with the cell's
+    (:func:`adhesio.dem.sim.models.engine_material`): a TomasMaterial -> Tomas2007 with the cell's
     relaxation ``damping``; a material of a registered law (HertzMindlin, JKR, Luding, ...) as
     it is (its damping is its own: restitution, dashpots).  ``max_radius``: the cell's largest
     particle radius, for a law whose range is sized for it (jkr's ``max_radius``,

@@ -117,7 +117,8 @@ def _model_info(material) -> dict:
         d = {k: v for k, v in d.items() if isinstance(v, (int, float, str, bool)) or v is None}
     else:  # pragma: no cover
         d = {}
-    from ..dem import laws, models
+    from ..dem import laws
+    from ..dem.sim import models
 
     d["law"] = laws.law_of(models.engine_material(material)).name
     return d

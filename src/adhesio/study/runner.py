@@ -167,7 +167,7 @@ def task_memory(tasks) -> tuple[int, object]:
     of its particles, ``sample.n``, and its contact law) and that task; (0, None) for a kind
     whose sample has no ``n``."""
     from ..dem import laws
-    from ..dem.models import engine_material
+    from ..dem.sim.models import engine_material
     from ..dem.scenario import memory_estimate
 
     best, which = 0, None

@@ -352,11 +352,11 @@ def parse_study(data: dict, path: str | Path = "study.toml") -> Study:
 
 def _contact_fault(law, sample) -> str | None:
     """None when the engine's law of a task (the cell's: :func:`adhesio.powder.sample.make_law`
-    with the sample's damping, a like pair in a :class:`~adhesio.dem.models.ContactModel`) has
+    with the sample's damping, a like pair in a :class:`~adhesio.dem.sim.models.ContactModel`) has
     finite derived contact quantities (stiffnesses, yield overlap, range), else why not."""
     import numpy as np
 
-    from ..dem.models import ContactModel
+    from ..dem.sim.models import ContactModel
     from ..powder.sample import make_law
 
     damping = getattr(sample, "damping", 0.1)

@@ -18,7 +18,7 @@ from pathlib import Path
 from numba import njit
 
 from ...errors import ParameterError
-from .._views import _unmanaged_2d
+from ..engine._views import _unmanaged_2d
 from .base import (NSCRATCH, RESULT_FIELDS, STEP_ARGS, ContactLaw, HistoryField, NoMixingRule,
                    Rigid, compliance)
 from .hertz_mindlin import HertzMindlin, HertzMindlinLaw

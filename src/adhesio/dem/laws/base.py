@@ -268,7 +268,7 @@ class ContactLaw:
     @classmethod
     def timestep_inputs(cls, m, reff: float, force: float) -> dict:
         """The time-step estimate's inputs (``max_overlap`` and/or ``max_normal_force``, see
-        :func:`adhesio.dem.timestep.estimate`) for contacts of effective radius ``reff`` [m]
+        :func:`adhesio.dem.sim.timestep.estimate`) for contacts of effective radius ``reff`` [m]
         loaded up to the normal force ``force`` [N] (the powder cell's largest expected
         contact force).  Default: ``max_normal_force = force`` (laws whose stiffest branch
         does not depend on the load ignore it)."""

@@ -25,11 +25,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ParameterError
-from . import laws as _laws
-from .laws import HertzMindlin, NoMixingRule, Rigid, Tomas2007
-from .laws.base import RANGE_TOLERANCE
-from .laws.hertz_mindlin import DEFAULT_ADHESION_RANGE
+from ...errors import ParameterError
+from .. import laws as _laws
+from ..laws import HertzMindlin, NoMixingRule, Rigid, Tomas2007
+from ..laws.base import RANGE_TOLERANCE
+from ..laws.hertz_mindlin import DEFAULT_ADHESION_RANGE
 
 #: width of the parameter table: the longest row of the registered laws
 NP_TABLE = max(law.nparam for law in _laws.REGISTRY)

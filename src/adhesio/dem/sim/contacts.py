@@ -32,8 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contact.tomas import history as H
-from ..errors import ParameterError
+from ...contact.tomas import history as H
+from ...errors import ParameterError
 from .schema import Schema
 
 

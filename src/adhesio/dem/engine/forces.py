@@ -38,7 +38,7 @@ from numba import get_thread_id, njit, prange
 
 from ._views import _unmanaged, _unmanaged_row
 from .groups import Contacts, Frame, Particles, Tables, Walls
-from .laws import law_energy, law_prepare, law_release, law_step
+from ..laws import law_energy, law_prepare, law_release, law_step
 
 # ---- slots of the contact tallies (TALLY_NAMES)
 TL_DAMPING = 0       # energy dissipated by viscous damping [J] (accumulated)
@@ -110,7 +110,7 @@ def _add6(a, k, f0, f1, f2, f3, f4, f5):
 def contact_forces(P: Particles, C: Contacts, W: Walls, F: Frame, T: Tables, dt, tally, direct):
     """Evaluate all rows, particle by particle (rows istart[a]:istart[a+1], then
     bstart[a]:bstart[a+1], have i = a: :mod:`contacts`).  The groups are those of
-    :mod:`adhesio.dem.groups`; ``dt`` [s] is the step of the increments (0: none).
+    :mod:`adhesio.dem.engine.groups`; ``dt`` [s] is the step of the increments (0: none).
 
     ``T.geo[a, b]`` is the pair's (interaction range beyond contact, share of the overlap on
     side a): the contact-point arms are a_i = r_i - geo[mi, mj, 1] h and a_j = r_j -

@@ -15,9 +15,9 @@ import math
 
 import numpy as np
 
-from ..errors import ParameterError
-from .integrate import (BOX_RATE, BOX_SERVO, NPBC, PBC_LDOT, PBC_LZ_BUILD, PBC_RATE, PBC_SHIFT,
-                        PBC_SHIFT_BUILD, PBC_U, TL_WALLS)
+from ...errors import ParameterError
+from ..engine.integrate import (BOX_RATE, BOX_SERVO, NPBC, PBC_LDOT, PBC_LZ_BUILD, PBC_RATE,
+                                PBC_SHIFT, PBC_SHIFT_BUILD, PBC_U, TL_WALLS)
 from .schema import Schema
 
 
@@ -119,7 +119,7 @@ class Frame:
     def set_box_servo(self, stress: float | None, gain: float | None = None,
                       max_rate: float = 0.0) -> None:
         """Servo-control the period along z to sigma_zz = ``stress`` [Pa] (None: off, the box
-        stops); see :meth:`adhesio.dem.simulation.Simulation.set_box_servo`."""
+        stops); see :meth:`adhesio.dem.sim.simulation.Simulation.set_box_servo`."""
         if stress is None:
             self.box_servo[:] = 0.0
             self.pbc[PBC_LDOT] = 0.0

@@ -7,7 +7,7 @@ One step (state holds v, omega at integer times and the forces F(t)):
 2. walls move (x_w += v_w dt), and the periodic images (the Lees-Edwards shift, the period
    along z: :func:`_shift_images`, before the drift);
 3. if the Verlet list may be stale, return to Python for a rebuild (the step resumes at 4);
-4. contact pass (:func:`adhesio.dem.forces.contact_forces`); wall forces, wall work, servo update;
+4. contact pass (:func:`adhesio.dem.engine.forces.contact_forces`); wall forces, wall work, servo update;
    the work of moving images, the box's drive (:func:`_box_update`);
 5. gather + kick (:func:`gather_kick`): F = sum of rows + m g, v += F/m dt/2, w += T/I dt/2
    (on one thread the contact pass has already summed the j-side rows per particle: ``direct``).
@@ -16,7 +16,7 @@ Inside a chunk, 5 and the next step's 1 run as one pass (:func:`gather_kick_drif
 
 Spheres need no orientation for the dynamics, so none is integrated.
 
-The kernels take the engine's arrays in the groups of :mod:`adhesio.dem.groups`: ``P``
+The kernels take the engine's arrays in the groups of :mod:`adhesio.dem.engine.groups`: ``P``
 particles, ``C`` contacts, ``W`` walls, ``F`` the periodic frame, ``T`` the model tables.
 """
 from __future__ import annotations
@@ -275,7 +275,7 @@ def advance(nsteps, resume, dt, g, half_skin, P: Particles, C: Contacts, W: Wall
             T: Tables, tally, direct):
     """Run up to ``nsteps`` steps; returns (completed steps, True if a rebuild is needed).
 
-    The groups are those of :mod:`adhesio.dem.groups`.  ``L = F.pbc`` is the periodic frame
+    The groups are those of :mod:`adhesio.dem.engine.groups`.  ``L = F.pbc`` is the periodic frame
     ``Simulation._pbc`` (``PBC_*``): the Lees-Edwards shift and the period along z advance with
     the drift; ``F.box_servo`` drives the period along z to a normal stress or at a strain rate
     (:func:`_box_update`).  ``tally`` (NTALLY_ALL) accumulates the energy terms; ``direct``:

@@ -3,7 +3,7 @@
 A wall is a sphere of infinite radius and mass: it interacts through the contact model of the
 pair (particle material, wall material) with r_1,2 = r_particle and m* = m_particle.  The normal
 points into the half-space where the particles are.  Once a wall belongs to a
-:class:`~adhesio.dem.simulation.Simulation`, ``point``, ``velocity``, ``force`` and the servo
+:class:`~adhesio.dem.sim.simulation.Simulation`, ``point``, ``velocity``, ``force`` and the servo
 setting are views of the engine's wall arrays (updated in place every step); change a wall's
 motion through ``sim.set_wall_velocity(k, v)`` / ``sim.set_wall_servo(k, servo)``.
 
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from ...errors import ParameterError
 from .schema import Schema
 
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import laws as _laws
+from .. import laws as _laws
 
 RAYLEIGH_FRACTION = 0.3
 CONTACT_FRACTION = 0.2

@@ -3,8 +3,8 @@
     sim = Simulation(state, model, walls=box_walls(lo, hi, faces=("x-", "x+", "z-")), dt=5e-6)
     sim.run(10000, operations=[VTKWriter("out", every=1000)])
 
-``sim.state`` (:class:`~adhesio.dem.state.ParticleState`), ``sim.contacts``
-(:class:`~adhesio.dem.contacts.ContactList`), ``sim.walls``, ``sim.energy`` (dict of lists:
+``sim.state`` (:class:`~adhesio.dem.sim.state.ParticleState`), ``sim.contacts``
+(:class:`~adhesio.dem.sim.contacts.ContactList`), ``sim.walls``, ``sim.energy`` (dict of lists:
 one entry per sample, see :data:`ENERGY_KEYS`), ``sim.dt``, ``sim.timestep`` (the estimate).
 
 Operations: objects with ``trigger`` (an int N: run after every step that is a multiple of N)
@@ -22,16 +22,16 @@ import time as _time
 import numba
 import numpy as np
 
-from ..errors import ParameterError
+from ...errors import ParameterError
 from . import timestep as _ts
-from . import groups
+from ..engine import groups
 from .contacts import ContactList
-from .forces import NTALLY, TL_ELASTIC, TL_TOUCHING, contact_forces, sampled_energy
+from ..engine.forces import NTALLY, TL_ELASTIC, TL_TOUCHING, contact_forces, sampled_energy
 from .frame import Frame
-from .integrate import advance, cell_stress, gather_kick, wall_update
+from ..engine.integrate import advance, cell_stress, gather_kick, wall_update
 from .ledger import ENERGY_KEYS, EnergyLedger
-from .laws import NSCRATCH
-from .laws.base import H_FORCE, H_STATE
+from ..laws import NSCRATCH
+from ..laws.base import H_FORCE, H_STATE
 from .models import ContactModel
 from .rebuild import NeighbourBuilder
 from .state import ParticleState
@@ -66,7 +66,7 @@ class Simulation:
         needs no walls.  Needs x and z periodic; 0 (default): plain periodic images.  Change it
         between runs with :meth:`set_shear_rate`.
     dt : float, optional
-        Time step [s]; default: the recommended step of :func:`adhesio.dem.timestep.estimate`.
+        Time step [s]; default: the recommended step of :func:`adhesio.dem.sim.timestep.estimate`.
         A dt above the stable limit is refused (ParameterError, a ValueError) unless ``force``.
     gravity : 3-vector [m/s^2]
     skin : Verlet skin [m] (default 0.1 mean diameter)
@@ -210,7 +210,7 @@ class Simulation:
     model_checkpoint = Schema("model", 1, setup=("model_id", "params", "cutoff", "arm"))
 
     def checkpoint_components(self) -> list[tuple[Schema, object]]:
-        """The components a checkpoint holds, with their schemas (:mod:`adhesio.dem.schema`)."""
+        """The components a checkpoint holds, with their schemas (:mod:`adhesio.dem.sim.schema`)."""
         return [(self.checkpoint, self), (self.state.checkpoint, self.state),
                 (self.contacts.checkpoint, self.contacts), (self.frame.checkpoint, self.frame),
                 (self.walls.checkpoint, self.walls), (self.ledger.checkpoint, self.ledger),
@@ -325,7 +325,7 @@ class Simulation:
 
     def rebuild(self, sort: bool | None = None) -> None:
         """Rebuild the Verlet list now (history is carried over); ``sort`` forces/forbids the
-        spatial sort (default: every ``sort_every``-th rebuild): :mod:`adhesio.dem.rebuild`."""
+        spatial sort (default: every ``sort_every``-th rebuild): :mod:`adhesio.dem.sim.rebuild`."""
         self.neighbours.rebuild(self, sort)
 
     # ------------------------------------------------------------------ walls
@@ -339,7 +339,7 @@ class Simulation:
         self.walls.set_velocity(k, velocity)
 
     def set_wall_servo(self, k: int, servo: Servo | None) -> None:
-        """Servo-control wall ``k`` (a :class:`~adhesio.dem.walls.Servo`), or ``None`` to switch
+        """Servo-control wall ``k`` (a :class:`~adhesio.dem.sim.walls.Servo`), or ``None`` to switch
         the servo off.  Either way the wall's velocity is set to zero: the servo sets it from the
         wall force at the next force evaluation; switched off, the wall stops until
         :meth:`set_wall_velocity`."""
@@ -439,7 +439,7 @@ class Simulation:
     # ------------------------------------------------------------------ energy
     def stored_energy(self) -> tuple[float, float, float, float, float]:
         """(total, normal, tangential, rolling, twisting) elastic energy of the contacts [J]
-        (:meth:`adhesio.dem.ledger.EnergyLedger.stored_energy`)."""
+        (:meth:`adhesio.dem.sim.ledger.EnergyLedger.stored_energy`)."""
         return self.ledger.stored_energy()
 
     def sample_energy(self) -> None:
@@ -468,7 +468,7 @@ class Simulation:
         bad = np.flatnonzero(~(d2 <= lim * lim))   # (NaN-safe)
         if bad.size == 0 and np.isfinite(self._wp).all():
             return
-        from .operations import raise_runaway
+        from ..operations import raise_runaway
 
         if bad.size and not np.isfinite(st.x[bad]).all():
             what = "non-finite position"

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..errors import ParameterError
+from ...errors import ParameterError
 from .forces import PBC_SHIFT
 from .groups import Build, Contacts, Frame, Particles, Rows, Tables, Walls
 
@@ -109,9 +109,9 @@ def cell_sort(x, lo, inv, nc):
 @njit(cache=True)
 def _scan(a, fill, k, kb, P, W, F, T, B, R, O):
     """Candidates of particle a: count them, or (``fill``) write them into the rows ``R``
-    (:class:`~adhesio.dem.groups.Rows`; when counting, any group with the row fields: nothing
+    (:class:`~adhesio.dem.engine.groups.Rows`; when counting, any group with the row fields: nothing
     is written), carrying the history of pairs that were in the old list ``O`` (the current
-    :class:`~adhesio.dem.groups.Contacts`, matched through ``B``'s permutation).  Returns
+    :class:`~adhesio.dem.engine.groups.Contacts`, matched through ``B``'s permutation).  Returns
     (near, far): the number of candidates within their interaction range now (written from
     row k on) and of the others (from row kb on)."""
     x, rad, ids, mat = P.x, P.radius, P.id, P.material

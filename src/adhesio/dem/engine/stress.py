@@ -6,7 +6,7 @@ Over a volume V (compression positive, the sign of soil and powder mechanics)::
 
 * the first sum runs over the interacting (live) rows c of the engine's contact list:
   f = ``fo[c, 0:3]``, the force on the second body (particle j, or the wall of a wall row;
-  see :mod:`adhesio.dem.forces`), and l the branch vector from particle i to the second body:
+  see :mod:`adhesio.dem.engine.forces`), and l the branch vector from particle i to the second body:
   to the periodic image of j (Lees-Edwards shift included), or to the contact point on the wall,
   l = -dist n with dist = (x_i - x_w) . n the distance of the centre from the wall plane;
 * the second sum runs over the particles p, v' = v less a mean velocity field (the
@@ -17,7 +17,7 @@ Two forms of it, which agree to rounding on a fully periodic cell (``tests/dem/t
 
 * :func:`cell_stress` -- the compiled kernel of a fully periodic cell, V = Lx Ly Lz, all
   particles, v' = v - shear_rate (z - z0) e_x; used by the box servo inside
-  :func:`adhesio.dem.integrate.advance` at every step and by :meth:`Simulation.cell_stress`;
+  :func:`adhesio.dem.engine.integrate.advance` at every step and by :meth:`Simulation.cell_stress`;
 * :func:`love_weber` -- the general form (numpy) for any sample: a given V, particles and
   pairs excluded (a rigid boundary layer), the kinetic part optional, v' = v - a given velocity
   field (none subtracted unless given), walls through their current positions and normals.
@@ -34,7 +34,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..errors import ParameterError
+from ...errors import ParameterError
 from .forces import PBC_RATE, PBC_SHIFT
 from .groups import Contacts, Frame, Particles, Walls
 
@@ -45,7 +45,7 @@ def cell_stress(P: Particles, C: Contacts, W: Walls, F: Frame, z0, out):
     positive: (sum over interacting rows of l (x) f - sum of m u (x) u) / (Lx Ly Lz), with l from
     i to the image of j (or from the particle to its wall contact point), f = fo (the force on
     j or on the wall), and u the velocity less the Lees-Edwards streaming profile
-    shear rate (z - z0) e_x [z0 in m].  The groups are those of :mod:`adhesio.dem.groups`."""
+    shear rate (z - z0) e_x [z0 in m].  The groups are those of :mod:`adhesio.dem.engine.groups`."""
     x, v, mass = P.x, P.v, P.mass
     n_rows, ci, cj, img, live, fo = C.n_rows, C.i, C.j, C.img, C.live, C.fo
     wp, wn = W.point, W.normal

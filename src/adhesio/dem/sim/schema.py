@@ -1,6 +1,6 @@
 """Declared checkpoint schemas of the engine's components.
 
-Each stateful component of a :class:`~adhesio.dem.simulation.Simulation` (the particle state,
+Each stateful component of a :class:`~adhesio.dem.sim.simulation.Simulation` (the particle state,
 the contact list, the periodic frame, the walls, the energy ledger, the simulation's own
 counters) declares, in one class attribute ``checkpoint``, what a checkpoint holds of it:
 

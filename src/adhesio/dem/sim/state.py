@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from ..errors import ParameterError
+from ...errors import ParameterError
 from .schema import Schema
 
 #: arrays of the state, in the order the engine permutes them
@@ -55,7 +55,7 @@ class ParticleState:
     time: float = 0.0
     step: int = 0
 
-    #: what a checkpoint holds of the state (:mod:`adhesio.dem.schema`)
+    #: what a checkpoint holds of the state (:mod:`adhesio.dem.sim.schema`)
     checkpoint = Schema("state", 1, state=("x", "v", "omega", "force", "torque", "radius", "mass",
                                             "inertia", "material", "id", "time", "step"))
 

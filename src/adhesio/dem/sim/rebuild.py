@@ -3,9 +3,9 @@
 A row is kept for every pair (and particle-wall pair) closer than the sum of the radii plus
 the pair's interaction range plus the skin; the step loop returns for a rebuild as soon as a
 particle (or wall) has moved more than half the skin since the last one.  At a rebuild the
-particles are wrapped into the periodic box (:meth:`adhesio.dem.frame.Frame.wrap`), every
+particles are wrapped into the periodic box (:meth:`adhesio.dem.sim.frame.Frame.wrap`), every
 ``sort_every``-th time they are sorted along the cell grid (memory locality), and the rows of
-the old list give the new rows their history (:mod:`adhesio.dem.neighbors`).  Near rows
+the old list give the new rows their history (:mod:`adhesio.dem.engine.neighbors`).  Near rows
 (interacting now) of all particles come first, the far ones after them: the contact pass
 streams the history of the near rows without the far rows' in between.
 """
@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import groups
-from .neighbors import cell_sort, count_candidates, fill_candidates, index_j, make_grid
+from ..engine import groups
+from ..engine.neighbors import cell_sort, count_candidates, fill_candidates, index_j, make_grid
 from .schema import Schema
 
 

@@ -1,7 +1,7 @@
 """The engine's arrays in named groups: the arguments of the compiled passes.
 
-The kernels of :mod:`~adhesio.dem.forces`, :mod:`~adhesio.dem.integrate`,
-:mod:`~adhesio.dem.neighbors` and :mod:`~adhesio.dem.stress` take a few groups instead of
+The kernels of :mod:`~adhesio.dem.engine.forces`, :mod:`~adhesio.dem.engine.integrate`,
+:mod:`~adhesio.dem.engine.neighbors` and :mod:`~adhesio.dem.engine.stress` take a few groups instead of
 long positional lists::
 
     advance(nsteps, resume, dt, gravity, half_skin, P, C, W, F, T, tally, direct)
@@ -9,7 +9,7 @@ long positional lists::
 
 Each group is a :class:`typing.NamedTuple` of numpy arrays (numba types it as a named tuple:
 one compiled signature per combination of dtypes, as with separate arguments).  A group holds
-the very arrays the :class:`~adhesio.dem.simulation.Simulation` owns, not copies: a kernel that
+the very arrays the :class:`~adhesio.dem.sim.simulation.Simulation` owns, not copies: a kernel that
 writes ``P.v`` writes ``sim.state.v``.  Inside a kernel the fields are unpacked once at the top
 (``x = P.x``), so the loops are the same code as with separate arguments.
 
@@ -35,7 +35,7 @@ import numpy as np
 
 
 class Particles(NamedTuple):
-    """The particles (rows in the engine's current order, :mod:`~adhesio.dem.state`).
+    """The particles (rows in the engine's current order, :mod:`~adhesio.dem.sim.state`).
 
     ======== ========= ======= ========= ===============================================
     field    shape     dtype   units     written by
@@ -69,7 +69,7 @@ class Particles(NamedTuple):
 
 
 class Contacts(NamedTuple):
-    """The contact list (:class:`~adhesio.dem.contacts.ContactList`, layout in its docstring).
+    """The contact list (:class:`~adhesio.dem.sim.contacts.ContactList`, layout in its docstring).
 
     ======== ========= ======= ========= ===============================================
     field    shape     dtype   units     written by
@@ -111,7 +111,7 @@ class Contacts(NamedTuple):
 
 
 class Walls(NamedTuple):
-    """The plane walls (:mod:`~adhesio.dem.walls`); ``PlaneWall.point``, ``.velocity``,
+    """The plane walls (:mod:`~adhesio.dem.sim.walls`); ``PlaneWall.point``, ``.velocity``,
     ``.force`` are views of rows of these arrays.
 
     ======== ========= ======= ========= ===============================================
@@ -212,7 +212,7 @@ class Build(NamedTuple):
 
 
 class Rows(NamedTuple):
-    """Rows a neighbour build writes (:func:`~adhesio.dem.neighbors.fill_candidates`): the
+    """Rows a neighbour build writes (:func:`~adhesio.dem.engine.neighbors.fill_candidates`): the
     spare buffer of the contact list (``ContactList.spare``), made current by its swap.
 
     ====== ======== ======= ============================================================

@@ -19,8 +19,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .forces import TL_DAMPING, TL_ELASTIC, TL_FRICTION, TL_ROLLING, TL_WORK_N, TL_WORK_R, TL_WORK_T, TL_WORK_W
-from .integrate import NTALLY_ALL, TL_GRAVITY, TL_WALLS
+from ..engine.forces import (TL_DAMPING, TL_ELASTIC, TL_FRICTION, TL_ROLLING, TL_WORK_N, TL_WORK_R,
+                             TL_WORK_T, TL_WORK_W)
+from ..engine.integrate import NTALLY_ALL, TL_GRAVITY, TL_WALLS
 from .schema import Schema
 
 #: keys of ``sim.energy`` (each a list of samples) [J, except time, step]
