@@ -188,7 +188,7 @@ def test_checkpoint_is_atomic_and_leaves_no_temp_file(tmp_path, monkeypatch):
     def boom(*args):
         raise OSError("disk full")
 
-    monkeypatch.setattr(io.os, "replace", boom)
+    monkeypatch.setattr(io.atomic.os, "replace", boom)
     with pytest.raises(OSError):
         io.save_checkpoint(tmp_path / "cp.h5", a)
     assert path.read_bytes() == before  # the old checkpoint survives a failed write
@@ -198,8 +198,8 @@ def test_checkpoint_is_atomic_and_leaves_no_temp_file(tmp_path, monkeypatch):
 def test_checkpoint_fsyncs_before_replace(tmp_path, monkeypatch):
     calls = []
     real_fsync, real_replace = os.fsync, os.replace
-    monkeypatch.setattr(io.os, "fsync", lambda fd: (calls.append("fsync"), real_fsync(fd)))
-    monkeypatch.setattr(io.os, "replace", lambda a, b: (calls.append("replace"), real_replace(a, b)))
+    monkeypatch.setattr(io.atomic.os, "fsync", lambda fd: (calls.append("fsync"), real_fsync(fd)))
+    monkeypatch.setattr(io.atomic.os, "replace", lambda a, b: (calls.append("replace"), real_replace(a, b)))
     io.save_checkpoint(tmp_path / "cp.h5", FakeSim())
     assert calls.index("fsync") < calls.index("replace")
 

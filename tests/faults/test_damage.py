@@ -60,13 +60,13 @@ def test_disk_full_while_checkpointing(reference, tmp_path, capsys, monkeypatch)
 
     if not os.path.isdir("/proc/self/fd"):
         pytest.skip("needs /proc/self/fd to recognise the file written")
-    monkeypatch.setattr(io, "write_all", full)
+    monkeypatch.setattr(io.atomic, "write_all", full)
     assert run_cli(tmp_path / "s.toml", "--out", out) == 3
     line = one_line(capsys.readouterr().err)
     assert "No space left on device" in line and f"cannot write {out / 'checkpoint_000000000150.h5'}:" in line
     assert "checkpoints written before are kept (newest: checkpoint_000000000125.h5)" in line
     assert "free space and resume with --resume" in line
-    monkeypatch.setattr(io, "write_all", real)
+    monkeypatch.setattr(io.atomic, "write_all", real)
     for c in io.list_checkpoints(out):
         io.verify_checkpoint(c)
     assert not list(out.glob("*.tmp"))

@@ -27,7 +27,7 @@ def test_derived_quantities_are_refused_naming_the_key(tmp_path, capsys, old, ne
 
 
 def test_memory_beyond_the_machine_is_refused_before_the_packing(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(sc, "available_memory", lambda: 2 * 2 ** 30)
+    monkeypatch.setattr(sc.budget, "available_memory", lambda: 2 * 2 ** 30)
     need = sc.memory_estimate(1_000_000, {"tomas2007"})
     assert need > 2 * 2 ** 30
     (tmp_path / "s.toml").write_text(SCENARIO.replace("count = 40", "count = 1000000"))
@@ -36,7 +36,7 @@ def test_memory_beyond_the_machine_is_refused_before_the_packing(tmp_path, capsy
     assert "particles.count = 1000000" in line and "GiB are available" in line
     assert f"{need / 2 ** 30:.3g} GiB" in line
     assert not (tmp_path / "o").exists()
-    monkeypatch.setattr(sc, "available_memory", lambda: None)   # unknown: no refusal on memory
+    monkeypatch.setattr(sc.budget, "available_memory", lambda: None)   # unknown: no refusal on memory
     with pytest.raises(ParameterError, match="particles.count"):  # (the packing jams instead)
         sc.loads(SCENARIO.replace("count = 40", "count = 1000000"))
 

@@ -81,7 +81,7 @@ def test_n_range_is_the_cells():
 
 
 def test_shear_n_is_checked_against_memory(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(sc, "available_memory", lambda: 2 ** 30)
+    monkeypatch.setattr(sc.budget, "available_memory", lambda: 2 ** 30)
     line = refused(capsys, shear(tmp_path, "--n", "500000"), powder_cli.main)
     assert "parameter --n = 500000" in line and "GiB are available" in line
     assert not (tmp_path / "o").exists()
