@@ -17,6 +17,7 @@ import json
 import os
 import re
 import shutil
+import sys
 import tempfile
 import tomllib
 from contextlib import contextmanager
@@ -129,7 +130,9 @@ def bad_and_any(value, key):
             bad += ["zzz", ""]
         good += [value, "zzz"]
     elif isinstance(value, list) and value and not isinstance(value[0], dict):
-        bad += [value[:2], value + value[:1], "1 m", [TABLE] * len(value), []]
+        bad += [value + value[:1], "1 m", [TABLE] * len(value), [[1]]]
+        if len(value) == 3:                # a vector
+            bad += [value[:2], []]
         if isinstance(value[0], str) and UNIT_RE.match(value[0]):
             u = UNIT_RE.match(value[0]).group(2)
             bad += [[f"nan {u}"] * len(value), ["12 kg"] * len(value)]
@@ -188,6 +191,8 @@ def _record_keys():
     ``_check_keys`` calls while it reads each base."""
     seen = {}
     real = sc._check_keys
+    readers = [m for n, m in sorted(sys.modules.items())
+               if n.startswith(sc.__name__) and getattr(m, "_check_keys", None) is real]
 
     def spy(where, table, allowed, required=()):
         seen.setdefault(where, set()).update(allowed)
@@ -200,11 +205,13 @@ def _record_keys():
             for f, t in files.items():
                 Path(f).write_text(t)
             Path("s.toml").write_text(text)
-            sc._check_keys = spy
+            for m in readers:
+                m._check_keys = spy
             try:
                 sc.build_simulation(sc.load("s.toml"), threads=1)
             finally:
-                sc._check_keys = real
+                for m in readers:
+                    m._check_keys = real
         for where, keys in seen.items():
             out[(name, where)] = sorted(keys)
     return out
@@ -216,11 +223,13 @@ SCENARIO_KEYS = sorted({(b, f"{w}.{k}" if w else k) for (b, w), ks in KEYS.items
 
 
 def _reader_literals() -> set[str]:
-    """Every key named in a set literal of the scenario reader's ``loads`` (its tables), the
-    laws' spec_keys and the output fields: what a scenario may hold."""
-    tree = ast.parse(inspect.getsource(sc.loads))
+    """Every key named in a set literal of the scenario reader (``loads`` and its section
+    readers ``read_*``: their tables), the laws' spec_keys and the output fields: what a
+    scenario may hold."""
+    readers = [sc.loads] + [f for n, f in vars(sc).items() if n.startswith("read_") and callable(f)]
+    assert len(readers) > 1
     out = set()
-    for node in ast.walk(tree):
+    for node in (n for f in readers for n in ast.walk(ast.parse(inspect.getsource(f)))):
         if isinstance(node, ast.Set):
             out |= {e.value for e in node.elts if isinstance(e, ast.Constant) and isinstance(e.value, str)}
     out |= set(sc._TOP) | {f.name for f in dataclasses.fields(sc.OutputSpec)}
@@ -418,6 +427,10 @@ def check_material(command, key, value, refused, capsys, stopped_cli):
         out, err = capsys.readouterr()
         after = tree_state(d)
     k = canonical_key(key)
+    if rc == 2 and command == "limits" and "a material whose limits are finite" in err:
+        # limits lost at every force asked: named by the file (cli.cmd_limits), not a key
+        one_line_naming(err, lambda ln: "parameter --material = 'm.toml'" in ln)
+        return
     if rc == 2:
         one_line_naming(err, lambda ln: any(re.search(rf"(^|[\s.:(]){re.escape(q)}($|[\s=,)])", ln)
                                             for q in (key, k)))

@@ -153,3 +153,41 @@ def test_a_material_file_key_is_not_taken_for_an_option(tmp_path, monkeypatch, c
     line = refused(capsys, powder_cli.main, ["shear", "--material", "m.toml", "--n", "20",
                                              "--out", "o", "--quiet"])
     assert "parameter mu = " in line and "--mu" not in line
+
+
+def test_a_run_into_a_relative_folder_writes_its_vtk_frames(tmp_path, monkeypatch, capsys):
+    """`adhesio run s.toml` (the default folder s_out, relative) stopped at its first VTK frame
+    with a KeyError traceback: pyevtk names its file absolute, the capture keyed it as given."""
+    from adhesio.dem.runner import main as run_main
+
+    from .conftest import SCENARIO
+
+    monkeypatch.chdir(tmp_path)
+    Path("s.toml").write_text(SCENARIO.replace("steps = 100", "steps = 2")
+                              .replace("steps = 60", "steps = 2"))
+    assert run_main(["s.toml", "--quiet"]) == 0, capsys.readouterr().err
+    assert any((tmp_path / "s_out" / "vtk").glob("particles_*.vtu"))
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ("seed = 7", 'seed = 7\nperiodic = [{ zzz = 1 }]', "simulation.periodic"),
+])
+def test_a_periodic_axis_of_the_wrong_kind_is_named(tmp_path, capsys, old, new, key):
+    """simulation.periodic = [{...}] was a TypeError traceback (a table looked up as an axis)."""
+    from adhesio.dem.runner import main as run_main
+
+    from .conftest import SCENARIO
+
+    (tmp_path / "s.toml").write_text(SCENARIO.replace(old, new, 1))
+    line = refused(capsys, run_main, [tmp_path / "s.toml", "--out", tmp_path / "o", "--quiet"])
+    assert f"parameter {key} = " in line
+
+
+def test_a_study_density_of_the_wrong_kind_is_refused(tmp_path, monkeypatch, capsys):
+    """[sample] rho = { zzz = 1 } was accepted (pint read the table's text as a number)."""
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(STUDIES / "glass.toml", "glass.toml")
+    text = (STUDIES / "tiny.toml").read_text().replace("[sample]\n", "[sample]\nrho = { zzz = 1 }\n")
+    Path("st.toml").write_text(text)
+    line = refused(capsys, study_cli.main, ["st.toml", "--out", "o", "--dry-run"])
+    assert "parameter [sample] rho = {'zzz': 1}" in line

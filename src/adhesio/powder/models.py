@@ -110,7 +110,7 @@ def density_of(text, name: str = "--density") -> float:
     """A density [kg/m^3] from ``"2700kg/m^3"`` (a bare number is SI)."""
     from ..units import ureg
 
-    if isinstance(text, bool):
+    if isinstance(text, bool) or not isinstance(text, (str, int, float)):
         raise ParameterError(name, text, "a density such as 2700kg/m^3")
     try:
         q = ureg().Quantity(str(text))

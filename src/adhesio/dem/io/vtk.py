@@ -155,7 +155,7 @@ def _vtk_open(file, mode="r", *args, **kw):
     files = getattr(_VTK, "files", None)
     if files is not None and "w" in mode:
         f = _Captured()
-        files[str(file)] = f
+        files[os.path.abspath(str(file))] = f
         return f
     return open(file, mode, *args, **kw)
 
@@ -171,7 +171,7 @@ def _vtk_atomic(writer, path: str, *args, **kw) -> str:
         name = writer(path, *args, **kw)
     finally:
         _VTK.files = None
-    f = files[str(name)]
+    f = files[os.path.abspath(str(name))]     # (pyevtk returns the absolute name)
     atomic_write_bytes(name, f.data if f.closed else f.getvalue())
     return name
 

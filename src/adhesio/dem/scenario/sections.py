@@ -51,7 +51,7 @@ def read_simulation(sim) -> SimulationSection:
     force_dt = _bool("simulation.force_dt", sim.get("force_dt", False))
     gravity = vector("simulation.gravity", sim.get("gravity", [0, 0, 0]), ACCEL)
     per = sim.get("periodic", [])
-    if not isinstance(per, list) or any(a not in AXES for a in per) or len(set(per)) != len(per):
+    if not isinstance(per, list) or any(not isinstance(a, str) or a not in AXES for a in per) or len(set(per)) != len(per):
         raise ParameterError("simulation.periodic", per, "a list of distinct axes from x, y, z")
     periodic = tuple(sorted(AXES[a] for a in per))
     shear_rate = quantity("simulation.shear_rate", sim.get("shear_rate", 0), "1/s")
