@@ -191,3 +191,22 @@ def test_a_study_density_of_the_wrong_kind_is_refused(tmp_path, monkeypatch, cap
     Path("st.toml").write_text(text)
     line = refused(capsys, study_cli.main, ["st.toml", "--out", "o", "--dry-run"])
     assert "parameter [sample] rho = {'zzz': 1}" in line
+
+
+@pytest.mark.parametrize("argv, name", [(["--max-strain", "inf"], "--max-strain")])
+def test_an_infinite_strain_limit_is_refused(tmp_path, capsys, argv, name):
+    """--max-strain inf was accepted: a pre-shear that never stops unless it turns steady."""
+    line = refused(capsys, powder_cli.main, ["shear", *argv, "--n", "20", "--out", tmp_path / "o",
+                                             "--quiet"])
+    assert f"parameter {name} = inf" in line
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("field, value", [("max_strain_sh", float("inf")), ("max_strain_sh", 0.0),
+                                          ("peak_drop", 0.0), ("peak_drop", 1.0)])
+def test_protocol_limits_without_a_check_are_refused(field, value):
+    from adhesio.powder.shear import ShearProtocol
+
+    with pytest.raises(ParameterError) as exc:
+        ShearProtocol(**{field: value})
+    assert exc.value.name == field

@@ -83,8 +83,12 @@ class ShearProtocol:
             raise ParameterError("inertial_number", self.inertial_number, "(0, 0.1]")
         if not (0 < self.min_strain):
             raise ParameterError("min_strain", self.min_strain, f"(0, max_strain = {self.max_strain}]")
-        if not (self.min_strain <= self.max_strain):
+        if not (self.min_strain <= self.max_strain < math.inf):
             raise ParameterError("max_strain", self.max_strain, f"[min_strain = {self.min_strain}, inf)")
+        if not (0 < self.max_strain_sh < math.inf):
+            raise ParameterError("max_strain_sh", self.max_strain_sh, "(0, inf)")
+        if not (0 < self.peak_drop < 1):
+            raise ParameterError("peak_drop", self.peak_drop, "(0, 1)")
         if not (0 < self.window <= self.min_strain):
             raise ParameterError("window", self.window, f"(0, min_strain = {self.min_strain}]")
         if not (0 < self.chunk_strain <= 0.5 * self.window):
