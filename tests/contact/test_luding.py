@@ -278,8 +278,9 @@ def test_slide_with_coulomb_cap_on_the_total_force():
     # sliding at the cap: each step dissipates cap times the slip v dt
     assert close(o[L.OUT_SLIP_T], cap * v * dt, rel=1e-9)
     assert close(o[L.OUT_E + 1], 0.5 * cap * cap / KT)
-    # the damping part was cut: what is left of it does the damping work
-    assert close(o[L.OUT_DAMP], (cap - KT * s) * v * dt, rel=1e-9, abs_=1e-30)
+    # the damping part was cut: what is left of it does the damping work (cap - KT s vanishes
+    # at the limit, up to the rounding of cap: a few ulps of cap times the slip v dt)
+    assert close(o[L.OUT_DAMP], (cap - KT * s) * v * dt, rel=1e-9, abs_=8 * 2.2e-16 * cap * v * dt)
     assert o[0] == K1 * h and w_fric > 0.0
 
 

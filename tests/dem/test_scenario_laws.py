@@ -158,10 +158,12 @@ def test_old_scenarios_are_bitwise_repeatable():
 
 @pytest.mark.numerics
 def test_trajectory_tolerance_can_fail():
-    """The tolerance rejects a physical change: the same bed with the lid 1 % faster moves the
-    positions far beyond ``TRAJECTORY_ATOL``."""
+    """The tolerance rejects a physical change: the same bed under 0.1 % more gravity moves
+    the positions far beyond ``TRAJECTORY_ATOL``."""
     ref = np.load(DATA / "scenario_laws_head.npz")
-    got = run_old(OLD_HM.replace('"-2 m/s"', '"-2.02 m/s"'))
+    text = OLD_HM.replace('"-3000 m/s^2"', '"-3003 m/s^2"')
+    assert text != OLD_HM
+    got = run_old(text)
     scale = np.abs(ref["hm_x"]).max()
     assert np.abs(got["x"] - ref["hm_x"]).max() > 1e3 * TRAJECTORY_ATOL["hm"] * scale
 

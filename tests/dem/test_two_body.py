@@ -233,9 +233,23 @@ def _scales(refs: list[dict]) -> dict:
     return sc
 
 
-def compare(results: list[dict], refs: list[dict], rel: float = REL) -> list[str]:
+#: history fields whose bookkeeping follows round-off: of these only the leading columns are
+#: compared with the references, the rest (a Masing window's depth, axis and reversal stack)
+#: is checked by the closed forms of each stage and shows in the forces and moments, which are
+#: compared.  A tangential displacement of round-off size (1e-15 of the limit, in a stage of
+#: pure normal loading) has a direction, and the window stores it as its axis: its sign is the
+#: rounding's, another on another CPU; and at the sliding limit s = 1 a step of round-off
+#: size back from the limit is a reversal on one CPU and none on another.
+CONTINUOUS_COLUMNS = {"tomas2007": {"tangential": 2, "rolling": 2, "twisting": 2}}   # s, chi
+
+
+def compare(results: list[dict], refs: list[dict], rel: float = REL,
+            continuous: dict | None = None) -> list[str]:
     """Mismatches between a run's stage ends and the case file's reference values (empty: all
-    agree to ``rel`` of the value plus ``rel`` of the quantity's scale over the case)."""
+    agree to ``rel`` of the value plus ``rel`` of the quantity's scale over the case).
+    ``continuous``: {history field: the number of its leading columns compared}
+    (:data:`CONTINUOUS_COLUMNS`); the other fields are compared whole."""
+    continuous = continuous or {}
     bad = []
     if len(results) != len(refs):
         return [f"{len(results)} stages run, {len(refs)} in the references"]
@@ -249,8 +263,9 @@ def compare(results: list[dict], refs: list[dict], rel: float = REL) -> list[str
         if set(res["history"]) != set(ref["history"]):
             bad.append(f"{name}.history fields {sorted(res['history'])} != {sorted(ref['history'])}")
         else:
-            items += [("history." + f, res["history"][f], ref["history"][f], sc["history." + f])
-                      for f in ref["history"]]
+            items += [("history." + f, np.asarray(res["history"][f], float).ravel()[:continuous.get(f)],
+                       np.asarray(ref["history"][f], float).ravel()[:continuous.get(f)],
+                       sc["history." + f]) for f in ref["history"]]
         for k, got, want, s in items:
             got, want = np.asarray(got, float), np.asarray(want, float)
             if got.shape != want.shape or not np.all(np.abs(got - want) <= rel * (np.abs(want) + s)):
@@ -687,10 +702,28 @@ def test_every_registered_law_has_a_case_file():
         assert not case["reference"][-1]["live"] or case["reference"][-1]["state"] == 0
 
 
+def test_reference_comparison_can_fail():
+    """compare() flags a change of a force or of a Masing window's s, not one of its axis."""
+    import copy
+
+    case = load_case(next(p for p in case_paths() if p.stem == "tomas2007"))
+    refs = case["reference"]
+    cont = CONTINUOUS_COLUMNS["tomas2007"]
+    k = next(i for i, r in enumerate(refs) if abs(r["history"]["tangential"][0]) > 0.1)
+    assert compare(copy.deepcopy(refs), refs, continuous=cont) == []
+    for key, col, flagged in (("F_T_vec", 0, True), ("tangential", 0, True), ("tangential", 3, False)):
+        res = copy.deepcopy(refs)
+        v = res[k]["history"][key] if key == "tangential" else res[k][key]
+        v[col] = v[col] * (1 + 1e-6) + 1e-6
+        assert bool(compare(res, refs, continuous=cont)) == flagged, (key, col)
+
+
 @pytest.mark.parametrize("path", [str(p) for p in case_paths()], ids=[p.stem for p in case_paths()])
 def test_reference_values(path):
     res = _run_path(path)
-    bad = compare(res["stages"], load_case(Path(path))["reference"])
+    case = load_case(Path(path))
+    bad = compare(res["stages"], case["reference"],
+                  continuous=CONTINUOUS_COLUMNS.get(case["material"][0]["law"]))
     assert not bad, "\n".join(bad[:20])
 
 

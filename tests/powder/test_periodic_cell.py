@@ -1,5 +1,6 @@
 """The wall-free periodic cell: Lees-Edwards shear, the period along z servo-controlled."""
 import json
+import math
 
 import numpy as np
 import pytest
@@ -53,8 +54,14 @@ def test_steady_friction_angle_of_frictional_spheres_without_walls(periodic):
     for d in res["loci"]:
         assert d["steady"]
         assert 15.0 < d["phi_st"] < 28.0
-        assert d["sigma_c"] < 0.1 * d["sigma_1"]
         assert abs(d["tau_c"]) < 0.15 * d["tau_pre"]
+        # cohesionless: sigma_c ~ 0.  With tau_c ~ 0 the pre-shear point lies on its locus
+        # within the scatter of two-point loci, and where it lies above (the last bits of a
+        # trajectory differ between CPUs) the construction is flagged, with no circle
+        if math.isfinite(d["sigma_1"]):
+            assert d["sigma_c"] < 0.1 * d["sigma_1"]
+        else:
+            assert not d["valid"] and all("above its locus" in r for r in d["reasons"]), d["reasons"]
 
 
 def test_box_servo_holds_the_normal_stress(periodic):
@@ -79,7 +86,8 @@ def test_resume_refuses_a_folder_of_the_other_cell(periodic, hm_glass):
     with pytest.raises(ParameterError, match="resume"):
         H.ShearTest(hm_glass, SPEC, PROTO, out, threads=1, vtk=False).run(resume=True)
     again = H.ShearTest(hm_glass, SPEC, PROTO, out, threads=1, vtk=False, cell="periodic").run(resume=True)
-    assert [d["sigma_1"] for d in again["loci"]] == [d["sigma_1"] for d in periodic[0]["loci"]]
+    np.testing.assert_array_equal([d["sigma_1"] for d in again["loci"]],    # (NaN: no circle)
+                                  [d["sigma_1"] for d in periodic[0]["loci"]])
 
 
 def test_confined_compression_on_the_periodic_cell(hm_glass, tmp_path):

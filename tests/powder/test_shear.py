@@ -48,11 +48,13 @@ def test_cohesionless_yield_locus_passes_near_the_origin(cohesionless):
         assert d["sigma_c"] < ref
         # three-point loci of 150 particles scatter: no significant positive cohesion (the
         # sigma_c test above is the one that tells a cohesive sample, sigma_c > 0.2 sigma_pre,
-        # from this), and no intercept far below zero.  The lower bound was -0.25 tau_pre on
-        # two-point loci; since Coulomb's limit bounds the tangential damping this chaotic
-        # realisation's loci are steeper, tau_c = -0.34 and -0.17 tau_pre at 5 and 10 kPa
-        # (R^2 0.92 and 0.94; the 0.7 sigma_pre point peaks at tau/sigma = 0.48)
-        assert d["valid"], d["reasons"]
+        # from this), and no intercept far below zero (measured: tau_c = -0.34 and -0.17 tau_pre
+        # at 5 and 10 kPa, R^2 0.92 and 0.94; the 0.7 sigma_pre point peaks at tau/sigma = 0.48).
+        # With tau_c ~ 0 the pre-shear point lies on its locus within the scatter, so the
+        # construction may be flagged (the point 0.2 % above the locus where the last bits of
+        # the trajectory differ: another CPU): flagged for that reason only, never another
+        assert d["valid"] or d["reasons"] and all("above its locus" in r for r in d["reasons"]), \
+            d["reasons"]
         assert d["tau_c"] < 0.15 * d["tau_pre"]
         assert d["tau_c"] > -0.4 * d["tau_pre"]
 
