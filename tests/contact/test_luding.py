@@ -252,6 +252,7 @@ def test_nested_loops_with_adhesive_reload():
 
 
 # ------------------------------------------------------------------ tangential, rolling, twisting
+@pytest.mark.numerics
 def test_slide_with_coulomb_cap_on_the_total_force():
     gt = 1e-3
     c = Contact(gamma_t=gt)

@@ -718,6 +718,7 @@ def test_reference_comparison_can_fail():
         assert bool(compare(res, refs, continuous=cont)) == flagged, (key, col)
 
 
+@pytest.mark.numerics
 @pytest.mark.parametrize("path", [str(p) for p in case_paths()], ids=[p.stem for p in case_paths()])
 def test_reference_values(path):
     res = _run_path(path)

@@ -46,6 +46,7 @@ def test_too_few_particles_for_a_periodic_cell_are_refused(hm_glass):
         cell_class("walls")
 
 
+@pytest.mark.numerics
 def test_steady_friction_angle_of_frictional_spheres_without_walls(periodic):
     """mu = 0.5 spheres without rolling resistance: mu_macro ~ 0.35-0.4 (19-22 deg) in the
     literature (GDR MiDi 2004; Chialvo et al. 2012).  Measured here: 20-24 deg."""
@@ -81,6 +82,7 @@ def test_box_servo_holds_the_normal_stress(periodic):
     assert json.loads((out / "results.json").read_text())["spec"]["cell"] == "periodic"
 
 
+@pytest.mark.numerics
 def test_resume_refuses_a_folder_of_the_other_cell(periodic, hm_glass):
     _, out = periodic
     with pytest.raises(ParameterError, match="resume"):
@@ -90,6 +92,7 @@ def test_resume_refuses_a_folder_of_the_other_cell(periodic, hm_glass):
                                   [d["sigma_1"] for d in periodic[0]["loci"]])
 
 
+@pytest.mark.numerics
 def test_confined_compression_on_the_periodic_cell(hm_glass, tmp_path):
     from adhesio.powder.compression import run_compression
 

@@ -37,6 +37,7 @@ def test_steady_state_friction_angle_of_frictional_spheres(cohesionless):
             assert not d["valid"] and any("above its locus" in r for r in d["reasons"])
 
 
+@pytest.mark.numerics
 def test_cohesionless_yield_locus_passes_near_the_origin(cohesionless):
     res, _ = cohesionless
     for d in res["loci"]:
