@@ -116,7 +116,7 @@ def love_weber(sim, volume: float, exclude=None, kinetic: bool = True,
         pp &= ~(exclude[i] & exclude[np.maximum(j, 0)])
     ii, jj = i[pp], j[pp]
     l = st.x[jj] + sim.image_offset(cl.img[:n][pp]) - st.x[ii]
-    # einsum, not @: see dem/state.py kinetic_energy (a threaded BLAS would spin after it)
+    # einsum, not @: see dem/sim/state.py kinetic_energy (a threaded BLAS would spin after it)
     s = np.einsum("ci,cj->ij", l, f[pp])
     pw = live & (j < 0)
     if np.any(pw):
