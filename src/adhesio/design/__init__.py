@@ -1,0 +1,1 @@
+"""Hopper design from a shear study: Jenike's method (:mod:`adhesio.design.jenike`)."""
