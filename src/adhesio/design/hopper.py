@@ -233,15 +233,15 @@ def _interval(levels, phi_x, geometry, theta, samples, seed) -> dict:
         if not math.isfinite(b_c) or rho <= 0:
             no_intersection += 1
             continue
-        for k, v in (("ff", ff), ("sigma_1_crit", s1), ("sigma_c_crit", scc), ("B_c", b_c)):
-            res[k].append(v)
+        for key, val in (("ff", ff), ("sigma_1_crit", s1), ("sigma_c_crit", scc), ("B_c", b_c)):
+            res[key].append(val)
     used = len(res["B_c"])
     out = {"method": "Monte Carlo over the levels' means (Student t), 2.5th-97.5th percentile",
            "samples": samples, "seed": seed, "used": used, "no_mass_flow": no_mass_flow,
            "no_intersection": no_intersection, "degenerate": bad}
-    for k, v in res.items():
-        out[k] = ([float(np.percentile(v, 2.5)), float(np.percentile(v, 50)),
-                   float(np.percentile(v, 97.5))] if v else None)
+    for key, vals in res.items():
+        out[key] = ([float(np.percentile(vals, 2.5)), float(np.percentile(vals, 50)),
+                     float(np.percentile(vals, 97.5))] if vals else None)
     return out
 
 
