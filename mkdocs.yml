@@ -105,6 +105,7 @@ nav:
       - Powder tests: powder.md
       - Studies: study.md
       - The micro–macro study: micro-macro.md
+      - Hopper design: design.md
       - Validation: validation.md
       - Guarantees: guarantees.md
   - The model:
@@ -127,5 +128,6 @@ nav:
       - Powder tests: api/powder.md
       - Figures, report, verification: api/figures.md
       - Studies: api/study.md
+      - Hopper design: api/design.md
       - Units, errors, command line: api/units.md
   - Performance: performance.md

@@ -124,8 +124,9 @@ def _solve(levels_x, sc, pe, rb, phi_x, geometry, theta, margin, ff_of=None, pas
     phi_e = float(np.mean(pe))
     th = theta
     s1 = sc_crit = ff = math.nan
-    for _ in range(passes):
-        th = _choose_theta(phi_e, phi_x, geometry, theta, margin) if ff_of is None else theta
+    for k in range(passes):
+        if ff_of is None and (k == 0 or J.GEOMETRIES[geometry]):   # the wedge's search: once
+            th = _choose_theta(phi_e, phi_x, geometry, theta, margin)
         ff = J.flow_factor(th, phi_e, phi_x, geometry) if ff_of is None else ff_of(phi_e)
         s1, sc_crit = J.critical_point(ff, *ffl)
         phi_e = _at(pel, s1 if math.isfinite(s1) else hi, lo, hi)

@@ -320,7 +320,7 @@ def min_flow_factor_angle(phi_e: float, phi_x: float, geometry: str = "plane",
         mass_flow_limit(phi_e, phi_x, geometry) if _m(geometry) else math.radians(70.0))
     res = minimize_scalar(lambda t: flow_factor(t, phi_e, phi_x, geometry),
                           bounds=(math.radians(1.0), hi), method="bounded",
-                          options={"xatol": 1e-5})
+                          options={"xatol": 1e-4})
     return float(res.x), float(res.fun)
 
 
