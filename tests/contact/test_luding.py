@@ -23,6 +23,9 @@ R = 1e-4                                           # R* [m]
 DP = KP / (KP - K1) * PHI * 2 * R                  # delta_p = 1.25e-5 m
 KT = 2.0 / 7.0 * K1
 REL = 1e-12
+#: the unit roundoff of a float64 (the kernels are compiled with fastmath: a product may be
+#: contracted or reassociated, another way on another CPU)
+EPS = np.finfo(float).eps
 
 
 def k2_of(m):
@@ -83,7 +86,7 @@ def test_approach_and_virgin_loading():
     h = 2e-6
     o = c(h)
     k2 = k2_of(h)
-    assert o[0] == K1 * h  # f = k1 delta, exactly
+    assert close(o[0], K1 * h, rel=4 * EPS)  # f = k1 delta (to the rounding of fastmath)
     assert c.h(L.LH_STATE) == L.ST_LOADING and c.h(L.LH_DMAX) == h and c.h(L.LH_OVERLAP) == h
     assert close(o[L.OUT_E], (K1 * h) ** 2 / (2 * k2))
     # the plastic work of virgin loading 0 -> h: 1/2 k1 h^2 - (k1 h)^2/(2 k2(h))
@@ -282,7 +285,7 @@ def test_slide_with_coulomb_cap_on_the_total_force():
     # the damping part was cut: what is left of it does the damping work (cap - KT s vanishes
     # at the limit, up to the rounding of cap: a few ulps of cap times the slip v dt)
     assert close(o[L.OUT_DAMP], (cap - KT * s) * v * dt, rel=1e-9, abs_=8 * 2.2e-16 * cap * v * dt)
-    assert o[0] == K1 * h and w_fric > 0.0
+    assert close(o[0], K1 * h, rel=4 * EPS) and w_fric > 0.0
 
 
 def test_tangential_spring_is_objective():
