@@ -23,6 +23,7 @@ from hypothesis import strategies as st
 
 from adhesio import cli
 from adhesio.dem import runner
+from adhesio.design import cli as design_cli
 from adhesio.material import preset_names
 from adhesio.powder import cli as powder_cli
 from adhesio.study import cli as study_cli
@@ -73,7 +74,16 @@ COMMANDS = {
     "test compression": (powder_cli.main, ["compression", "--out", "o", "--quiet", "--n", "20"],
                          lambda: _sub(powder_cli._parser(), "compression")),
     "study": (study_cli.main, ["st.toml", "--out", "o", "--quiet"], study_cli._parser),
+    "design hopper": (design_cli.main, ["hopper", "dst", "--wall-friction-angle", "20deg"],
+                      lambda: _sub(design_cli._parser(), "hopper")),
 }
+
+#: a study folder's summary.json for `design hopper`: two levels, phi_e 50 deg, variant "v"
+DESIGN_SUMMARY = ('{"variants": {"v": {"rows": [' + ", ".join(
+    '{"sigma_pre": %g, "sigma_1_mean": %g, "sigma_1_std": 50, "sigma_1_n": 5, "sigma_c_mean": %g, '
+    '"sigma_c_std": 20, "sigma_c_n": 5, "phi_e_mean": 50, "phi_e_std": 1, "phi_e_n": 5, '
+    '"rho_bulk_mean": 1400, "rho_bulk_std": 10, "rho_bulk_n": 5}' % (sp, 2 * sp, 0.2 * 2 * sp + 800)
+    for sp in (1000, 2000)) + ']}}}')
 
 #: options not fuzzed, and why (the coverage test holds this list to the parsers)
 NOT_FUZZED = {("*", "--help"): "argparse's help: prints and exits 0",
@@ -171,6 +181,13 @@ SPECIFIC = {
     ("*", "--retries"): (["-1", "x", "1.5"], ["0", "2"]),
     ("*", "--scheduler"): (["nonsense", "tcp://", "http://a b:1", "x:y", ""],
                            ["tcp://127.0.0.1:8786", "localhost:8786"]),
+    ("design hopper", "--wall-friction-angle"): (["20", "-5deg", "80deg", "nan deg", "20 m", "x",
+                                                  "50deg"], ["10deg", "0.2rad"]),
+    ("design hopper", "--half-angle"): (["0deg", "20", "89deg", "40deg", "nan deg", "x"],
+                                        ["10deg", "0.2rad"]),
+    ("design hopper", "--margin"): (["-1deg", "31deg", "3", "x"], ["2deg", "0deg"]),
+    ("design hopper", "--samples"): (["-1", "x", "1.5", "1000001"], ["0", "100"]),
+    ("design hopper", "--variant"): (["zzz", ""], ["v"]),
 }
 
 
@@ -221,6 +238,8 @@ def workdir():
             shutil.copy(STUDIES / "glass.toml", "m.toml")
             Path("st.toml").write_text(STUDY)
             Path("o.toml").mkdir()       # a folder named like a material file
+            Path("dst").mkdir()
+            Path("dst", "summary.json").write_text(DESIGN_SUMMARY)
             yield Path(d)
         finally:
             os.chdir(here)
@@ -229,6 +248,7 @@ def workdir():
 @pytest.fixture
 def stopped(monkeypatch):
     """Each command's work replaced by :class:`Validated` (validation is all that runs)."""
+    import adhesio.design.hopper
     import adhesio.figures
     import adhesio.powder.compression
     import adhesio.powder.shear
@@ -247,6 +267,7 @@ def stopped(monkeypatch):
     monkeypatch.setattr(study_cli, "_lock", stop)
     monkeypatch.setattr(adhesio.study.runner, "connect", stop)   # a scheduler: never dialled
     monkeypatch.setattr(adhesio.study.runner, "check_workers", stop)
+    monkeypatch.setattr(adhesio.design.hopper, "design", stop)   # after every option's check
 
 
 def names_option(line: str, strings, value) -> bool:
@@ -317,7 +338,7 @@ def test_every_option_of_every_command_is_fuzzed():
     for cmd, opt in list(SPECIFIC) + list(DEPENDS):
         assert opt in seen and (cmd == "*" or cmd in COMMANDS), (cmd, opt)
     # the lazy commands of `adhesio` are the ones fuzzed here through their own main
-    assert set(cli.LAZY_COMMANDS) == {"run", "test", "study"}
+    assert set(cli.LAZY_COMMANDS) == {"run", "test", "study", "design"}
 
 
 @pytest.mark.parametrize("command", list(COMMANDS))
