@@ -62,7 +62,9 @@ def test_steady_friction_angle_of_frictional_spheres_without_walls(periodic):
         if math.isfinite(d["sigma_1"]):
             assert d["sigma_c"] < 0.1 * d["sigma_1"]
         else:
-            assert not d["valid"] and all("above its locus" in r for r in d["reasons"]), d["reasons"]
+            # (its two-point loci are flagged as such by design: PROTO has two fractions)
+            assert not d["valid"] and any("above its locus" in r for r in d["reasons"]), d["reasons"]
+            assert all("above its locus" in r or "from 2 points" in r for r in d["reasons"]), d["reasons"]
 
 
 def test_box_servo_holds_the_normal_stress(periodic):
