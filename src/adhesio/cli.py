@@ -35,6 +35,7 @@ LAZY_COMMANDS = {
     "test": ("adhesio.powder.cli", "powder tests in DEM: shear cell, confined compression (adhesio.powder.cli)"),
     "study": ("adhesio.study.cli", "parameter studies of powder tests on Dask: variants x seeds, statistics (adhesio.study.cli)"),
     "design": ("adhesio.design.cli", "hopper design from a shear study: Jenike's mass-flow limit, flow factor and critical outlet (adhesio.design.cli)"),
+    "cache": ("adhesio.dem._cache", "the DEM engine's numba cache: info, clear stale or all entries (adhesio.dem._cache)"),
 }
 
 

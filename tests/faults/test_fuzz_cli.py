@@ -22,6 +22,7 @@ import pytest
 from hypothesis import strategies as st
 
 from adhesio import cli
+from adhesio.dem import _cache as cache_cli
 from adhesio.dem import runner
 from adhesio.design import cli as design_cli
 from adhesio.material import preset_names
@@ -76,6 +77,7 @@ COMMANDS = {
     "study": (study_cli.main, ["st.toml", "--out", "o", "--quiet"], study_cli._parser),
     "design hopper": (design_cli.main, ["hopper", "dst", "--wall-friction-angle", "20deg"],
                       lambda: _sub(design_cli._parser(), "hopper")),
+    "cache info": (cache_cli.main, ["info"], lambda: _sub(cache_cli._parser(), "info")),
 }
 
 #: a study folder's summary.json for `design hopper`: two levels, phi_e 50 deg, variant "v"
@@ -87,6 +89,7 @@ DESIGN_SUMMARY = ('{"variants": {"v": {"rows": [' + ", ".join(
 
 #: options not fuzzed, and why (the coverage test holds this list to the parsers)
 NOT_FUZZED = {("*", "--help"): "argparse's help: prints and exits 0",
+              # (`adhesio cache clear` is not fuzzed: it would remove the run's own cache)
               ("*", "--version"): "argparse's version: prints and exits 0"}
 
 
@@ -338,7 +341,7 @@ def test_every_option_of_every_command_is_fuzzed():
     for cmd, opt in list(SPECIFIC) + list(DEPENDS):
         assert opt in seen and (cmd == "*" or cmd in COMMANDS), (cmd, opt)
     # the lazy commands of `adhesio` are the ones fuzzed here through their own main
-    assert set(cli.LAZY_COMMANDS) == {"run", "test", "study", "design"}
+    assert set(cli.LAZY_COMMANDS) == {"run", "test", "study", "design", "cache"}
 
 
 @pytest.mark.parametrize("command", list(COMMANDS))

@@ -13,10 +13,8 @@ See docs/dem.md for the design, the sign conventions and the validation.
 """
 import sys as _sys
 
-from ._cache import drop_stale_engine_caches
-
-drop_stale_engine_caches()
-
+# importing the engine touches no file and loads no plugin: the numba cache guard and the
+# plugin laws run when the law registry is first used (adhesio.dem.laws, adhesio.dem._cache)
 from .sim.contacts import ContactList  # noqa: E402
 from .sim.models import ContactModel, HertzMindlin, Rigid, Tomas2007  # noqa: E402
 from .sim.simulation import ENERGY_KEYS, Simulation  # noqa: E402

@@ -1,4 +1,5 @@
-"""The contact law of a powder test from a material and a model name (SI; units parsed here).
+"""The contact law of a powder test from a material and a model name (SI; units read by
+:mod:`adhesio.units`).
 
 One place for what ``adhesio test`` and ``adhesio study`` both build: the material (a preset or
 a TOML file, with ``--set`` style overrides) and the engine's law for it, through the law
@@ -24,8 +25,16 @@ def _powder_laws() -> dict:
     return {law.name: law for law in laws.REGISTRY if law.in_powder}
 
 
-#: the model names a powder test takes (tomas2007 first: the default)
-MODELS = tuple(sorted(_powder_laws(), key=lambda n: n != "tomas2007"))
+def models() -> tuple[str, ...]:
+    """The model names a powder test takes (tomas2007 first: the default); also the module
+    attribute ``MODELS``, read from the law registry when asked."""
+    return tuple(sorted(_powder_laws(), key=lambda n: n != "tomas2007"))
+
+
+def __getattr__(name: str):
+    if name == "MODELS":
+        return models()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _cli_name(key: str) -> str:
@@ -36,13 +45,13 @@ def powder_law(model: str, name=_cli_name):
     """The law of the model name ``model`` (a ParameterError naming the choices otherwise)."""
     law = _powder_laws().get(model)
     if law is None:
-        raise ParameterError(name("model"), model, " | ".join(MODELS))
+        raise ParameterError(name("model"), model, " | ".join(models()))
     return law
 
 
 def taking(key: str) -> tuple[str, ...]:
     """The models that take the powder-test option ``key``."""
-    return tuple(n for n in MODELS if key in _powder_laws()[n].powder_options)
+    return tuple(n for n in models() if key in _powder_laws()[n].powder_options)
 
 
 def build_model(material: str, overrides=(), model: str = "tomas2007", mu=None, mu_roll=None,
@@ -91,31 +100,28 @@ def adhesion_work_of(text, m, name=_cli_name, law=None) -> float:
             raise ParameterError(name("adhesion_work"), text, f"0 with {name('model')} {law.name}",
                                  f"{law.name} has no work of adhesion to match to F_H0")
         return w
-    try:
-        v = float(t)
-    except ValueError:
-        from ..units import ureg
+    from ..units import parse_quantity
 
-        try:
-            v = float(ureg().Quantity(t).to("J/m^2").magnitude)
-        except Exception:
-            raise ParameterError(name("adhesion_work"), text,
-                                 "'auto' or a work of adhesion such as 0.35J/m^2") from None
+    try:
+        v = parse_quantity(name("adhesion_work"), t, "J/m^2")
+    except ParameterError:
+        raise ParameterError(name("adhesion_work"), text,
+                             "'auto' or a work of adhesion such as 0.35J/m^2") from None
     if not (math.isfinite(v) and v >= 0):
         raise ParameterError(name("adhesion_work"), text, "[0, inf) J/m^2 or 'auto'")
     return v
 
 
 def density_of(text, name: str = "--density") -> float:
-    """A density [kg/m^3] from ``"2700kg/m^3"`` (a bare number is SI)."""
-    from ..units import ureg
+    """A density [kg/m^3] from ``"2700kg/m^3"`` (a bare number is SI), read by
+    :func:`adhesio.units.parse_quantity`."""
+    from ..units import parse_quantity
 
     if isinstance(text, bool) or not isinstance(text, (str, int, float)):
         raise ParameterError(name, text, "a density such as 2700kg/m^3")
     try:
-        q = ureg().Quantity(str(text))
-        v = float(q.to("kg/m^3").magnitude) if not q.dimensionless else float(q.magnitude)
-    except Exception:
+        v = parse_quantity(name, text, "kg/m^3")
+    except ParameterError:
         raise ParameterError(name, text, "a density such as 2700kg/m^3") from None
     if not (math.isfinite(v) and v > 0):
         raise ParameterError(name, text, "(0, inf) kg/m^3")

@@ -38,7 +38,9 @@ from numba import get_thread_id, njit, prange
 
 from ._views import _unmanaged, _unmanaged_row
 from .groups import Contacts, Frame, Particles, Tables, Walls
-from ..laws import law_energy, law_prepare, law_release, law_step
+# the registry's dispatch, read as attributes of the module when a kernel is compiled (the
+# registry is built then, or was before: importing this module builds nothing)
+from .. import laws as _laws
 
 # ---- slots of the contact tallies (TALLY_NAMES)
 TL_DAMPING = 0       # energy dissipated by viscous damping [J] (accumulated)
@@ -89,7 +91,7 @@ def _leave(hist, live, fo, flat, nh, c, model_id, mi, mj, ptab, nmat, pair, a, b
     if not live[c]:
         return 0.0
     h = a - math.sqrt(b) if pair else a - b
-    w = law_release(model_id[mi, mj], ptab, mi * nmat + mj, flat, np.int64(c) * nh, h)
+    w = _laws.law_release(model_id[mi, mj], ptab, mi * nmat + mj, flat, np.int64(c) * nh, h)
     _reset(hist, live, fo, c)
     return w
 
@@ -245,10 +247,10 @@ def contact_forces(P: Particles, C: Contacts, W: Walls, F: Frame, T: Tables, dt,
             # the pair's law (laws.law_prepare/law_step: the registry's dispatch, inlined);
             # parameters derived for a contact size are made when the pair or R* changes
             if q != last_q or reff != last_r:
-                law_prepare(mid, ptab, q, reff, p)
+                _laws.law_prepare(mid, ptab, q, reff, p)
                 last_q = q
                 last_r = reff
-            (Fn, Ftx, Fty, Ftz, Mrx, Mry, Mrz, Mto, wd, wf, wr_, ee, wn_, wt_, wro, ww_) = law_step(
+            (Fn, Ftx, Fty, Ftz, Mrx, Mry, Mrz, Mto, wd, wf, wr_, ee, wn_, wt_, wro, ww_) = _laws.law_step(
                 mid, ptab, q, p, flat, np.int64(c) * nh, live[c], h, reff, meff, nx, ny, nz, -vnr,
                 vtx, vty, vtz, wrx, wry, wrz, wrn, dt)
             e_damp += wd
@@ -335,8 +337,8 @@ def sampled_energy(P: Particles, C: Contacts, W: Walls, T: Tables, sc, out):
             row[m] = hist[c, m]
         mid = model_id[mi, mj]
         q = mi * nmat + mj
-        law_prepare(mid, ptab, q, r12, sc)
-        e0, e1, e2, e3 = law_energy(mid, ptab, q, sc, row, 0, r12)
+        _laws.law_prepare(mid, ptab, q, r12, sc)
+        e0, e1, e2, e3 = _laws.law_energy(mid, ptab, q, sc, row, 0, r12)
         out[0] += e0
         out[1] += e1
         out[2] += e2

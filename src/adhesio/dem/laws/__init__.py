@@ -1,17 +1,28 @@
 """The registry of the engine's contact laws, and the compiled dispatch built from it.
 
-One row per law (:data:`REGISTRY`); another package adds its own through an
-``adhesio.contact_laws`` entry point naming a :class:`ContactLaw` subclass.  The contact pass
-calls :func:`law_step` with the pair's law id; :func:`law_step` is generated from the registry
-when this module is imported (an ``if``/``elif`` chain over the ids, each branch calling one
-law's ``step``, inlined by numba into the pass), so adding a law touches no engine file.
-Register plugins before the engine's kernels run: the chain is built once.
+One row per law (:data:`BUILTIN`); another package adds its own through an
+``adhesio.contact_laws`` entry point naming a :class:`ContactLaw` subclass, and a program (or
+a test) through :func:`register`.  Importing this module loads no entry point and touches no
+file: the registry is *built* when it is first used -- the first call of :func:`names`,
+:func:`by_name`, :func:`law_of`, ... or the first read of a registry-derived name
+(:data:`REGISTRY`, :data:`LAWS`, :data:`NAMES`, :func:`law_step`, ...).  Building it loads the
+plugins (entry points, in name order, after the built-in rows and the registered ones), checks
+every row (:func:`check_row`), numbers the laws (id k + 1 for row k; 0 is "no interaction"),
+runs the engine's cache guard (:func:`adhesio.dem._cache.guard`: cache entries compiled from
+older sources or against another registry are removed) and generates the dispatch.
+
+The contact pass calls :func:`law_step` with the pair's law id; :func:`law_step` is generated
+from the registry (an ``if``/``elif`` chain over the ids, each branch calling one law's
+``step`` under the law's name, inlined by numba into the pass), so adding a law touches no
+engine file.  ``python -m adhesio.dem.laws --show-dispatch`` prints the generated source.
+A law registered after the registry was built is refused (the compiled dispatch is built once).
 
 See ARCHITECTURE.md, "How to add a DEM contact law".
 """
 from __future__ import annotations
 
 import hashlib
+import re
 from importlib import metadata
 from pathlib import Path
 
@@ -26,26 +37,43 @@ from .tomas2007 import Tomas2007, Tomas2007Law
 from .luding import Luding, LudingLaw
 from .jkr import JKR, JKRLaw
 
-#: id 0 is "no interaction"; law k of the registry has id k + 1.  One row per law.
-REGISTRY: list[type[ContactLaw]] = [
+#: the built-in rows, in id order (id 0 is "no interaction"; row k has id k + 1)
+BUILTIN: tuple[type[ContactLaw], ...] = (
     HertzMindlinLaw,
     Tomas2007Law,
     LudingLaw,
     JKRLaw,
-]
+)
 
 ENTRY_POINT_GROUP = "adhesio.contact_laws"
 
+#: laws given to :func:`register` before the registry is built
+_REGISTERED: list[type[ContactLaw]] = []
+#: the built registry's state (None until first used)
+_BUILT: dict | None = None
+#: the names derived from the registry (module attributes once it is built)
+_LAZY = ("REGISTRY", "LAWS", "NAMES", "law_step", "law_energy", "law_prepare", "law_release",
+         "LAW_STEP_SOURCE", "LAW_ENERGY_SOURCE", "LAW_PREPARE_SOURCE", "LAW_RELEASE_SOURCE",
+         "SAMPLED")
 
-def _load_plugins() -> None:
+
+def register(law: type[ContactLaw]) -> None:
+    """Add ``law`` to the registry (after the built-in rows, before the entry points).  Only
+    before the registry is first used: afterwards a TypeError (the compiled dispatch and the
+    engine's tables are built once per process)."""
+    if _BUILT is not None:
+        raise TypeError(f"contact law {getattr(law, 'name', law)!r}: the registry is built "
+                        "(register laws before the first simulation, scenario or registry query)")
+    if law not in _REGISTERED and law not in BUILTIN:
+        _REGISTERED.append(law)
+
+
+def _plugins() -> list[type[ContactLaw]]:
     try:
         eps = metadata.entry_points(group=ENTRY_POINT_GROUP)
     except Exception:  # pragma: no cover - a broken environment: built-in laws only
-        return
-    for ep in sorted(eps, key=lambda e: e.name):
-        law = ep.load()
-        if law not in REGISTRY:
-            REGISTRY.append(law)
+        return []
+    return [ep.load() for ep in sorted(eps, key=lambda e: e.name)]
 
 
 def check_row(k: int, law) -> None:
@@ -61,31 +89,53 @@ def check_row(k: int, law) -> None:
                         "but declares no release (laws.base.release_normal_work, or its own)")
 
 
-_load_plugins()
-_BY_NAME: dict[str, type[ContactLaw]] = {}
-_BY_MATERIAL: dict[type, type[ContactLaw]] = {}
-for _k, _law in enumerate(REGISTRY):
-    check_row(_k, _law)
-    if _law.name in _BY_NAME or _law.material in _BY_MATERIAL:
-        raise TypeError(f"contact law registry row {_k}: {_law.name!r} registered twice")
-    _law.id = _k + 1
-    _BY_NAME[_law.name] = _law
-    _BY_MATERIAL[_law.material] = _law
+def _build() -> dict:
+    """Build the registry once (see the module docstring) and return its state."""
+    global _BUILT
+    if _BUILT is not None:
+        return _BUILT
+    rows: list[type[ContactLaw]] = list(BUILTIN) + list(_REGISTERED)
+    rows += [law for law in _plugins() if law not in rows]
+    by_name: dict[str, type[ContactLaw]] = {}
+    by_material: dict[type, type[ContactLaw]] = {}
+    for k, law in enumerate(rows):
+        check_row(k, law)
+        if law.name in by_name or law.material in by_material:
+            raise TypeError(f"contact law registry row {k}: {law.name!r} registered twice")
+        law.id = k + 1
+        by_name[law.name] = law
+        by_material[law.material] = law
+    state = {"REGISTRY": rows, "by_name": by_name, "by_material": by_material,
+             "LAWS": {law.id: law for law in rows},
+             "NAMES": {0: "none", **{law.id: law.name for law in rows}}}
+    _BUILT = state
+    from .._cache import guard
 
-#: {id: law}
-LAWS = {law.id: law for law in REGISTRY}
-NAMES = {0: "none", **{law.id: law.name for law in REGISTRY}}
+    guard(_stamp(rows))
+    for fname, args, attr, default in _DISPATCH:
+        fn, src = _generate(rows, fname, args, attr, default)
+        state[fname] = fn
+        state[fname.upper() + "_SOURCE"] = src
+    state["SAMPLED"] = tuple(law.id for law in rows if law.stored_energy is not None)
+    globals().update({k: state[k] for k in _LAZY})
+    return state
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        return _build()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def names() -> tuple[str, ...]:
     """Names of the registered laws, in registry order."""
-    return tuple(law.name for law in REGISTRY)
+    return tuple(law.name for law in _build()["REGISTRY"])
 
 
 def by_name(name: str) -> type[ContactLaw]:
     """The law registered as ``name`` (ParameterError naming the choices otherwise)."""
     try:
-        return _BY_NAME[name]
+        return _build()["by_name"][name]
     except (KeyError, TypeError):
         raise ParameterError("model", name, " | ".join(names())) from None
 
@@ -94,48 +144,46 @@ def law_of(material) -> type[ContactLaw]:
     """The law whose material class ``material`` is (a :class:`Rigid` wrapper: its material's)."""
     if isinstance(material, Rigid):
         material = material.material
-    law = _BY_MATERIAL.get(type(material))
+    law = _build()["by_material"].get(type(material))
     if law is None:
         raise ParameterError("material", type(material).__name__,
-                             " | ".join(law.material.__name__ for law in REGISTRY))
+                             " | ".join(law.material.__name__ for law in _build()["REGISTRY"]))
     return law
 
 
 def material_classes() -> tuple[type, ...]:
-    return tuple(law.material for law in REGISTRY)
+    return tuple(law.material for law in _build()["REGISTRY"])
 
 
 def fingerprint() -> str:
     """Identity of the registry (ids, names, the laws' source files): the compiled dispatch
     is valid for one fingerprint (engine caches are dropped when it changes)."""
+    return _fingerprint(_build()["REGISTRY"])
+
+
+def _fingerprint(rows) -> str:
     import inspect
 
     h = hashlib.sha256()
-    for law in REGISTRY:
-        h.update(f"{law.id}:{law.name}:{inspect.getsourcefile(law)}\n".encode())
+    for k, law in enumerate(rows):
+        h.update(f"{k + 1}:{law.name}:{inspect.getsourcefile(law)}\n".encode())
     return h.hexdigest()[:16]
 
 
-def _plugin_files() -> list[str]:
+def _stamp(rows) -> str:
+    """The fingerprint and the modification times of the laws outside this package (their
+    sources are not among those the cache guard reads)."""
     import inspect
 
-    return [inspect.getsourcefile(law) or "" for law in REGISTRY
-            if not law.__module__.startswith("adhesio.dem.laws.")]
-
-
-def _check_caches() -> None:
-    from .._cache import drop_engine_caches_if_registry_changed
-
-    stamp = fingerprint()
-    for f in _plugin_files():
+    stamp = _fingerprint(rows)
+    for law in rows:
+        if law.__module__.startswith(__name__ + "."):
+            continue
         try:
-            stamp += f":{Path(f).stat().st_mtime_ns}"
-        except OSError:
+            stamp += f":{Path(inspect.getsourcefile(law) or '').stat().st_mtime_ns}"
+        except (OSError, TypeError):
             pass
-    drop_engine_caches_if_registry_changed(stamp)
-
-
-_check_caches()
+    return stamp
 
 
 def _called(fn):
@@ -144,44 +192,66 @@ def _called(fn):
     return njit(cache=True, **opts)(fn.py_func)
 
 
-def _generate(fname: str, args: tuple[str, ...], fn_attr: str, default: str):
+def callee(law) -> str:
+    """The name the generated dispatch calls ``law``'s functions by: its name as an
+    identifier (``hertz-mindlin`` -> ``hertz_mindlin``)."""
+    return re.sub(r"\W", "_", law.name)
+
+
+def _generate(rows, fname: str, args: tuple[str, ...], fn_attr: str, default: str):
     """An njit(inline) function ``fname(mid, *args)`` calling law ``mid``'s ``fn_attr``:
     inlined for laws with ``inline = True``; called for the others, with the parameter table
     as a view without a reference count (their code is compiled once, outside the pass)."""
     lines = [f"def {fname}(mid, {', '.join(args)}):"]
     env = {"_um2": _unmanaged_2d}
     first = True
-    for law in REGISTRY:
+    for law in rows:
         fn = getattr(law, fn_attr)
         if fn is None:
             continue
-        env[f"_{law.id}"] = fn if law.inline else _called(fn)
+        name = f"{callee(law)}_{fn_attr}"
+        if name in env:                 # two names one identifier ("a-b", "a_b"): add the id
+            name = f"{callee(law)}_{law.id}_{fn_attr}"
+        env[name] = fn if law.inline else _called(fn)
         call = ", ".join("_um2(tab)" if (a == "tab" and not law.inline) else a for a in args)
         lines.append(f"    {'if' if first else 'elif'} mid == {law.id}:")
-        lines.append(f"        return _{law.id}({call})")
+        lines.append(f"        return {name}({call})")
         first = False
     lines.append(f"    return {default}")
     src = "\n".join(lines) + "\n"
-    code = compile(src, f"<adhesio.dem.laws.{fname} {fingerprint()}>", "exec")
+    code = compile(src, f"<adhesio.dem.laws.{fname} {_fingerprint(rows)}>", "exec")
     exec(code, env)
     return njit(cache=False, error_model="numpy", inline="always")(env[fname]), src
 
 
-#: law_step(mid, *STEP_ARGS) -> the 16 values of RESULT_FIELDS (zeros for mid 0)
-law_step, LAW_STEP_SOURCE = _generate("law_step", STEP_ARGS, "step", "(" + "0.0, " * 16 + ")")
-#: law_energy(mid, tab, q, sc, hist, row, reff) -> (normal, tangential, rolling, twisting) [J]
-law_energy, LAW_ENERGY_SOURCE = _generate(
-    "law_energy", ("tab", "q", "sc", "hist", "row", "reff"), "stored_energy", "(0.0, 0.0, 0.0, 0.0)")
-#: law_prepare(mid, tab, q, reff, sc): the law's per-size parameters into sc (or nothing)
-law_prepare, LAW_PREPARE_SOURCE = _generate("law_prepare", ("tab", "q", "reff", "sc"), "prepare", "None")
+#: the generated functions: (name, arguments after the law id, the law's attribute, the
+#: value for a pair without a law).
+#: law_step(mid, *STEP_ARGS) -> the 16 values of RESULT_FIELDS (zeros for mid 0);
+#: law_energy(mid, tab, q, sc, hist, row, reff) -> (normal, tangential, rolling, twisting) [J];
+#: law_prepare(mid, tab, q, reff, sc): the law's per-size parameters into sc (or nothing);
 #: law_release(mid, tab, q, hist, row, h) -> the work done on the contact over the step that
-#: leaves the range [J] (0 for laws without a ``release``)
-law_release, LAW_RELEASE_SOURCE = _generate("law_release", ("tab", "q", "hist", "row", "h"), "release", "0.0")
-#: ids of the laws whose stored energy the engine samples
-SAMPLED = tuple(law.id for law in REGISTRY if law.stored_energy is not None)
+#: leaves the range [J] (0 for laws without a ``release``).
+#: SAMPLED: ids of the laws whose stored energy the engine samples.
+_DISPATCH = (
+    ("law_step", STEP_ARGS, "step", "(" + "0.0, " * 16 + ")"),
+    ("law_energy", ("tab", "q", "sc", "hist", "row", "reff"), "stored_energy", "(0.0, 0.0, 0.0, 0.0)"),
+    ("law_prepare", ("tab", "q", "reff", "sc"), "prepare", "None"),
+    ("law_release", ("tab", "q", "hist", "row", "h"), "release", "0.0"),
+)
 
-__all__ = ["REGISTRY", "LAWS", "NAMES", "ContactLaw", "HistoryField", "NoMixingRule", "Rigid",
+
+def dispatch_source() -> str:
+    """The generated source of the dispatch (the four functions, in the order the engine
+    calls them), with the registry's rows as a header."""
+    s = _build()
+    head = [f"# contact law registry {fingerprint()}: id name (module)"]
+    head += [f"#   {law.id} {law.name} ({law.__module__}.{law.__qualname__})" for law in s["REGISTRY"]]
+    return "\n".join(head) + "\n\n" + "\n".join(
+        s[f[0].upper() + "_SOURCE"] for f in _DISPATCH)
+
+
+__all__ = ["REGISTRY", "BUILTIN", "LAWS", "NAMES", "ContactLaw", "HistoryField", "NoMixingRule", "Rigid",
            "HertzMindlin", "Tomas2007", "HertzMindlinLaw", "Tomas2007Law", "by_name", "law_of",
            "names", "material_classes", "fingerprint", "law_step", "law_energy", "law_prepare", "law_release",
-           "SAMPLED", "check_row", "LAW_RELEASE_SOURCE",
+           "SAMPLED", "check_row", "register", "dispatch_source", "callee", "LAW_RELEASE_SOURCE",
            "compliance", "NSCRATCH", "RESULT_FIELDS", "STEP_ARGS", "ENTRY_POINT_GROUP"]

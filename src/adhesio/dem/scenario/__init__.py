@@ -51,7 +51,7 @@ named), and a time step under which gravity moves a free particle more than
 """
 from .values import (ACCEL, DENSITY, ENERGY, FORCE, LENGTH, PRESSURE, TIME, VELOCITY, _check_keys,
                      quantity, vector)
-from .spec import (AXES, DEFAULT_LAW, MAX_GRAVITY_STEP, MAX_INITIAL_OVERLAP, MODELS, MaterialSpec,
+from .spec import (AXES, DEFAULT_LAW, MAX_GRAVITY_STEP, MAX_INITIAL_OVERLAP, MaterialSpec,
                    OutputSpec, STAGE_KINDS, Scenario, StageSpec, WallSpec)
 from .budget import (BYTES_BASE, BYTES_PER_PARTICLE, MAX_STEPS, SECONDS_PER_PARTICLE_STEP,
                      available_memory, check_memory, memory_estimate, run_time_estimate)
@@ -61,7 +61,16 @@ from .sections import (SimulationSection, material_ref, read_contacts, read_doma
                        read_output, read_particles, read_simulation, read_stages, read_walls)
 from .reader import _TOP, load, loads
 from .build import build_simulation
+from .spec import models
+
+
+def __getattr__(name: str):
+    # MODELS: the laws a scenario can name, read from the law registry when asked
+    if name == "MODELS":
+        return models()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["Scenario", "MaterialSpec", "WallSpec", "StageSpec", "OutputSpec", "load", "loads",
            "build_simulation",
-           "quantity", "random_packing", "MODELS", "STAGE_KINDS"]
+           "quantity", "random_packing", "MODELS", "models", "STAGE_KINDS"]

@@ -5,7 +5,8 @@ from __future__ import annotations
 from ...errors import ParameterError
 from .. import laws as _laws
 from ..laws.base import NoMixingRule
-from .spec import DEFAULT_LAW, MODELS, MaterialSpec, _model_of
+from .spec import DEFAULT_LAW, MaterialSpec, _model_of
+from .spec import models as _models
 from .values import DENSITY, _check_keys, _positive, _str, _table, quantity
 
 
@@ -20,7 +21,7 @@ def _material(name, t) -> MaterialSpec:
     particles it meets are known: :func:`_engine_material`)."""
     where = f"materials.{name}"
     t = _table(where, t)
-    lname = _str(f"{where}.law", t.get("law", DEFAULT_LAW), MODELS)
+    lname = _str(f"{where}.law", t.get("law", DEFAULT_LAW), _models())
     keys = _law_keys()[lname]
     allowed = set(keys) | {"law", "density"}
     for k in t:
@@ -56,7 +57,7 @@ def _engine_material(spec: MaterialSpec, law, key: str | None = None):
     not take a material of ``spec.law``."""
     where = f"materials.{spec.name}"
     if not law.accepts(spec):
-        takes = [n for n in MODELS if _laws.by_name(n).accepts(spec)]
+        takes = [n for n in _models() if _laws.by_name(n).accepts(spec)]
         raise ParameterError(key or f"{where}.law", law.name if key else spec.law,
                              " | ".join(takes) if key else law.name,
                              f"{where} is a {spec.law} material; {law.name} takes "
@@ -89,7 +90,7 @@ def _models_named(doc) -> set:
         if isinstance(p, dict):
             models.append(p.get("model"))
     # (a name of the wrong kind, e.g. a table, is refused naming its key later)
-    return {m if isinstance(m, str) and m in MODELS else DEFAULT_LAW for m in models}
+    return {m if isinstance(m, str) and m in _models() else DEFAULT_LAW for m in models}
 def _resolve_laws(materials, pair_models, pair_keys, default_model, pmat, walls):
     """({(material, law name): engine material}, {material: law of its like pair}) of a
     scenario, refusing what cannot be built: a pair that meets without a law, a law that does
@@ -119,7 +120,7 @@ def _resolve_laws(materials, pair_models, pair_keys, default_model, pmat, walls)
         n = w.material
         m = _model_of(materials, pair_models, default_model, pmat, n)
         if m is None:
-            both = [x for x in MODELS if all(_laws.by_name(x).accepts(materials[q]) for q in (pmat, n))]
+            both = [x for x in _models() if all(_laws.by_name(x).accepts(materials[q]) for q in (pmat, n))]
             raise ParameterError(f"walls[{k}].material", n,
                                  f"a material of the particles' law {materials[pmat].law}, or a "
                                  f"[[contacts.pair]] materials = [{pmat!r}, {n!r}] with model = "
@@ -133,8 +134,8 @@ def _resolve_laws(materials, pair_models, pair_keys, default_model, pmat, walls)
         try:
             law.pack(a, b, w.rigid)
         except NoMixingRule:
-            alt = [x for x in MODELS if x != m and all(_laws.by_name(x).accepts(materials[q])
-                                                       for q in (pmat, n))]
+            alt = [x for x in _models() if x != m and all(_laws.by_name(x).accepts(materials[q])
+                                                          for q in (pmat, n))]
             raise ParameterError(f"walls[{k}].material", n,
                                  f"the particles' material {pmat!r}, or a [[contacts.pair]] "
                                  f"materials = [{pmat!r}, {n!r}] with model = "

@@ -10,7 +10,8 @@ import numpy as np
 
 
 from ...errors import ParameterError
-from .spec import AXES, MAX_INITIAL_OVERLAP, MODELS, OutputSpec, STAGE_KINDS, StageSpec, WallSpec
+from .spec import AXES, MAX_INITIAL_OVERLAP, OutputSpec, STAGE_KINDS, StageSpec, WallSpec
+from .spec import models as _models
 from .budget import _steps, check_memory
 from .packing import _check_overlaps, _read_xyz, random_packing
 from .values import (ACCEL, LENGTH, PRESSURE, TIME, VELOCITY, _bool, _check_keys, _int, _positive,
@@ -158,7 +159,7 @@ def read_contacts(ct, materials) -> tuple[str | None, dict, dict]:
     {pair: law}, {pair: the key that named it})."""
     ct = _table("contacts", ct)
     _check_keys("contacts", ct, {"model", "pair"})
-    default_model = _str("contacts.model", ct["model"], MODELS) if "model" in ct else None
+    default_model = _str("contacts.model", ct["model"], _models()) if "model" in ct else None
     pair_models = {}
     pair_keys = {}
     pairs = ct.get("pair", [])
@@ -172,7 +173,7 @@ def read_contacts(ct, materials) -> tuple[str | None, dict, dict]:
         if not isinstance(ms, list) or len(ms) != 2:
             raise ParameterError(f"{where}.materials", ms, "a list of two material names")
         a, b = (material_ref(materials, f"{where}.materials[{q}]", m) for q, m in enumerate(ms))
-        pair_models[tuple(sorted((a, b)))] = _str(f"{where}.model", p["model"], MODELS)
+        pair_models[tuple(sorted((a, b)))] = _str(f"{where}.model", p["model"], _models())
         pair_keys[tuple(sorted((a, b)))] = f"{where}.model"
     return default_model, pair_models, pair_keys
 

@@ -12,8 +12,18 @@ import numpy as np
 from .. import laws as _laws
 
 
-#: the laws a scenario can name (registry laws with a scenario form, ContactLaw.from_spec)
-MODELS = tuple(law.name for law in _laws.REGISTRY if law.in_scenarios)
+def models() -> tuple[str, ...]:
+    """The laws a scenario can name (registry laws with a scenario form, ContactLaw.from_spec);
+    also the module attribute ``MODELS``, read from the registry when asked."""
+    return tuple(law.name for law in _laws.REGISTRY if law.in_scenarios)
+
+
+def __getattr__(name: str):
+    if name == "MODELS":
+        return models()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 #: the law of a material section without ``law`` (the paper's parameters)
 DEFAULT_LAW = "tomas2007"
 STAGE_KINDS = ("settle", "move_wall", "servo", "box_servo", "box_rate")

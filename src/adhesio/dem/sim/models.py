@@ -31,10 +31,18 @@ from ..laws import HertzMindlin, NoMixingRule, Rigid, Tomas2007
 from ..laws.base import RANGE_TOLERANCE
 from ..laws.hertz_mindlin import DEFAULT_ADHESION_RANGE
 
-#: width of the parameter table: the longest row of the registered laws
-NP_TABLE = max(law.nparam for law in _laws.REGISTRY)
 MODEL_NONE = 0
-MODEL_NAMES = dict(_laws.NAMES)
+
+
+def __getattr__(name: str):
+    # read from the law registry when first asked (importing this module builds nothing):
+    # NP_TABLE, the width of the parameter table (the longest row of the registered laws);
+    # MODEL_NAMES, {id: law name} (0: none)
+    if name == "NP_TABLE":
+        return max(law.nparam for law in _laws.REGISTRY)
+    if name == "MODEL_NAMES":
+        return dict(_laws.NAMES)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class _NoInteraction:
@@ -113,7 +121,7 @@ class ContactModel:
         self.materials = tuple(materials)
         nm = len(materials)
         self.model_id = np.zeros((nm, nm), np.int32)
-        self.params = np.zeros((nm, nm, NP_TABLE))
+        self.params = np.zeros((nm, nm, max(law.nparam for law in _laws.REGISTRY)))
         self.cutoff = np.zeros((nm, nm))
         #: share of the overlap taken by side a of pair (a, b): a_a = r_a - arm[a, b] h
         self.arm = np.full((nm, nm), 0.5)
@@ -270,7 +278,7 @@ class ContactModel:
     def names(self) -> dict:
         """{(a, b): model name} of all pairs."""
         nm = self.n_materials
-        return {(a, b): MODEL_NAMES[int(self.model_id[a, b])] for a in range(nm) for b in range(nm)}
+        return {(a, b): _laws.NAMES[int(self.model_id[a, b])] for a in range(nm) for b in range(nm)}
 
 
 def _unwrap(m):
