@@ -27,7 +27,8 @@ def _doc(head: str, params: list[tuple[str, str]]) -> str:
 
 
 def masing_branches(f, curve: str, eqs: tuple, X: str, X_C: str, x: str, x_C: str,
-                    what: tuple, units: tuple, module: str):
+                    what: tuple, units: tuple, module: str,
+                    names: tuple = ("first_loading", "unloading", "reloading")):
     """The three branches (first loading, unloading, reloading) of the DOF whose normalised
     virgin curve is the compiled function ``f``, as ``@njit`` functions of floats or arrays:
     ``first(x, X_C, x_C)``, ``unloading(x, x_U, X_U, X_C, x_C)``, ``reloading(x, x_r, X_r,
@@ -35,8 +36,9 @@ def masing_branches(f, curve: str, eqs: tuple, X: str, X_C: str, x: str, x_C: st
 
     ``curve`` is f's formula, ``eqs`` the paper's three equation labels, ``X``, ``X_C``, ``x``,
     ``x_C`` the paper's symbols, ``what`` = (the quantity, the limit, the displacement, the
-    limit displacement) in words, ``units`` = (of X, of x), ``module`` the DOF's module (the
-    functions' ``__module__``, for the docs)."""
+    limit displacement) in words, ``units`` = (of X, of x), ``module`` the DOF's module and
+    ``names`` the names it gives them (the functions' ``__module__`` and ``__name__``, for the
+    docs and numba's cache: one cache entry per DOF's function)."""
     qty, lim, disp, ldisp = what
     uX, ux = units
 
@@ -64,8 +66,10 @@ def masing_branches(f, curve: str, eqs: tuple, X: str, X_C: str, x: str, x_C: st
          ("x_r", f"Magnitude of the {disp.lower()} at the reload reversal point (R4) [{ux}]."),
          ("X_r", f"Magnitude of the {qty.lower()} at the reload reversal point (R4) [{uX}].")] + common)
     out = []
-    for fn in (first, unloading, reloading):
+    for fn, name in zip((first, unloading, reloading), names):
         fn.__module__ = module
+        fn.__name__ = name
+        fn.__qualname__ = f"{module.rsplit('.', 1)[-1]}_{name}"
         out.append(njit(cache=True, error_model="numpy")(fn))
     return tuple(out)
 

@@ -11,6 +11,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .branches import masing_branches
+
 _PI = math.pi
 
 
@@ -204,116 +206,18 @@ def critical_rolling_angle(F_N, F_H, G, nu, kappa_A, p_f, r):
     return 3.0 * (4.0 - 3.0 * nu) / (16.0 * G * r) * np.sqrt(_PI * kappa_A * p_f * np.maximum(F_N + F_H, 0.0))
 
 
-@njit(cache=True, error_model="numpy")
-def first_loading_force(gamma, F_RC, gamma_C):
-    """Eq. 38: F_R = F_R,C,H [1 - (1 - gamma/gamma_C,H)^3], rolling at F_R,C,H beyond [N].
-
-    Parameters
-    ----------
-    gamma : float
-        Rolling angle [rad].
-    F_RC : float
-        Limit of the rolling resistance force F_R,C,H [N].
-    gamma_C : float
-        Critical rolling angle gamma_C,H [rad].
-    """
-    return F_RC * virgin_curve(gamma / gamma_C)
-
-
-@njit(cache=True, error_model="numpy")
-def unloading_force(gamma, gamma_U, F_RU, F_RC, gamma_C):
-    """Eq. 39: ``F_R = F_R,U - 2 F_R,C,H [1 - (1 - (gamma_U - gamma)/(2 gamma_C,H))^3]`` [N].
-
-    Parameters
-    ----------
-    gamma : float
-        Rolling angle [rad].
-    gamma_U : float
-        Rolling angle at the unloading reversal point [rad].
-    F_RU : float
-        Rolling force at the unloading reversal point [N].
-    F_RC : float
-        Limit of the rolling resistance force F_R,C,H [N].
-    gamma_C : float
-        Critical rolling angle gamma_C,H [rad].
-    """
-    return F_RU - 2.0 * F_RC * virgin_curve((gamma_U - gamma) / (2.0 * gamma_C))
-
-
-@njit(cache=True, error_model="numpy")
-def reloading_force(gamma, gamma_reload, F_Rreload, F_RC, gamma_C):
-    """Eq. 40 with R4: ``F_R = -F_R,reload + 2 F_R,C,H [1 - (1 - (gamma_reload + gamma)/(2 gamma_C,H))^3]`` [N].
-
-    Parameters
-    ----------
-    gamma : float
-        Rolling angle [rad].
-    gamma_reload : float
-        Magnitude of the rolling angle at the reload reversal point (R4) [rad].
-    F_Rreload : float
-        Magnitude of the rolling force at the reload reversal point (R4) [N].
-    F_RC : float
-        Limit of the rolling resistance force F_R,C,H [N].
-    gamma_C : float
-        Critical rolling angle gamma_C,H [rad].
-    """
-    return -F_Rreload + 2.0 * F_RC * virgin_curve((gamma_reload + gamma) / (2.0 * gamma_C))
-
-
-@njit(cache=True, error_model="numpy")
-def first_loading_moment(gamma, M_RC, gamma_C):
-    """Eq. 41: ``M_R = M_R,C,H [1 - (1 - gamma/gamma_C,H)^3]`` [N m].
-
-    Parameters
-    ----------
-    gamma : float
-        Rolling angle [rad].
-    M_RC : float
-        Limit of the rolling moment M_R,C,H [N m].
-    gamma_C : float
-        Critical rolling angle gamma_C,H [rad].
-    """
-    return M_RC * virgin_curve(gamma / gamma_C)
-
-
-@njit(cache=True, error_model="numpy")
-def unloading_moment(gamma, gamma_U, M_RU, M_RC, gamma_C):
-    """Eq. 42: ``M_R = M_R,U - 2 M_R,C,H [1 - (1 - (gamma_U - gamma)/(2 gamma_C,H))^3]`` [N m].
-
-    Parameters
-    ----------
-    gamma : float
-        Rolling angle [rad].
-    gamma_U : float
-        Rolling angle at the unloading reversal point [rad].
-    M_RU : float
-        Rolling moment at the unloading reversal point [N m].
-    M_RC : float
-        Limit of the rolling moment M_R,C,H [N m].
-    gamma_C : float
-        Critical rolling angle gamma_C,H [rad].
-    """
-    return M_RU - 2.0 * M_RC * virgin_curve((gamma_U - gamma) / (2.0 * gamma_C))
-
-
-@njit(cache=True, error_model="numpy")
-def reloading_moment(gamma, gamma_reload, M_Rreload, M_RC, gamma_C):
-    """Eq. 43 with R4: ``M_R = -M_R,reload + 2 M_R,C,H [1 - (1 - (gamma_reload + gamma)/(2 gamma_C,H))^3]`` [N m].
-
-    Parameters
-    ----------
-    gamma : float
-        Rolling angle [rad].
-    gamma_reload : float
-        Magnitude of the rolling angle at the reload reversal point (R4) [rad].
-    M_Rreload : float
-        Magnitude of the rolling moment at the reload reversal point (R4) [N m].
-    M_RC : float
-        Limit of the rolling moment M_R,C,H [N m].
-    gamma_C : float
-        Critical rolling angle gamma_C,H [rad].
-    """
-    return -M_Rreload + 2.0 * M_RC * virgin_curve((gamma_reload + gamma) / (2.0 * gamma_C))
+#: Eqs. 38-40: the rolling resistance force's branches (R4: reload magnitudes)
+first_loading_force, unloading_force, reloading_force = masing_branches(
+    virgin_curve, "1 - (1 - s)^3", ("Eq. 38", "Eq. 39", "Eq. 40"), "F_R", "F_R,C,H", "gamma",
+    "gamma_C,H", ("Rolling force", "Limit of the rolling resistance force", "Rolling angle",
+                  "Critical rolling angle"), ("N", "rad"), __name__,
+    ("first_loading_force", "unloading_force", "reloading_force"))
+#: Eqs. 41-43: the rolling moment's branches, M_R = F_R r (R5)
+first_loading_moment, unloading_moment, reloading_moment = masing_branches(
+    virgin_curve, "1 - (1 - s)^3", ("Eq. 41", "Eq. 42", "Eq. 43"), "M_R", "M_R,C,H", "gamma",
+    "gamma_C,H", ("Rolling moment", "Limit of the rolling moment", "Rolling angle",
+                  "Critical rolling angle"), ("N m", "rad"), __name__,
+    ("first_loading_moment", "unloading_moment", "reloading_moment"))
 
 
 __all__ = ["virgin_curve", "virgin_curve_inverse", "virgin_curve_integral", "rolling_angle",

@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .branches import masing_branches
+
 
 @njit(cache=True, error_model="numpy")
 def virgin_curve(s):
@@ -146,61 +148,12 @@ def tangent_limit_displacement(F_TC, G_T, r_K):
     return F_TC / (4.0 * G_T * r_K)
 
 
-@njit(cache=True, error_model="numpy")
-def first_loading_force(delta, F_TC, delta_C):
-    """Eq. 28: F_T = F_T,C,H [1 - (1 - delta/delta_C,H)^(3/2)], sliding at F_T,C,H beyond [N].
-
-    Parameters
-    ----------
-    delta : float
-        Tangential displacement [m].
-    F_TC : float
-        Coulomb limit of the tangential force F_T,C,H [N].
-    delta_C : float
-        Tangential displacement at the Coulomb limit, delta_C,H [m].
-    """
-    return F_TC * virgin_curve(delta / delta_C)
-
-
-@njit(cache=True, error_model="numpy")
-def unloading_force(delta, delta_U, F_TU, F_TC, delta_C):
-    """Eq. 29: ``F_T = F_T,U - 2 F_T,C,H [1 - (1 - (delta_U - delta)/(2 delta_C,H))^(3/2)]`` [N].
-
-    Parameters
-    ----------
-    delta : float
-        Tangential displacement [m].
-    delta_U : float
-        Tangential displacement at the unloading reversal point [m].
-    F_TU : float
-        Tangential force at the unloading reversal point [N].
-    F_TC : float
-        Coulomb limit of the tangential force F_T,C,H [N].
-    delta_C : float
-        Tangential displacement at the Coulomb limit, delta_C,H [m].
-    """
-    return F_TU - 2.0 * F_TC * virgin_curve((delta_U - delta) / (2.0 * delta_C))
-
-
-@njit(cache=True, error_model="numpy")
-def reloading_force(delta, delta_reload, F_Treload, F_TC, delta_C):
-    """Eq. 30 with R4 (reversal point (-delta_reload, -F_T,reload), magnitudes):
-    ``F_T = -F_T,reload + 2 F_T,C,H [1 - (1 - (delta + delta_reload)/(2 delta_C,H))^(3/2)]`` [N].
-
-    Parameters
-    ----------
-    delta : float
-        Tangential displacement [m].
-    delta_reload : float
-        Magnitude of the tangential displacement at the reload reversal point (R4) [m].
-    F_Treload : float
-        Magnitude of the tangential force at the reload reversal point (R4) [N].
-    F_TC : float
-        Coulomb limit of the tangential force F_T,C,H [N].
-    delta_C : float
-        Tangential displacement at the Coulomb limit, delta_C,H [m].
-    """
-    return -F_Treload + 2.0 * F_TC * virgin_curve((delta + delta_reload) / (2.0 * delta_C))
+#: Eqs. 28-30 (the loading, unloading and reloading branches; R4: reload magnitudes)
+first_loading_force, unloading_force, reloading_force = masing_branches(
+    virgin_curve, "1 - (1 - s)^(3/2)", ("Eq. 28", "Eq. 29", "Eq. 30"), "F_T", "F_T,C,H",
+    "delta", "delta_C,H", ("Tangential force", "Coulomb limit of the tangential force",
+                           "Tangential displacement", "Tangential displacement at the Coulomb limit"),
+    ("N", "m"), __name__, ("first_loading_force", "unloading_force", "reloading_force"))
 
 
 __all__ = ["virgin_curve", "virgin_curve_inverse", "virgin_curve_integral", "tangential_stiffness",

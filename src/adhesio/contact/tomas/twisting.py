@@ -8,6 +8,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .branches import masing_branches
+
 
 @njit(cache=True, error_model="numpy")
 def virgin_curve(s):
@@ -154,60 +156,12 @@ def critical_twist_angle_closed(mu_i, kappa_A, p_f, G):
     return 3.0 * np.pi * mu_i * kappa_A * p_f / (4.0 * G)
 
 
-@njit(cache=True, error_model="numpy")
-def first_loading_moment(phi, M_toC, phi_C):
-    """Eq. 49: M_to = 4 M_to,C,H [sqrt(3 phi/phi_C + 1) - 3 phi/(4 phi_C) - 1], M_to,C,H beyond [N m].
-
-    Parameters
-    ----------
-    phi : float
-        Twist angle [rad].
-    M_toC : float
-        Limit of the twisting moment M_to,C,H [N m].
-    phi_C : float
-        Critical twist angle phi_C,H [rad].
-    """
-    return M_toC * virgin_curve(phi / phi_C)
-
-
-@njit(cache=True, error_model="numpy")
-def unloading_moment(phi, phi_U, M_toU, M_toC, phi_C):
-    """Eq. 53: M_to = M_to,U - 8 M_to,C,H [sqrt(3 (phi_U-phi)/(2 phi_C) + 1) - 3 (phi_U-phi)/(8 phi_C) - 1].
-
-    Parameters
-    ----------
-    phi : float
-        Twist angle [rad].
-    phi_U : float
-        Twist angle at the unloading reversal point [rad].
-    M_toU : float
-        Twisting moment at the unloading reversal point [N m].
-    M_toC : float
-        Limit of the twisting moment M_to,C,H [N m].
-    phi_C : float
-        Critical twist angle phi_C,H [rad].
-    """
-    return M_toU - 2.0 * M_toC * virgin_curve((phi_U - phi) / (2.0 * phi_C))
-
-
-@njit(cache=True, error_model="numpy")
-def reloading_moment(phi, phi_reload, M_toreload, M_toC, phi_C):
-    """Eq. 54 with R4: M_to = -M_to,reload + 8 M_to,C,H [sqrt(3 (phi_reload+phi)/(2 phi_C) + 1) - ... - 1].
-
-    Parameters
-    ----------
-    phi : float
-        Twist angle [rad].
-    phi_reload : float
-        Magnitude of the twist angle at the reload reversal point (R4) [rad].
-    M_toreload : float
-        Magnitude of the twisting moment at the reload reversal point (R4) [N m].
-    M_toC : float
-        Limit of the twisting moment M_to,C,H [N m].
-    phi_C : float
-        Critical twist angle phi_C,H [rad].
-    """
-    return -M_toreload + 2.0 * M_toC * virgin_curve((phi_reload + phi) / (2.0 * phi_C))
+#: Eqs. 49, 53, 54 (the loading, unloading and reloading branches; R4: reload magnitudes)
+first_loading_moment, unloading_moment, reloading_moment = masing_branches(
+    virgin_curve, "4 [sqrt(3 s + 1) - 3 s/4 - 1]", ("Eq. 49", "Eq. 53", "Eq. 54"), "M_to",
+    "M_to,C,H", "phi", "phi_C,H", ("Twisting moment", "Limit of the twisting moment",
+                                   "Twist angle", "Critical twist angle"),
+    ("N m", "rad"), __name__, ("first_loading_moment", "unloading_moment", "reloading_moment"))
 
 
 __all__ = ["virgin_curve", "virgin_curve_inverse", "virgin_curve_integral", "torsional_stiffness",
