@@ -62,3 +62,123 @@ def test_the_module_map_check_can_fail(tmp_path):
     listed = _module_map()
     assert "dem/engine/forces.py" in listed and "contact/tomas/kernels.py" in listed
     assert len(listed - {"dem/engine/forces.py"}) == len(listed) - 1
+
+
+# ----------------------------------------------------------------------------- import graph
+#: (importer, imported): packages whose modules may not import the other (layers point one way:
+#: contact < dem < powder < study)
+LAYERS = (("adhesio.contact", "adhesio.dem"), ("adhesio.dem", "adhesio.powder"),
+          ("adhesio.powder", "adhesio.study"))
+
+
+def _module_name(path, root):
+    parts = path.relative_to(root.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def import_graph(root):
+    """{module: the modules of ``root``'s package it imports}, every import statement counted
+    (module level and inside functions); ``from pkg import name`` counts ``pkg.name`` where that
+    is a module, else ``pkg``; a module's own packages are left out (importing a module imports
+    them first: no loop of the code)."""
+    files = {_module_name(p, root): p for p in root.rglob("*.py") if "__pycache__" not in p.parts}
+
+    def resolve(m):
+        while m and m not in files:
+            m = m.rpartition(".")[0]
+        return m
+
+    graph = {}
+    for name, path in files.items():
+        deps = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                deps |= {a.name for a in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                mod = node.module or ""
+                if node.level:
+                    base = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+                    base = base[:len(base) - node.level + 1]
+                    mod = ".".join(base + ([mod] if mod else []))
+                subs = {f"{mod}.{a.name}" for a in node.names if f"{mod}.{a.name}" in files}
+                deps |= subs | ({mod} if len(subs) < len(node.names) else set())
+        graph[name] = {d for d in map(resolve, deps) if d and d != name
+                       and not name.startswith(d + ".")}
+    return graph
+
+
+def layer_violations(graph, layers=LAYERS):
+    def within(m, pkg):
+        return m == pkg or m.startswith(pkg + ".")
+
+    return sorted((m, d) for m, deps in graph.items() for d in deps
+                  for a, b in layers if within(m, a) and within(d, b))
+
+
+def cycles(graph):
+    """The import cycles of ``graph``: its strongly connected components of two or more."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def _graph_with_lazy_commands():
+    """The package's import graph, with the commands ``adhesio`` imports by name (importlib)."""
+    from adhesio import cli
+
+    graph = import_graph(SRC)
+    graph["adhesio.cli"] |= {module for module, _ in cli.LAZY_COMMANDS.values()}
+    return graph
+
+
+def test_layers_point_one_way():
+    """contact -> dem, dem -> powder and powder -> study are refused (any import statement)."""
+    assert layer_violations(_graph_with_lazy_commands()) == []
+
+
+def test_no_module_imports_itself_through_others():
+    """No import cycle among adhesio's modules, counting imports inside functions and the
+    commands the CLI imports by name (``material``/``units``, the hertz-mindlin and tomas2007
+    laws, ``powder.cli`` and ``cli`` imported each other)."""
+    graph = _graph_with_lazy_commands()
+    assert {"adhesio.dem.laws.tomas2007", "adhesio.units"} <= set(graph)
+    assert "adhesio.powder.cli" in graph["adhesio.cli"]
+    assert cycles(graph) == []
+
+
+def test_the_import_graph_checks_can_fail(tmp_path):
+    """A cycle through a function-level import and a dem -> powder import are both found."""
+    pkg = tmp_path / "adhesio"
+    for rel, text in {"__init__.py": "", "a.py": "from . import b\n",
+                      "b.py": "def f():\n    from .a import x\n", "dem/__init__.py": "",
+                      "dem/k.py": "from ..powder import cell\n", "powder/__init__.py": "",
+                      "powder/cell.py": "from ..dem import k\n"}.items():
+        (pkg / rel).parent.mkdir(parents=True, exist_ok=True)
+        (pkg / rel).write_text(text)
+    graph = import_graph(pkg)
+    assert cycles(graph) == [["adhesio.a", "adhesio.b"], ["adhesio.dem.k", "adhesio.powder.cell"]]
+    assert layer_violations(graph) == [("adhesio.dem.k", "adhesio.powder.cell")]

@@ -44,7 +44,8 @@ def _prefer_openmp() -> None:
 
 _prefer_openmp()
 
-from .material import TomasMaterial, limestone, load_toml, preset, preset_names  # noqa: E402
+from .material import TomasMaterial, limestone, preset, preset_names  # noqa: E402
+from .units import load_toml  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -134,8 +134,8 @@ class TomasMaterial:
     """Parameters of one particle pair, SI units.
 
     Build one with :meth:`equal_spheres`, :meth:`from_dict`, :func:`preset` or
-    :func:`load_toml`; the constructor takes the fields below.  The object is frozen and
-    validated: a bad value raises :class:`adhesio.errors.ParameterError` naming it.
+    :func:`adhesio.units.load_toml`; the constructor takes the fields below.  The object is
+    frozen and validated: a bad value raises :class:`adhesio.errors.ParameterError` naming it.
 
     Parameters
     ----------
@@ -473,19 +473,9 @@ def preset(name: str, **overrides) -> TomasMaterial:
     return TomasMaterial.from_dict(data, name=name, reference=table[name])
 
 
-def load_toml(path: str | Path, table: str | None = None) -> TomasMaterial:
-    """A material from a TOML file: flat keys, or one table per material (``table`` selects
-    one; a file with a single table needs none).  Values are SI numbers or unit strings such as
-    ``"1.2um"``; the reader is :func:`adhesio.units.load_material_toml` (units stay at the
-    boundary: pint is imported only here)."""
-    from .units import load_material_toml
-
-    return load_material_toml(path, table)
-
-
 def limestone(**overrides) -> TomasMaterial:
     """The paper's limestone (Sect. 3.7): d = 1.2 um, given F_H0 = 2.64 nN and kappa_p = 0.153."""
     return preset("limestone", **overrides)
 
 
-__all__ = ["TomasMaterial", "preset", "preset_names", "load_toml", "limestone"]
+__all__ = ["TomasMaterial", "preset", "preset_names", "limestone"]

@@ -222,6 +222,15 @@ def load_material_toml(path: str | Path, table: str | None = None):
     return TomasMaterial.from_dict(convert_material_mapping(data), name=path.stem)
 
 
+def load_toml(path: str | Path, table: str | None = None):
+    """A :class:`~adhesio.material.TomasMaterial` from a TOML file (``adhesio.load_toml``):
+    flat keys, or one table per material (``table`` selects one; a file with a single table
+    needs none).  Values are SI numbers or unit strings such as ``"1.2um"``
+    (:func:`load_material_toml`; units stay at the boundary: adhesio.material imports no
+    unit parser)."""
+    return load_material_toml(path, table)
+
+
 def resolve_material(spec: str = "limestone", overrides=(), table: str | None = None):
     """The material of the CLI: a preset name or a TOML path, then ``--set`` overrides.
 

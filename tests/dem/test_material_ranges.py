@@ -8,6 +8,7 @@ import math
 
 import pytest
 
+from adhesio.dem import laws
 from adhesio.dem.laws import base
 from adhesio.dem.laws.hertz_mindlin import HertzMindlin, HertzMindlinLaw
 from adhesio.dem.laws.jkr import JKR, JKRLaw
@@ -16,16 +17,9 @@ from adhesio.dem.laws.tomas2007 import Tomas2007, Tomas2007Law
 from adhesio.errors import ParameterError
 from adhesio.material import preset
 
-#: a valid material of each law, every optional field given (so that each is checked)
-VALID = {
-    HertzMindlinLaw: dict(E=1e9, nu=0.3, mu=0.5, restitution=0.5, rolling_friction=0.1,
-                          adhesion_work=0.1, adhesion_range=1e-9),
-    JKRLaw: dict(E=1e9, nu=0.3, mu=0.5, restitution=0.5, adhesion_work=0.1, rolling_stiffness=10.0,
-                 rolling_damping=1.0, rolling_friction=0.1, twisting_friction=0.1, max_radius=1e-5),
-    LudingLaw: dict(k1=1e3, k2_max=5e3, kc=100.0, phi_f=0.05, mu=0.5, kt=200.0, gamma_n=1.0,
-                    gamma_t=1.0, kr=1.0, gamma_r=1.0, mu_r=0.1, ko=1.0, gamma_o=1.0, mu_o=0.1,
-                    E=1e9, nu=0.3),
-}
+#: a valid material of each law, every optional field given (so that each is checked): the
+#: law's own declaration (ContactLaw.example)
+VALID = {law: law.example for law in laws.REGISTRY if law.example is not None}
 #: the fields a value just inside a key's range needs changed with it (the dependent ranges
 #: the materials check in their own code)
 COMPANIONS = {
@@ -52,6 +46,18 @@ def _edges(key):
 
 
 CASES = [(law, key) for law in LAWS for key in _ranged(law)]
+
+
+def test_every_law_with_a_material_of_its_keys_declares_an_example():
+    """No law is silently left out: a law whose material's fields are its keys (validated by
+    base.check_fields) declares a valid example to test them from."""
+    for law in laws.REGISTRY:
+        if not dataclasses.is_dataclass(law.material):
+            continue
+        fields = {f.name for f in dataclasses.fields(law.material)} - {"name"}
+        if fields and fields <= {k.name for k in law.spec_keys}:
+            assert law in VALID, law.name
+    assert set(VALID) >= {laws.by_name(n) for n in ("hertz-mindlin", "jkr", "luding")}
 
 
 def test_every_ranged_field_has_a_key_and_every_key_a_field():

@@ -22,7 +22,7 @@ import warnings
 from pathlib import Path
 
 from .._argparse import EXIT_USAGE, Parser, UsageError
-from ..cli import join_negative_values
+from .._cliargs import join_negative_values
 from ..errors import AdhesioError, ParameterError
 
 
@@ -172,6 +172,23 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter):
         return super()._get_help_string(action)
 
 
+class _ModelChoices:
+    """The ``--model`` choices: the registered laws with a powder form
+    (:func:`adhesio.powder.models.models`), read from the law registry when a value is checked
+    or the choices are printed (the parser itself stays light)."""
+
+    def _names(self) -> tuple[str, ...]:
+        from .models import models
+
+        return models()
+
+    def __contains__(self, name) -> bool:
+        return name in self._names()
+
+    def __iter__(self):
+        return iter(self._names())
+
+
 def _parser():
     p = Parser(prog="adhesio test", description="powder tests in DEM (docs/powder.md)")
     sub = p.add_subparsers(dest="test")
@@ -189,8 +206,7 @@ def _parser():
         s.add_argument("--material", default="limestone", help="preset or TOML file")
         s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                        help="material override with units, e.g. kappa_p=0.076 or E=10MPa (repeatable)")
-        # = powder.models.MODELS (not imported here: the parser stays light; a test checks they agree)
-        s.add_argument("--model", choices=("tomas2007", "hertz-mindlin", "jkr"), default="tomas2007",
+        s.add_argument("--model", choices=_ModelChoices(), default="tomas2007",
                        help="contact law: the Tomas law of the material, or its hertz-mindlin or "
                             "jkr twin (docs/powder.md)")
         s.add_argument("--mu", type=float, default=None,
@@ -343,7 +359,7 @@ def _run_compare(args) -> int:
 def _material(args):
     """(law, d50, info) of --material, --set, --model, --mu, --mu-roll, --adhesion-work
     (:func:`adhesio.powder.models.build_model`, which ``adhesio study`` uses too)."""
-    from ..cli import material_of
+    from .._cliargs import material_of
     from .models import build_model
 
     material_of(args.material, args.set)      # a refused --set names the option and the text
@@ -656,7 +672,7 @@ def _as_option(exc, args):
 
 
 def _hint_of(exc) -> str:
-    from ..cli import _hint_of as hint
+    from .._cliargs import _hint_of as hint
 
     return hint(exc)
 

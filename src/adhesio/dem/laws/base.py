@@ -335,6 +335,11 @@ class ContactLaw:
 
     #: whether a scenario file can use the law (``spec_keys`` and :meth:`from_spec` declared)
     in_scenarios: ClassVar[bool] = False
+    #: the keyword arguments of a valid material of the law, every optional field given: the
+    #: material-range tests move each field just outside and just inside its key's range from
+    #: it; None for a law whose material is not a dataclass of its keys (tomas2007: a Tomas
+    #: pair, checked by its own tests)
+    example: ClassVar[dict | None] = None
 
     @classmethod
     def spec_key(cls, name: str) -> SpecKey:

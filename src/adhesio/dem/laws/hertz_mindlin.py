@@ -161,6 +161,8 @@ class HertzMindlinLaw(ContactLaw):
         return {"max_overlap": max(ov, 1e-6)}
 
     in_scenarios = True
+    example = dict(E=1e9, nu=0.3, mu=0.5, restitution=0.5, rolling_friction=0.1,
+                   adhesion_work=0.1, adhesion_range=1e-9)
     #: ``[materials.NAME] law = "hertz-mindlin"``: the HertzMindlin fields, in units
     spec_keys = (
         YOUNG,
@@ -188,9 +190,9 @@ class HertzMindlinLaw(ContactLaw):
             return super().from_spec(spec)
         if spec.law not in cls.spec_from:
             return super().from_spec(spec)  # the refusal, naming the law
-        from .tomas2007 import tomas_material
+        from . import by_name       # the twin's law through the registry (no mutual import)
 
-        t = tomas_material(spec)
+        t = by_name(spec.law).from_spec(spec).material
         v = spec.values
         return HertzMindlin(E=t.E1, nu=t.nu1, mu=t.mu_i, restitution=v["restitution"],
                             rolling_friction=v["rolling_friction"], adhesion_work=v["adhesion_work"],

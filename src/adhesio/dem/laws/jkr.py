@@ -221,6 +221,8 @@ class JKRLaw(ContactLaw):
         return {"max_overlap": max(d / R, 1e-6)}
 
     in_scenarios = True
+    example = dict(E=1e9, nu=0.3, mu=0.5, restitution=0.5, adhesion_work=0.1, rolling_stiffness=10.0,
+                   rolling_damping=1.0, rolling_friction=0.1, twisting_friction=0.1, max_radius=1e-5)
     #: ``[materials.NAME] law = "jkr"``: the JKR fields, in units
     spec_keys = (
         YOUNG,

@@ -178,6 +178,9 @@ class LudingLaw(ContactLaw):
         return super().rayleigh_time(m, radius, density)
 
     in_scenarios = True
+    example = dict(k1=1e3, k2_max=5e3, kc=100.0, phi_f=0.05, mu=0.5, kt=200.0, gamma_n=1.0,
+                   gamma_t=1.0, kr=1.0, gamma_r=1.0, mu_r=0.1, ko=1.0, gamma_o=1.0, mu_o=0.1,
+                   E=1e9, nu=0.3)
     #: ``[materials.NAME] law = "luding"``: the Luding fields, in units
     spec_keys = (
         SpecKey("k1", "N/m", required=True, lo=0.0, lo_open=True, valid="(0, inf) N/m",
