@@ -7,7 +7,10 @@
 * :mod:`.kernels` -- the numba kernels: closest point on a triangle, the contacts of a sphere
   with a mesh (one per smooth patch), the history rule, the wall velocity at a point;
 * :class:`TriangleGrid` -- triangles binned into a uniform cell grid (CSR);
-* :class:`MeshMotion`, :class:`MovingMesh` -- prescribed translation and rotation, VTK output.
+* :class:`MeshMotion`, :class:`MovingMesh` -- prescribed translation and rotation, VTK output;
+* :class:`MeshWall` -- a mesh as a wall of a :class:`~adhesio.dem.Simulation` (``meshes=``),
+  :class:`WallForceSeries` -- force and torque on every wall as time series
+  (:mod:`.walls`, the compiled passes in :mod:`.passes`).
 
 Reference: docs/geometry.md.
 """
@@ -23,9 +26,11 @@ from .kernels import (CONCAVE, CONVEX, EDGE, FACE, FLAT, NONMANIFOLD, OPEN, VERT
                       wall_velocity)
 from .mesh import GeometryError, GeometryWarning, RigidTransform, TriangleMesh, axis_angle_matrix
 from .motion import MeshMotion, MovingMesh, write_mesh_vtk
+from .walls import MeshWall, MeshWalls, WallForceSeries
 from . import primitives
 
-__all__ = ["TriangleMesh", "RigidTransform", "GeometryError", "GeometryWarning", "TriangleGrid",
+__all__ = ["MeshWall", "MeshWalls", "WallForceSeries", "TriangleMesh", "RigidTransform",
+           "GeometryError", "GeometryWarning", "TriangleGrid",
            "MeshMotion", "MovingMesh", "write_mesh_vtk", "primitives", "sphere_contacts",
            "MeshContacts", "feature_kind", "axis_angle_matrix", "closest_point_triangle",
            "mesh_contacts", "contact_rank", "match_contacts", "wall_velocity",

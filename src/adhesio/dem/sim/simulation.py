@@ -56,6 +56,10 @@ class Simulation:
     state : ParticleState
     model : ContactModel
     walls : sequence of PlaneWall
+    meshes : sequence of :class:`adhesio.dem.geometry.MeshWall`
+        Triangle-mesh walls, fixed or in prescribed rigid motion (docs/geometry.md).
+    mesh_contacts : int
+        Mesh contacts one particle may hold at once (all meshes together; default 6).
     box : (lo, hi), optional
         Box corners [m]; required on periodic axes (the box length is the period).
     periodic : (bool, bool, bool)
@@ -97,7 +101,7 @@ class Simulation:
                  gravity=(0.0, 0.0, -9.81), skin=None,
                  force: bool = False, sort_every: int = 10, energy_every: int = 100,
                  capacity: int = 0, threads: int | None = None, max_overlap: float = 0.01,
-                 max_normal_force: float | None = None):
+                 max_normal_force: float | None = None, meshes=(), mesh_contacts: int = 6):
         if not isinstance(state, ParticleState):
             raise ParameterError("state", type(state).__name__, "a ParticleState")
         if not isinstance(model, ContactModel):
@@ -118,6 +122,11 @@ class Simulation:
         # the components: walls controller, periodic frame, energy ledger (each declares its
         # checkpoint schema); the engine arrays the kernels read are theirs (properties below)
         self.walls = WallSet(walls, model.n_materials)
+        self.meshes = None      # mesh walls (geometry.walls.MeshWalls); None: the plane path only
+        if len(meshes):
+            from ..geometry.walls import MeshWalls
+
+            self.meshes = MeshWalls(meshes, model.n_materials, n, model.nhist, mesh_contacts)
         self.frame = Frame(periodic, box, shear_rate)
         self.ledger = EnergyLedger(state, self._sampled_or_none if model.samples_energy else None)
         self.gravity = np.array(gravity, dtype=np.float64).reshape(3)
@@ -129,7 +138,8 @@ class Simulation:
             raise ParameterError("skin", skin, "(0, inf) m")
         self.energy_every = int(energy_every)
         self.threads = threads
-        self.timestep = _ts.estimate(state, model, self.walls, max_overlap, max_normal_force)
+        self.timestep = _ts.estimate(state, model, [*self.walls, *(self.meshes or ())],
+                                     max_overlap, max_normal_force)
         if dt is None:
             dt = self.timestep.recommended
         if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) \
@@ -215,7 +225,8 @@ class Simulation:
                 (self.contacts.checkpoint, self.contacts), (self.frame.checkpoint, self.frame),
                 (self.walls.checkpoint, self.walls), (self.ledger.checkpoint, self.ledger),
                 (self.neighbours.checkpoint, self.neighbours),
-                (self.model_checkpoint, self.model)]
+                (self.model_checkpoint, self.model)] + \
+            ([(self.meshes.checkpoint, self.meshes)] if self.meshes is not None else [])
 
     # the engine arrays of the components, as the kernel calls use them
     _pbc = property(lambda self: self.frame.pbc)
@@ -327,6 +338,8 @@ class Simulation:
         """Rebuild the Verlet list now (history is carried over); ``sort`` forces/forbids the
         spatial sort (default: every ``sort_every``-th rebuild): :mod:`adhesio.dem.sim.rebuild`."""
         self.neighbours.rebuild(self, sort)
+        if self.meshes is not None:
+            self.meshes.follow(self.state)   # (the sort moved the particles' rows)
 
     # ------------------------------------------------------------------ walls
     def wall_index(self, name: str) -> int:
@@ -454,7 +467,10 @@ class Simulation:
 
     def _sampled_or_none(self) -> np.ndarray:
         # the ledger's source of sampled stored energy (laws with stored_energy)
-        return _sampled_stored(self) if self.contacts.n_active else np.zeros(4)
+        out = _sampled_stored(self) if self.contacts.n_active else np.zeros(4)
+        if self.meshes is not None:
+            self.meshes.sampled(self, out)
+        return out
 
     # ------------------------------------------------------------------ internals
     def _check_before_rebuild(self) -> None:
@@ -499,19 +515,26 @@ class Simulation:
         tl = np.zeros(NTALLY)
         direct = _direct()  # the same for both passes
         contact_forces(P, C, W, F, T, float(dt), tl, direct)
+        if self.meshes is not None:
+            self.meshes.evaluate(self, tl, dt)
         self.tally[:NTALLY] += tl
         self.tally[TL_ELASTIC] = tl[TL_ELASTIC]
         self.tally[TL_TOUCHING] = tl[TL_TOUCHING]
         gather_kick(P, C, self.gravity, 0.0, direct)
         wall_update(C, W, 0.0, self.tally)
+        if self.meshes is not None:
+            self.meshes.update(self, 0.0)
 
     def _advance(self, nsteps: int) -> None:
         st = self.state
         done = 0
         while done < nsteps:
-            P, C, W, F, T = groups.of(self)   # (again after each rebuild: the list's arrays change)
-            k, need = advance(nsteps - done, self._resume, self.dt, self.gravity, 0.5 * self.skin,
-                              P, C, W, F, T, self.tally, _direct())
+            if self.meshes is not None:
+                k, need = self.meshes.advance(self, nsteps - done, _direct())
+            else:
+                P, C, W, F, T = groups.of(self)   # (again after each rebuild: the list's arrays change)
+                k, need = advance(nsteps - done, self._resume, self.dt, self.gravity,
+                                  0.5 * self.skin, P, C, W, F, T, self.tally, _direct())
             done += k
             st.step += k
             # one addition per step, as if every chunk were one step long: the time does not
