@@ -308,3 +308,35 @@ def test_mesh_of_a_hundred_thousand_triangles_runs():
     assert (sim.meshes.live == 1).sum() == 40
     assert sim.meshes.wall_forces()[0][0, 2] < 0
     assert time.perf_counter() - t0 < 60.0
+
+
+def test_mesh_vtk_at_its_pose_and_plane_wall_torque(tmp_path):
+    """A turning mesh is written at its current pose (the pose of MovingMesh at the same time);
+    the torque of a sphere resting on a plane wall is r x F about the wall's point."""
+    from adhesio.dem.geometry import MovingMesh, WallForceSeries
+    from adhesio.dem.geometry.walls import plane_wall_loads
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GeometryWarning)
+        tube = primitives.cylinder(0.006, 0.004, segments=24)
+    mo = MeshMotion.rotation((1, 1, 0), 3.0, centre=(0.001, 0.0, 0.002))
+    st = ParticleState.spheres([[0.0, 0.0, 0.002], [0.003, 0.02, R]], R, RHO)
+    sim = Simulation(st, hm_model(), walls=[PlaneWall((0, 0.02, 0), (0, 0, 1))],
+                     meshes=[MeshWall(tube, mo, name="tube")], dt=2e-7, gravity=(0, 0, -9.81))
+    series = WallForceSeries(every=250)
+    sim.run(1000, operations=[series])
+    ref = MovingMesh(tube, mo)
+    ref.set_time(sim.meshes.time[0])
+    np.testing.assert_allclose(sim.meshes.vertices("tube"), ref.vertices, atol=1e-15)
+    np.testing.assert_allclose(sim.meshes.normals(0), ref.normals, atol=1e-15)
+    out = sim.meshes.write_vtk(0, tmp_path / "tube")
+    assert out.endswith(".vtu") and (tmp_path / "tube.vtu").stat().st_size > 0
+    f, t = plane_wall_loads(sim)
+    np.testing.assert_array_equal(f[0], sim.wall_force(0))
+    assert f[0, 2] < 0
+    lever = st.x[1] - [0.0, 0.02, 0.0]
+    lever[2] = 0.0
+    np.testing.assert_allclose(t[0], np.cross(lever, f[0]), rtol=1e-6, atol=1e-12 * abs(f[0, 2]))
+    arr = series.arrays()
+    assert arr["plane_force"].shape == (4, 1, 3) and arr["mesh_force"].shape == (4, 1, 3)
+    np.testing.assert_array_equal(arr["plane_force"][-1], f)
