@@ -340,3 +340,22 @@ def test_mesh_vtk_at_its_pose_and_plane_wall_torque(tmp_path):
     arr = series.arrays()
     assert arr["plane_force"].shape == (4, 1, 3) and arr["mesh_force"].shape == (4, 1, 3)
     np.testing.assert_array_equal(arr["plane_force"][-1], f)
+
+
+def test_more_mesh_contacts_than_slots_is_refused_naming_the_parameter():
+    """A sphere in the corner of a box has three face contacts: with two slots the pass refuses
+    (naming mesh_contacts); a bad count is refused when the simulation is made."""
+    from adhesio.errors import ParameterError
+
+    box = primitives.box((0, 0, 0), (0.01, 0.01, 0.01), divisions=2)
+    st = ParticleState.spheres([[0.9 * R, 0.9 * R, 0.9 * R]], R, RHO)
+    sim = Simulation(st, hm_model(), meshes=[MeshWall(box)], mesh_contacts=2, dt=1e-7)
+    with pytest.raises(ParameterError, match="mesh_contacts"):
+        sim.compute_forces()
+    with pytest.raises(ParameterError, match="mesh_contacts"):
+        Simulation(ParticleState.spheres([[0.9 * R] * 3], R, RHO), hm_model(),
+                   meshes=[MeshWall(box)], mesh_contacts=0, dt=1e-7)
+    ok = Simulation(ParticleState.spheres([[0.9 * R] * 3], R, RHO), hm_model(),
+                    meshes=[MeshWall(box)], dt=1e-7)
+    ok.compute_forces()
+    assert len(ok.meshes.contact_arrays(ok.state)["i"]) == 3

@@ -20,7 +20,7 @@ from the particle to the wall, the overlap of the contact kernel, the wall's vel
 contact point (v + omega x (p - centre)) and its angular velocity.
 
 A particle holds at most ``max_contacts`` mesh contacts at a time (slots of its row, all meshes
-together); more is refused with a ParameterError naming ``max_contacts``.  A simulation
+together); more is refused with a ParameterError naming ``mesh_contacts``.  A simulation
 without meshes runs none of this.
 
 Units are SI.  Reference: docs/geometry.md, "Mesh walls in a simulation".
@@ -114,7 +114,7 @@ class MeshWalls:
                 raise ParameterError(f"meshes[{k}].material", w.material, f"[0, {n_materials})")
         if isinstance(max_contacts, bool) or not isinstance(max_contacts, (int, np.integer)) \
                 or not 1 <= max_contacts <= 64:
-            raise ParameterError("max_contacts", max_contacts, "an integer in [1, 64]")
+            raise ParameterError("mesh_contacts", max_contacts, "an integer in [1, 64]")
         self.max_contacts = int(max_contacts)
         nm = len(self._walls)
         self.names = ",".join(w.name for w in self._walls)
@@ -299,7 +299,7 @@ class MeshWalls:
 
     def _check_overflow(self, over: int) -> None:
         if over:
-            raise ParameterError("max_contacts", self.max_contacts,
+            raise ParameterError("mesh_contacts", self.max_contacts,
                                  f"more than {self.max_contacts} (a particle touched more mesh "
                                  "features at once: give the simulation a larger mesh_contacts)")
 
