@@ -56,7 +56,8 @@ ENERGY_KEYS = ("W_in", "elastic", "dissipated", "dissipated_damping", "dissipate
 
 
 def case_paths() -> list[Path]:
-    return sorted(CASE_DIR.glob("*.toml"))
+    """The case files: those of CASE_DIR and those of laws brought by :func:`register_checks`."""
+    return sorted(CASE_DIR.glob("*.toml")) + [p for ps in _EXTRA_CASES.values() for p in ps]
 
 
 def load_case(path: Path) -> dict:
@@ -360,41 +361,6 @@ def _shear_since_contact(case, res, k):
     return s
 
 
-def check_hertz(case, res, k, p):
-    """Hertz (HM): F_N = 4/3 E_eff sqrt(R*) d^3/2 + eta_n v_n - F_0 (LIGGGHTS damping)."""
-    E, G, R, m, a, b = _hm_pair(case, res)
-    d = _overlap(res["stages"][k])
-    e = 0.5 * (a.restitution + b.restitution)
-    eta = 2.0 * math.sqrt(5.0 / 6.0) * _beta(e) * math.sqrt(2.0 * E * math.sqrt(R * d) * m)
-    w = math.sqrt(a.adhesion_work * b.adhesion_work)
-    want = 4.0 / 3.0 * E * math.sqrt(R) * d ** 1.5 + eta * _speed(case, k) - 2 * math.pi * w * R
-    return res["stages"][k]["F_N"], want
-
-
-def check_hm_tail(case, res, k, p):
-    """HM adhesive tail apart: F_N = -F_0 (1 + d/h_0), F_0 = 2 pi sqrt(w_a w_b) R*."""
-    E, G, R, m, a, b = _hm_pair(case, res)
-    d = _overlap(res["stages"][k])
-    F0 = 2 * math.pi * math.sqrt(a.adhesion_work * b.adhesion_work) * R
-    h0 = 0.5 * (a.range + b.range)
-    return res["stages"][k]["F_N"], -F0 * (1 + d / h0) if d > -h0 else 0.0
-
-
-def _friction_load(case, res, k):
-    law = case["material"][0]["law"]
-    s = res["stages"][k]
-    if law == "hertz-mindlin":
-        E, G, R, m, a, b = _hm_pair(case, res)
-        return s["F_N"] + 2 * math.pi * math.sqrt(a.adhesion_work * b.adhesion_work) * R
-    if law == "jkr":
-        E, G, R, m, a, b = _hm_pair(case, res)
-        return s["F_N"] + 3 * math.pi * math.sqrt(a.adhesion_work * b.adhesion_work) * R
-    if law == "luding":
-        lu = _luding_pair(res)
-        return s["F_N"] + lu["kc"] * _overlap(s)
-    raise KeyError(law)
-
-
 def check_mindlin(case, res, k, p):
     """Mindlin no-slip spring (HM, JKR): F_T = 8 G_eff a s + eta_t v_t, a = sqrt(R* d) (HM)
     or the JKR radius, eta_t = eta_n sqrt(4 G_eff/E_eff) (LIGGGHTS); F_T along s."""
@@ -412,49 +378,37 @@ def check_mindlin(case, res, k, p):
 
 
 def check_coulomb(case, res, k, p):
-    """Coulomb's limit on the total tangential force: |F_T| = mu F_load (the law's load)."""
-    law = case["material"][0]["law"]
-    if law == "tomas2007":
-        t = _tomas(res)
-        s = res["stages"][k]
-        return s["F_T"], t["mu"] * (s["F_N"] + _tomas_FH(res, s))
+    """Coulomb's limit on the total tangential force: |F_T| = mu F_load (the law's load, its
+    module's ``friction_load``; or the law's own closed form, its ``coulomb``)."""
+    mod = law_checks(case)
+    if hasattr(mod, "coulomb"):
+        return mod.coulomb(case, res, k)
     a, b = res["materials"]
     mu = 0.5 * (a.mu + b.mu)
-    return res["stages"][k]["F_T"], mu * _friction_load(case, res, k)
+    return res["stages"][k]["F_T"], mu * mod.friction_load(case, res, k)
 
 
 def check_rolling_limit(case, res, k, p):
-    """Rolling limit: HM |M_R| = mu_r R* F_load (constant directional torque), JKR sds
-    |M_R| = R* mu_r F_load, Luding |M_R| = R* mu_r F_load; Tomas M_R,C,H = (F_N + F_H) r_K (Eq. 37)."""
-    law = case["material"][0]["law"]
-    s = res["stages"][k]
-    if law == "tomas2007":
-        t = _tomas(res)
-        fl = s["F_N"] + _tomas_FH(res, s)
-        return s["M_R"], fl * math.sqrt(fl / (math.pi * t["kappa_A"] * t["p_f"]))
-    if law == "luding":
-        lu = _luding_pair(res)
-        return s["M_R"], lu["mu_r"] * lu["R"] * _friction_load(case, res, k)
+    """Rolling limit: |M_R| = mu_r R* F_load (HM: constant directional torque; JKR: sds), or
+    the law's own closed form (its module's ``rolling_limit``: Luding, Tomas Eq. 37)."""
+    mod = law_checks(case)
+    if hasattr(mod, "rolling_limit"):
+        return mod.rolling_limit(case, res, k)
     E, G, R, m, a, b = _hm_pair(case, res)
     mur = 0.5 * (a.rolling_friction + b.rolling_friction)
-    return s["M_R"], mur * R * _friction_load(case, res, k)
+    return res["stages"][k]["M_R"], mur * R * mod.friction_load(case, res, k)
 
 
 def check_twisting_limit(case, res, k, p):
-    """Twisting limit: JKR (Marshall) |M_to| = mu_w (2/3) a F_load; Luding R* mu_o F_load;
-    Tomas M_to,C,H = (2/3) mu_i (F_N + F_H) r_K (Eq. 46)."""
-    law = case["material"][0]["law"]
+    """Twisting limit: |M_to| = mu_w (2/3) a F_load (Marshall, a the contact radius), or the
+    law's own closed form (its module's ``twisting_limit``: Luding, Tomas Eq. 46)."""
+    mod = law_checks(case)
     s = res["stages"][k]
-    if law == "tomas2007":
-        t = _tomas(res)
-        fl = s["F_N"] + _tomas_FH(res, s)
-        return abs(s["M_to"]), 2.0 / 3.0 * t["mu"] * fl * math.sqrt(fl / (math.pi * t["kappa_A"] * t["p_f"]))
-    if law == "luding":
-        lu = _luding_pair(res)
-        return abs(s["M_to"]), lu["R"] * lu["mu_o"] * _friction_load(case, res, k)
+    if hasattr(mod, "twisting_limit"):
+        return mod.twisting_limit(case, res, k)
     E, G, R, m, a, b = _hm_pair(case, res)
     muw = 0.5 * (a.twisting_friction + b.twisting_friction)
-    return abs(s["M_to"]), muw * 2.0 / 3.0 * s["history"]["contact_radius"] * _friction_load(case, res, k)
+    return abs(s["M_to"]), muw * 2.0 / 3.0 * s["history"]["contact_radius"] * mod.friction_load(case, res, k)
 
 
 def check_zero(case, res, k, p):
@@ -462,213 +416,69 @@ def check_zero(case, res, k, p):
     return res["stages"][k][p["quantity"]], 0.0
 
 
-def check_jkr_curve(case, res, k, p):
-    """JKR (J1, J2): the contact radius a of the history gives the overlap,
-    d = a^2/R* - sqrt(2 pi w a/E), and the force, F = 4 E a^3/(3 R*) - sqrt(8 pi w E a^3);
-    the value compared is the pair (d, F)."""
-    E, G, R, m, a, b = _hm_pair(case, res)
-    w = math.sqrt(a.adhesion_work * b.adhesion_work)
-    s = res["stages"][k]
-    rad = s["history"]["contact_radius"]
-    d = rad * rad / R - math.sqrt(2 * math.pi * w * rad / E)
-    F = 4 * E * rad ** 3 / (3 * R) - math.sqrt(8 * math.pi * w * E * rad ** 3)
-    return np.array([_overlap(s), s["F_N"]]), np.array([d, F])
+#: the folder of the per-law check modules: ``<law name as an identifier>.py`` for each law
+LAW_CHECK_DIR = Path(__file__).resolve().parent / "two_body_laws"
+#: {law name: its check module}: the modules of LAW_CHECK_DIR and those of :func:`register_checks`
+_LAW_CHECKS: dict = {}
+#: {law name: [case files]} of laws registered with their own cases (:func:`register_checks`)
+_EXTRA_CASES: dict = {}
 
 
-def check_jkr_pull_off(case, res, k, p):
-    """JKR pull-off: the least force of the stage is F_c = -(3/2) pi w R* (J3)."""
-    E, G, R, m, a, b = _hm_pair(case, res)
-    w = math.sqrt(a.adhesion_work * b.adhesion_work)
-    return res["stages"][k]["F_N_min"], -1.5 * math.pi * w * R
+def _load_checks(path: Path):
+    """Run a law's check module with ``tb`` set to this module (its shared helpers)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(f"two_body_laws.{path.stem}", path)
+    mod = importlib.util.module_from_spec(spec)
+    mod.tb = sys.modules[__name__]
+    sys.modules[spec.name] = mod        # (a dataclass of the module looks itself up there)
+    spec.loader.exec_module(mod)
+    return mod
 
 
-def check_jkr_neck(case, res, k, p):
-    """JKR neck: live (state contact) at the stage's end iff the overlap is above the critical
-    overlap d_c = -(3/4)(pi^2 w^2 R*/E^2)^(1/3) (J5); the value is 1 in contact, 0 apart."""
-    E, G, R, m, a, b = _hm_pair(case, res)
-    w = math.sqrt(a.adhesion_work * b.adhesion_work)
-    dc = -0.75 * (math.pi ** 2 * w ** 2 * R / E ** 2) ** (1.0 / 3.0)
-    s = res["stages"][k]
-    return float(s["state"] == 1), float(s["overlap"] > dc)
+def register_checks(path, cases=()) -> None:
+    """Add the check module ``path`` (a file declaring ``LAW`` and its checks, as those of
+    LAW_CHECK_DIR) and the law's case files ``cases``: how a law of another package, or one
+    registered by a test, brings its two-body checks."""
+    mod = _load_checks(Path(path))
+    _LAW_CHECKS[mod.LAW] = mod
+    _EXTRA_CASES[mod.LAW] = [Path(c) for c in cases]
+    checks.cache_clear()
 
 
-# ---- Luding
-def _luding_pair(res):
-    a, b = res["materials"]
-
-    def H(x, y):
-        return 2 * x * y / (x + y) if x + y > 0 else 0.0
-
-    k1 = H(a.k1, b.k1)
-    kp = max(H(a.k2_max, b.k2_max), k1)
-    sim = res["sim"]
-    r = sim.state.radius
-    R = r[0] * r[1] / (r[0] + r[1])
-    phi = 0.5 * (a.phi_f + b.phi_f)
-    dp = kp / (kp - k1) * phi * 2 * R if kp > k1 else math.inf
-    return {"k1": k1, "kp": kp, "kc": H(a.kc, b.kc), "dp": dp, "mu": 0.5 * (a.mu + b.mu),
-            "mu_r": 0.5 * (a.mu_r + b.mu_r), "mu_o": 0.5 * (a.mu_o + b.mu_o), "R": R,
-            "kt": H(a.k_t, b.k_t)}
+def law_modules() -> dict:
+    """{law name: check module}: one per file of LAW_CHECK_DIR, and the registered ones."""
+    if not any(m.__file__.startswith(str(LAW_CHECK_DIR)) for m in _LAW_CHECKS.values()):
+        for path in sorted(LAW_CHECK_DIR.glob("*.py")):
+            mod = _load_checks(path)
+            _LAW_CHECKS.setdefault(mod.LAW, mod)
+    return _LAW_CHECKS
 
 
-def _luding_k2(lu, dmax):
-    return lu["kp"] if dmax >= lu["dp"] else lu["k1"] + (lu["kp"] - lu["k1"]) * dmax / lu["dp"]
+def law_checks(case: dict):
+    """The check module of a case's law (KeyError naming the law and the folder if none)."""
+    law = case["material"][0]["law"]
+    try:
+        return law_modules()[law]
+    except KeyError:
+        raise KeyError(f"no two-body checks for the law {law!r}: add {LAW_CHECK_DIR.name}/"
+                       f"<name>.py (LAW = {law!r}) or register_checks()") from None
 
 
-def check_luding_virgin(case, res, k, p):
-    """Luding virgin loading: F = k_1 d, delta_max = d."""
-    lu = _luding_pair(res)
-    s = res["stages"][k]
-    return np.array([s["F_N"], s["history"]["delta_max"]]), np.array([lu["k1"] * _overlap(s), _overlap(s)])
-
-
-def check_luding_unload(case, res, k, p):
-    """Luding unloading: F = k_2 (d - d_0), k_2 = k_1 + (k_p - k_1) d_max/d_p,
-    d_0 = (1 - k_1/k_2) d_max, with d_max the largest overlap of the path (p['delta_max'])."""
-    lu = _luding_pair(res)
-    s = res["stages"][k]
-    dmax = max(_overlap(st) for st in res["stages"][:k + 1])
-    k2 = _luding_k2(lu, dmax)
-    return s["F_N"], k2 * (_overlap(s) - (1 - lu["k1"] / k2) * dmax)
-
-
-def check_luding_adhesive(case, res, k, p):
-    """Luding pull-off: the unloading branch meets the adhesive limit at
-    d_min = (k_2 - k_1)/(k_2 + k_c) d_max, the largest tension -k_c d_min (the stage ends
-    there): the pair (F, least F of the stage)."""
-    lu = _luding_pair(res)
-    s = res["stages"][k]
-    dmax = max(_overlap(st) for st in res["stages"][:k + 1])
-    k2 = _luding_k2(lu, dmax)
-    dmin = (k2 - lu["k1"]) / (k2 + lu["kc"]) * dmax
-    return np.array([s["F_N"], s["F_N_min"]]), np.array([-lu["kc"] * dmin, -lu["kc"] * dmin])
-
-
-def check_luding_adhesive_limit(case, res, k, p):
-    """Luding adhesive limit: F = -k_c d."""
-    lu = _luding_pair(res)
-    s = res["stages"][k]
-    return s["F_N"], -lu["kc"] * _overlap(s)
-
-
-def check_linear_spring(case, res, k, p):
-    """Luding tangential spring: F_T = k_t s (along s) below Coulomb's limit."""
-    lu = _luding_pair(res)
-    sv = _shear_since_contact(case, res, k)
-    return np.asarray(res["stages"][k]["F_T_vec"]), lu["kt"] * (sv[0] * res["t1"] + sv[1] * res["t2"])
-
-
-# ---- Tomas
-def _tomas(res):
-    m = res["materials"][0].material
-    sim = res["sim"]
-    r = sim.state.radius
-    r12 = r[0] * r[1] / (r[0] + r[1])
-    s = r12 / m.r12
-    F_H0 = m.F_H0 * s
-    hf = r12 * (3 * math.pi * m.p_f * (m.kappa_A - m.kappa_p) / (2 * m.E_star)) ** 2
-    return {"r12": r12, "F_H0": F_H0, "E": m.E_star, "a0": m.a0, "p_f": m.p_f, "kappa_A": m.kappa_A,
-            "kappa_p": m.kappa_p, "kappa": m.kappa_p / (m.kappa_A - m.kappa_p), "mu": m.mu_i,
-            "h_f": hf, "linear": m.adhesion_in_limits == "linear"}
-
-
-def _tomas_FH(res, s):
-    """F_H of the friction limits: Eq. 17 at the stored F_N,U (linear) or Eq. 16 (exact)."""
-    t = _tomas(res)
-    hu = s["history"]["unload_overlap"]
-    if hu <= t["h_f"]:
-        return t["F_H0"]
-    if t["linear"]:
-        return (1 + t["kappa"]) * t["F_H0"] + t["kappa"] * s["history"]["unload_force"]
-    return math.pi * t["r12"] * t["kappa_p"] * t["p_f"] * s["history"]["plastic_overlap"] + t["F_H0"]
-
-
-def check_tomas_approach(case, res, k, p):
-    """Tomas Eq. 1: F_N = -F_H0 a0^2/(a0 - h)^2 apart (h < 0)."""
-    t = _tomas(res)
-    h = _overlap(res["stages"][k])
-    return res["stages"][k]["F_N"], -t["F_H0"] * t["a0"] ** 2 / (t["a0"] - h) ** 2
-
-
-def check_tomas_elastic(case, res, k, p):
-    """Tomas Eq. 3 (R1): F_N = 2/3 E* sqrt(r12 h^3) - F_H0 below yield (h <= h_K,f)."""
-    t = _tomas(res)
-    h = _overlap(res["stages"][k])
-    assert 0 < h <= t["h_f"]
-    return res["stages"][k]["F_N"], 2.0 / 3.0 * t["E"] * math.sqrt(t["r12"] * h ** 3) - t["F_H0"]
-
-
-def check_tomas_yield(case, res, k, p):
-    """Tomas Eq. 7: F_N = pi r12 p_f (kappa_A - kappa_p) h - F_H0 on the yield limit."""
-    t = _tomas(res)
-    h = _overlap(res["stages"][k])
-    assert h > t["h_f"]
-    return res["stages"][k]["F_N"], math.pi * t["r12"] * t["p_f"] * (t["kappa_A"] - t["kappa_p"]) * h - t["F_H0"]
-
-
-def check_tomas_unload(case, res, k, p):
-    """Tomas Eqs. 12-13: F_N = 2/3 E* sqrt(r12 (h - h_A)^3) - pi r12 kappa_p p_f h_A - F_H0,
-    with h_A the fixed point h_A = h_U - (h_f (h_U + kappa h_A)^2)^(1/3) of the stored h_U
-    (iterated here from 0); the pair (F_N, h_A of the history)."""
-    t = _tomas(res)
-    s = res["stages"][k]
-    hu = s["history"]["unload_overlap"]
-    ha = 0.0
-    for _ in range(200):
-        ha = hu - np.cbrt(t["h_f"] * (hu + t["kappa"] * ha) ** 2)
-    h = _overlap(s)
-    F = (2.0 / 3.0 * t["E"] * math.sqrt(t["r12"] * (h - ha) ** 3)
-         - math.pi * t["r12"] * t["kappa_p"] * t["p_f"] * ha - t["F_H0"])
-    return np.array([s["F_N"], s["history"]["plastic_overlap"]]), np.array([F, ha])
-
-
-def check_tomas_pull_off(case, res, k, p):
-    """Tomas pull-off at the adhesion limit A (Eqs. 11, 16): the stage ends at h = h_A, where
-    F_N = -F_H = -(pi r12 kappa_p p_f h_A + F_H0), the least force of the unloading."""
-    t = _tomas(res)
-    s = res["stages"][k]
-    ha = s["history"]["plastic_overlap"]
-    want = -(math.pi * t["r12"] * t["kappa_p"] * t["p_f"] * ha + t["F_H0"])
-    return np.array([s["F_N"], s["F_N_min"]]), np.array([want, want])
-
-
-def check_tomas_detachment(case, res, k, p):
-    """Tomas detachment beyond A (Eq. 15 with R2, R3): a = a0 + h_A - h,
-    F_N = -F_H0 a0^2/a^2 - pi r12 kappa_p p_f h_A a0^3/a^3."""
-    t = _tomas(res)
-    s = res["stages"][k]
-    ha = s["history"]["plastic_overlap"]
-    a = t["a0"] + ha - _overlap(s)
-    want = (-t["F_H0"] * t["a0"] ** 2 / a ** 2
-            - math.pi * t["r12"] * t["kappa_p"] * t["p_f"] * ha * t["a0"] ** 3 / a ** 3)
-    return s["F_N"], want
-
-
-def _tomas_limits(res, s):
-    """(F_N + F_H, r_K) of a stage end: r_K^2 = (F_N + F_H)/(pi kappa_A p_f) (Eq. 23)."""
-    t = _tomas(res)
-    fl = s["F_N"] + _tomas_FH(res, s)
-    return fl, math.sqrt(fl / (math.pi * t["kappa_A"] * t["p_f"]))
-
-
-def check_tomas_tangential(case, res, k, p):
-    """Tomas first tangential loading (Eq. 28): F_T = F_T,C,H [1 - (1 - d/d_C,H)^(3/2)],
-    F_T,C,H = mu_i (F_N + F_H) (Eq. 25), d_C,H = 3 F_T,C,H/(8 G_T r_K) (Eq. 26); along d."""
-    t = _tomas(res)
-    s = res["stages"][k]
-    m = res["materials"][0].material
-    fl, rk = _tomas_limits(res, s)
-    ftc = t["mu"] * fl
-    dc = 3.0 * ftc / (8.0 * m.G_tangential * rk)
-    sv = _shear_since_contact(case, res, k)
-    d = float(np.hypot(*sv))
-    assert d < dc
-    u = (sv[0] * res["t1"] + sv[1] * res["t2"]) / d
-    return np.asarray(s["F_T_vec"]), ftc * (1.0 - (1.0 - d / dc) ** 1.5) * u
-
-
-CHECKS = {f.__name__[len("check_"):]: f for f in list(globals().values())
-          if callable(f) and getattr(f, "__name__", "").startswith("check_")}
+@functools.lru_cache(maxsize=None)
+def checks() -> dict:
+    """{kind: check} of the shared checks here and of every law's module (a kind is named by
+    one module only)."""
+    out = {f.__name__[len("check_"):]: f for f in list(globals().values())
+           if callable(f) and getattr(f, "__name__", "").startswith("check_")}
+    for mod in law_modules().values():
+        for name, f in vars(mod).items():
+            if name.startswith("check_") and callable(f) and getattr(f, "__module__", None) == mod.__name__:
+                kind = name[len("check_"):]
+                if kind in out and out[kind] is not f:
+                    raise TypeError(f"two-body check {kind!r} declared twice ({mod.LAW})")
+                out[kind] = f
+    return out
 
 
 def case_checks():
@@ -689,12 +499,20 @@ def test_every_registered_law_has_a_case_file():
 
     laws_of_cases = {load_case(p)["material"][0]["law"] for p in case_paths()}
     assert set(laws.names()) <= laws_of_cases
+    # and its checks: a module declaring the law's closed forms and what the shared friction
+    # checks need (its friction load, or its own limits)
+    mods = law_modules()
+    assert set(laws.names()) <= set(mods), set(laws.names()) - set(mods)
+    for name in laws.names():
+        mod = mods[name]
+        assert hasattr(mod, "friction_load") or all(
+            hasattr(mod, f) for f in ("coulomb", "rolling_limit", "twisting_limit")), name
     for p in case_paths():
         case = load_case(p)
         assert case.get("reference"), f"{p.name}: no reference values (run --generate)"
         assert [r["stage"] for r in case["reference"]] == [s["name"] for s in case["stage"]], p.name
         kinds = {c["kind"] for s in case["stage"] for c in s.get("check", ())}
-        assert kinds <= set(CHECKS), f"{p.name}: unknown checks {kinds - set(CHECKS)}"
+        assert kinds <= set(checks()), f"{p.name}: unknown checks {kinds - set(checks())}"
         # every case drives the contact through all the motions and back apart
         names = " ".join(s["name"] for s in case["stage"])
         for motion in ("approach", "load", "unload", "slide", "roll", "twist", "pull-off", "separat"):
@@ -731,9 +549,9 @@ def test_reference_values(path):
 @pytest.mark.parametrize("path,k,check", case_checks())
 def test_closed_form(path, k, check):
     res = _run_path(path)
-    got, want = CHECKS[check["kind"]](load_case(Path(path)), res, k, check)
+    got, want = checks()[check["kind"]](load_case(Path(path)), res, k, check)
     np.testing.assert_allclose(got, want, rtol=check.get("rtol", 1e-9), atol=check.get("atol", 0.0),
-                               err_msg=CHECKS[check["kind"]].__doc__)
+                               err_msg=checks()[check["kind"]].__doc__)
 
 
 def _ledger_errors(case, res):
