@@ -118,7 +118,7 @@ def test_kill_9_at_random_points_and_inside_a_checkpoint_write(long_reference, t
     (slow / "sitecustomize.py").write_text(
         "import os, time\n"
         "if os.environ.get('ADHESIO_TEST_SLOW_WRITE'):\n"
-        "    import adhesio.dem.io as io\n"
+        "    import adhesio.dem.io.atomic as io\n"
         "    _replace = os.replace\n"
         "    class _OS:\n"
         "        def __getattr__(self, k): return getattr(os, k)\n"
