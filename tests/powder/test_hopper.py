@@ -117,6 +117,8 @@ def test_resume_is_exact(flow, tmp_path):
     (["--mesh", "no.stl"], "--unit"),
     (["--max-time", "5"], "--max-time"),
     (["--sigma-ln", "0.9"], "--sigma-ln"),
+    (["--wall-friction", "-0.5"], "--wall-friction"),
+    (["--wall-adhesion", "half"], "--wall-adhesion"),
 ])
 def test_bad_options_are_refused_in_one_line(argv, option, tmp_path, capsys):
     out = tmp_path / "o"

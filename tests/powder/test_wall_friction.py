@@ -108,6 +108,7 @@ def test_hopper_design_takes_phi_x_from_the_wall_test(run, tmp_path, capsys):
     (["--wall-material", "glass"], "--wall-material"),
     (["--wall-friction", "-0.1"], "--wall-friction"),
     (["--wall-friction", "x"], "--wall-friction"),
+    (["--wall-adhesion", "some"], "--wall-adhesion"),
     (["--sigma-w", "5kPa"], "--sigma-w"),                  # one stress is no locus
     (["--sigma-w", "5,2"], "--sigma-w"),                   # no unit
     (["--sigma-w", "5kPa,5kPa"], "--sigma-w"),
@@ -162,6 +163,34 @@ def test_wall_friction_replaces_the_laws_friction_coefficient():
         W.WallSpec("rigid", -1.0)
     with pytest.raises(ParameterError, match="sigma_w"):
         W.WallProtocol(sigma_w=(5e3,))
+
+
+def test_a_wall_without_adhesion_has_the_laws_other_constants():
+    """``--wall-adhesion none``: the Tomas law's wall contact without F_H0 and kappa_p (so no
+    load-dependent adhesion: kappa = 0), a work of adhesion of zero for Hertz-Mindlin; every
+    other constant kept, and a bad value refused by name."""
+    from adhesio.contact.tomas.adhesion import adhesion_force_linear
+    from adhesio.material import preset
+    from adhesio.powder.sample import make_law
+
+    tomas = make_law(preset("limestone"), 0.1)
+    bare = W.wall_law(tomas, 0.3, "none")
+    assert bare.material.F_H0 == 0.0 and bare.material.kappa == 0.0
+    assert tomas.material.F_H0 > 0 and tomas.material.kappa > 0
+    assert bare.material.mu_i == 0.3 and bare.material.E1 == tomas.material.E1
+    assert bare.material.p_f == tomas.material.p_f
+    # no adhesion at any pre-consolidation (Eq. 17), where the particles' law has some
+    for fn in (1e-8, 1e-7):
+        m0, m1 = bare.material, tomas.material
+        assert adhesion_force_linear(fn, m0.F_H0, m0.kappa) == 0.0 < adhesion_force_linear(fn, m1.F_H0, m1.kappa)
+    assert W.wall_law(tomas) is tomas and W.wall_law(tomas, None, "same") is tomas
+    hm = dem.HertzMindlin(E=1e9, nu=0.25, mu=0.5, restitution=0.5, adhesion_work=0.1)
+    assert W.without_adhesion(hm).adhesion_work == 0.0 and W.without_adhesion(hm).mu == 0.5
+    with pytest.raises(ParameterError, match="wall_adhesion"):
+        W.WallSpec("rigid", 0.3, "zzz")
+    # the record of a wall with the law's adhesion is that of a folder written before the option
+    assert W.WallSpec("rigid", 0.3).as_dict() == {"material": "rigid", "friction": 0.3}
+    assert W.WallSpec("rigid", 0.3, "none").as_dict()["adhesion"] == "none"
 
 
 @pytest.fixture(scope="module")

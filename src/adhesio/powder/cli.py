@@ -263,6 +263,10 @@ def _parser():
             s.add_argument("--wall-friction", type=float, default=None, metavar="MU",
                            help="friction coefficient of the particle-wall contact [-] (default: "
                                 "the particles' own, mu or the Tomas law's mu_i)")
+            s.add_argument("--wall-adhesion", choices=("same", "none"), default="same",
+                           help="same: the particles' law's adhesion against the wall; none: a "
+                                "wall the particles do not stick to (no F_H0, no load-dependent "
+                                "adhesion)")
             s.add_argument("--max-strain", type=float, default=0.5,
                            help="strain limit of each sliding stage (lid displacement / height) [-]")
         elif name == "shear":
@@ -596,7 +600,7 @@ def _run_wall(args) -> int:
     sw = _stresses(args.sigma_w, "--sigma-w")
     proto = WallProtocol(sigma_w=tuple(sw), inertial_number=args.inertial_number,
                          max_strain=args.max_strain)
-    wall = WallSpec(args.wall_material, args.wall_friction)
+    wall = WallSpec(args.wall_material, args.wall_friction, args.wall_adhesion)
     spec = _spec(args, d50)
     out = Path(args.out or f"wall_{time.strftime('%Y%m%d_%H%M%S')}")
     from ..dem import io as dem_io  # the runs' folder guard (docs/guarantees.md)
@@ -727,7 +731,7 @@ def _as_option(exc, args):
     from .wall import WallProtocol
 
     fields = {f.name for c in (CellSpec, ShearProtocol, WallProtocol) for f in dataclasses.fields(c)}
-    fields |= {"wall_material", "wall_friction"}      # WallSpec's, as its refusals name them
+    fields |= {"wall_material", "wall_friction", "wall_adhesion"}      # WallSpec's, as its refusals name them
     name = getattr(exc, "name", None)
     if not isinstance(exc, ParameterError) or args is None or name not in fields \
             or not hasattr(args, name):

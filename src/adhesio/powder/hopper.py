@@ -76,6 +76,12 @@ class HopperSample:
     damping: float = 0.1
     dt_fraction: float = 0.5
     segments: int = 32
+    #: friction coefficient [-] of the particle-wall contacts (the vessel and the gate); None:
+    #: the particles' own (the law's ``mu``, the Tomas law's ``mu_i``); every other constant of
+    #: the wall contact, the adhesion included, is the particles' law against a rigid wall
+    wall_friction: float | None = None
+    #: the adhesion of the particle-wall contacts: "same" (the particles' law's) or "none"
+    wall_adhesion: str = "same"
 
     def __post_init__(self):
         if not (isinstance(self.n, (int, np.integer)) and not isinstance(self.n, bool)
@@ -108,6 +114,12 @@ class HopperSample:
             raise ParameterError("dt_fraction", self.dt_fraction, "(0, 1]")
         if not (isinstance(self.segments, (int, np.integer)) and self.segments >= 8 and self.segments % 8 == 0):
             raise ParameterError("segments", self.segments, "a multiple of 8, >= 8")
+        f = self.wall_friction
+        if f is not None and not (isinstance(f, (int, float)) and not isinstance(f, bool)
+                                  and math.isfinite(f) and 0.0 <= f <= 10.0):
+            raise ParameterError("wall_friction", f, "[0, 10] (a friction coefficient)")
+        if self.wall_adhesion not in ("same", "none"):
+            raise ParameterError("wall_adhesion", self.wall_adhesion, "same | none")
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -317,6 +329,7 @@ class HopperTest:
         from ..dem.laws import law_of
         from ..dem.sim.models import engine_material
         from .sample import make_law
+        from .wall import wall_law
 
         spec = self.spec
         d = law_of(engine_material(self.material, spec.damping)).reference_diameter(
@@ -328,7 +341,10 @@ class HopperTest:
         rmin = 0.5 * self.d50 * math.exp(-2 * spec.sigma_ln)
         rmax = 0.5 * self.d50 * math.exp(2 * spec.sigma_ln)
         law = make_law(self.material, spec.damping, rmax)
-        model = dem.ContactModel([law, dem.Rigid(law)])
+        contact = wall_law(law, spec.wall_friction, spec.wall_adhesion)
+        # a wall contact other than the particles' own law has no mixing rule: it is given
+        model = (dem.ContactModel([law, dem.Rigid(law)]) if contact is law else
+                 dem.ContactModel([law, dem.Rigid(contact)], pairs={(0, 1): contact}))
         self.vessel = v = _Vessel(spec, self.d50)
         self.n = v.n
         meshes = [MeshWall(m, material=1, name=name) for name, m in v.meshes]
@@ -420,7 +436,9 @@ class HopperTest:
             return None
         old = json.loads(p.read_text())
         now = json.loads(json.dumps(_clean(self.results)))
-        if old.get("spec") != now["spec"] or old.get("protocol") != now["protocol"] or \
+        # a folder written before the sample had wall_friction: the particles' own friction
+        old_spec = dict({"wall_friction": None, "wall_adhesion": "same"}, **old["spec"]) if isinstance(old.get("spec"), dict) else None
+        if old_spec != now["spec"] or old.get("protocol") != now["protocol"] or \
                 old.get("model") != now["model"]:
             raise ParameterError("--resume", str(self.out), "a results folder of the same test",
                                  "its sample, protocol or contact law differ")
@@ -710,7 +728,8 @@ OPTION_OF = {"n": "--n", "fill_height": "--fill-height", "sigma_ln": "--sigma-ln
              "rho": "--density", "d_silo": "--silo-diameter", "d_orifice": "--orifice",
              "theta": "--theta", "silo_height": "--silo-height", "mesh": "--mesh",
              "mesh_unit": "--unit", "dt_fraction": "--dt-fraction", "max_time": "--max-time",
-             "max_fill_time": "--max-fill-time", "stop_time": "--stop-time", "d50": "--d50"}
+             "max_fill_time": "--max-fill-time", "stop_time": "--stop-time", "d50": "--d50",
+             "wall_friction": "--wall-friction", "wall_adhesion": "--wall-adhesion"}
 
 
 def add_parser(sub, formatter=None, model_choices=None):
@@ -751,6 +770,12 @@ def add_parser(sub, formatter=None, model_choices=None):
     s.add_argument("--mesh", default=None, metavar="FILE",
                    help="the vessel as a mesh (STL/OBJ): outlet at its lowest z (needs --unit, --orifice)")
     s.add_argument("--unit", default=None, help="length unit of --mesh, e.g. mm")
+    s.add_argument("--wall-friction", type=float, default=None, metavar="MU",
+                   help="friction coefficient of the particle-wall contacts [-] (default: the "
+                        "particles' own, mu or the Tomas law's mu_i)")
+    s.add_argument("--wall-adhesion", choices=("same", "none"), default="same",
+                   help="same: the particles' law's adhesion against the walls; none: walls the "
+                        "particles do not stick to")
     s.add_argument("--max-time", default="5s", metavar="TIME", help="discharge time limit")
     s.add_argument("--dt-fraction", type=float, default=0.5, help="time step / stable limit [-]")
     s.add_argument("--threads", type=int, default=None, help="engine threads (default: the engine's choice)")
@@ -852,7 +877,7 @@ def run_command(args, C) -> int:
         spec = HopperSample(n=0 if args.fill_height is not None else (args.n or 300), d50=d50,
                             sigma_ln=args.sigma_ln, rho=rho, seed=args.seed, theta=args.theta,
                             mesh=args.mesh, mesh_unit=args.unit, dt_fraction=args.dt_fraction,
-                            **lengths)
+                            wall_friction=args.wall_friction, wall_adhesion=args.wall_adhesion, **lengths)
         proto = HopperProtocol(max_time=max_time)
     except ParameterError as exc:
         raise _as_option(exc, args) from None

@@ -60,6 +60,9 @@ from .shear import ShearProtocol, ShearTest, _shear_stage
 #: the wall's materials: a rigid wall of the particles' law, or a wall of their own constants
 WALL_MATERIALS = ("rigid", "particle")
 
+#: the adhesion of the particle-wall contact: the particles' law's own, or none
+WALL_ADHESIONS = ("same", "none")
+
 #: a point whose contact points on the wall slide slower than this fraction of the lid's
 #: velocity sheared within the powder (or rolled on the wall), not at the wall
 WALL_SLIP_MIN = 0.5
@@ -72,11 +75,14 @@ class WallSpec:
     material : ``"rigid"`` (the particles' law against an infinitely stiff wall) or
         ``"particle"`` (a wall of the particles' own elastic constants);
     friction : the friction coefficient [-] of the particle-wall contact (None: the particles'
-        own, the law's ``mu`` or, for the Tomas law, its ``mu_i``).
+        own, the law's ``mu`` or, for the Tomas law, its ``mu_i``);
+    adhesion : ``"same"`` (the particles' law's adhesion against the wall) or ``"none"`` (a
+        wall the particles do not stick to: :func:`without_adhesion`).
     """
 
     material: str = "rigid"
     friction: float | None = None
+    adhesion: str = "same"
 
     def __post_init__(self):
         if self.material not in WALL_MATERIALS:
@@ -85,9 +91,14 @@ class WallSpec:
         if f is not None and not (isinstance(f, (int, float)) and not isinstance(f, bool)
                                   and math.isfinite(f) and 0.0 <= f <= 10.0):
             raise ParameterError("wall_friction", f, "[0, 10] (a friction coefficient)")
+        if self.adhesion not in WALL_ADHESIONS:
+            raise ParameterError("wall_adhesion", self.adhesion, " | ".join(WALL_ADHESIONS))
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        if d["adhesion"] == "same":     # the record of a folder written before the option
+            del d["adhesion"]
+        return d
 
 
 def with_friction(law, mu: float | None):
@@ -105,6 +116,34 @@ def with_friction(law, mu: float | None):
             return dataclasses.replace(law, material=dataclasses.replace(inner, mu_i=float(mu)))
     raise ParameterError("wall_friction", mu, "none (the particles' own friction) with the law "
                          f"{law_of(law).name}", "its material has no friction coefficient mu or mu_i")
+
+
+def without_adhesion(law):
+    """The engine material ``law`` without adhesion: for the Tomas law its material with
+    F_H0 = 0 and kappa_p = 0 (no van der Waals pressure, so kappa = 0 and no load-dependent
+    adhesion either: Eqs. 10, 17, 18), for a law with a work of adhesion (Hertz-Mindlin, JKR)
+    that work set to 0; a ParameterError naming ``wall_adhesion`` for a law that has neither."""
+    if dataclasses.is_dataclass(law):
+        names = {f.name for f in dataclasses.fields(law)}
+        if "adhesion_work" in names:
+            return dataclasses.replace(law, adhesion_work=0.0)
+        inner = getattr(law, "material", None)
+        if dataclasses.is_dataclass(inner) and {"F_H0_given", "kappa_p_given"} <= \
+                {f.name for f in dataclasses.fields(inner)}:
+            return dataclasses.replace(law, material=dataclasses.replace(
+                inner, F_H0_given=0.0, kappa_p_given=0.0))
+    raise ParameterError("wall_adhesion", "none", "same with the law "
+                         f"{law_of(law).name}", "its material has no adhesion to switch off")
+
+
+def wall_law(law, friction: float | None = None, adhesion: str = "same"):
+    """The particle-wall contact of the particles' law ``law``: its friction coefficient
+    ``friction`` (:func:`with_friction`) and, for ``adhesion = "none"``, no adhesion
+    (:func:`without_adhesion`)."""
+    if adhesion not in WALL_ADHESIONS:
+        raise ParameterError("wall_adhesion", adhesion, " | ".join(WALL_ADHESIONS))
+    law = with_friction(law, friction)
+    return without_adhesion(law) if adhesion == "none" else law
 
 
 class WallCell(Cell):
@@ -139,7 +178,7 @@ class WallCell(Cell):
         state.x[b, 2] = z_w
         state.radius[b] = 1e-3 * d50
         state.material[b] = 3
-        contact = with_friction(law, self.wall.friction)
+        contact = wall_law(law, self.wall.friction, self.wall.adhesion)
         wall_mat = dem.Rigid(contact) if self.wall.material == "rigid" else contact
         none = NO_INTERACTION
         model = dem.ContactModel([law, law, wall_mat, law],
@@ -486,5 +525,6 @@ def plot_locus(loc: dict, path, title: str = "") -> None:
 
 
 __all__ = ["WallSpec", "WallCell", "WallDriver", "WallProtocol", "WallTest", "WALL_MATERIALS",
-           "WALL_SLIP_MIN", "with_friction", "wall_locus", "evaluate_wall", "point_reasons",
+           "WALL_SLIP_MIN", "WALL_ADHESIONS", "with_friction", "without_adhesion", "wall_law",
+           "wall_locus", "evaluate_wall", "point_reasons",
            "format_locus", "plot_locus"]

@@ -1,0 +1,203 @@
+"""Jenike's critical outlet against DEM arching (docs/validation.md, "Jenike's outlet against
+DEM arching").
+
+Reads the designs that ``adhesio design hopper ... --json`` wrote (Jenike's B_c with its 95 %
+interval, per law) and the hopper studies of the same powders at several outlets (``adhesio
+study``: one variant per outlet, several seeds), and reports per law and outlet the arching
+fraction with its Wilson 95 % interval, and the measured critical outlet: the outlet D_50 at
+which half the realisations arch, from a logistic model P(arch | D) = 1 / (1 + exp((D -
+D_50)/s)) fitted by maximum likelihood over every realisation, with the profile-likelihood 95 %
+interval of D_50 (2 (l_max - l(D_50)) <= 3.84, the scale s profiled out between 0.02 d50 and
+20 d50: when the outcomes separate, all outlets below some D arching and all above flowing, the
+fit is the step and the interval is set by the outlets next to the step).
+
+    python validation/arching.py --law tomas DESIGN.json HOPPER_DIR [--law hm ...] \
+        [--plot arching.png] [--json arching.json] [--csv arching.csv]
+
+Only realisations whose fill settled count; a realisation that neither arched nor emptied
+before the time limit (``still flowing``) counts as not arched and is listed.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+CHI2_95 = 3.841458820694124
+
+
+def realisations(study: Path) -> list[dict]:
+    """One row per finished task of a hopper study: variant, seed, D, d50, arched, status,
+    discharged mass, valid, flags."""
+    rows = []
+    for f in sorted((study / "tasks").glob("*/result.json")):
+        r = json.loads(f.read_text())
+        h = r.get("hopper")
+        if not h:
+            continue
+        rows.append({"variant": r.get("variant"), "seed": r.get("seed"), "D": h["d_orifice"],
+                     "d50": h["d50"], "arched": bool(h["arched"]), "status": h["status"],
+                     "discharged_mass": h.get("discharged_mass"), "stopped_at": h.get("stopped_at"),
+                     "flags": h.get("flags", [])})
+    if not rows:
+        raise SystemExit(f"arching: error: parameter HOPPER_DIR = '{study}' is invalid: valid "
+                         "range is a folder written by adhesio study with finished hopper tasks")
+    return rows
+
+
+def _loglik(D, y, d50, s):
+    z = (np.asarray(D) - d50) / s
+    # P(arch) = 1/(1+e^z): log p = -log(1+e^z), log(1-p) = z - log(1+e^z)
+    l1p = np.logaddexp(0.0, z)
+    return float(np.sum(np.where(y, -l1p, z - l1p)))
+
+
+def logistic_critical(D, arched, d_ref) -> dict:
+    """The outlet at which half the realisations arch and its profile-likelihood 95 % interval
+    (see the module docstring); ``d_ref`` (d50) sets the range of the scale."""
+    D = np.asarray(D, float)
+    y = np.asarray(arched, bool)
+    if y.all() or (~y).all():
+        side = "every" if y.all() else "no"
+        return {"D50": math.nan, "lo": math.nan, "hi": math.nan, "s": math.nan,
+                "note": f"{side} realisation arched: the critical outlet is "
+                        + ("above" if y.all() else "below") + " the outlets run"}
+    s_grid = d_ref * np.geomspace(0.02, 20.0, 121)
+    lo_D, hi_D = D.min() - 0.5 * np.ptp(D), D.max() + 0.5 * np.ptp(D)
+    grid = np.linspace(lo_D, hi_D, 2001)
+    prof = np.array([max(_loglik(D, y, c, s) for s in s_grid) for c in grid])
+    k = int(np.argmax(prof))
+    inside = grid[2 * (prof[k] - prof) <= CHI2_95]
+    best_s = s_grid[int(np.argmax([_loglik(D, y, grid[k], s) for s in s_grid]))]
+    # the maximum is flat across a separating gap: report its middle
+    flat = grid[prof >= prof[k] - 1e-9]
+    return {"D50": float(0.5 * (flat.min() + flat.max())), "lo": float(inside.min()),
+            "hi": float(inside.max()), "s": float(best_s),
+            "note": "separated: the likelihood's maximum is a step" if np.ptp(flat) > 0 else ""}
+
+
+def wilson(k: int, n: int, z: float = 1.959963984540054):
+    p = k / n
+    den = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / den
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (0.0 if k == 0 else max(0.0, c - h)), (1.0 if k == n else min(1.0, c + h))
+
+
+def analyse(law: str, design_file: Path, study: Path) -> dict:
+    d = json.loads(design_file.read_text())
+    des = d["designs"][0] if "designs" in d else d
+    B_c = des["B_c"]
+    iv = (des.get("interval") or {}).get("B_c")
+    rows = realisations(study)
+    d50 = rows[0]["d50"]
+    by = {}
+    for r in rows:
+        by.setdefault(round(r["D"] / d50, 6), []).append(r)
+    table = []
+    for x in sorted(by):
+        rs = by[x]
+        k = sum(r["arched"] for r in rs)
+        lo, hi = wilson(k, len(rs))
+        table.append({"law": law, "D": rs[0]["D"], "D_over_d50": x,
+                      "D_over_B_c": rs[0]["D"] / B_c if B_c and math.isfinite(B_c) else None,
+                      "n": len(rs), "n_arched": k, "fraction": k / len(rs), "lo95": lo, "hi95": hi,
+                      "still_flowing": sum(r["status"] == "max time" for r in rs),
+                      "seeds": [r["seed"] for r in rs]})
+    crit = logistic_critical([r["D"] for r in rows], [r["arched"] for r in rows], d50)
+    return {"law": law, "design": {"B_c": B_c, "B_c_lo95": iv[0] if iv else None,
+                                   "B_c_hi95": iv[2] if iv else None, "theta": des.get("theta"),
+                                   "phi_x": des.get("phi_x"), "ff": des.get("ff"),
+                                   "sigma_1_crit": des.get("sigma_1_crit"),
+                                   "sigma_c_crit": des.get("sigma_c_crit"),
+                                   "extrapolated": des.get("extrapolated")},
+            "d50": d50, "outlets": table, "measured": crit, "realisations": rows}
+
+
+def plot(results: list[dict], path: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
+    for k, res in enumerate(results):
+        c = f"C{k}"
+        B = res["design"]["B_c"]
+        t = res["outlets"]
+        x = np.array([r["D"] / B for r in t])
+        f = np.array([r["fraction"] for r in t])
+        err = np.array([[r["fraction"] - r["lo95"] for r in t], [r["hi95"] - r["fraction"] for r in t]])
+        ax.errorbar(x, f, yerr=err, fmt="o-", color=c, capsize=3,
+                    label=f"{res['law']}: DEM, {sum(r['n'] for r in t)} realisations")
+        m = res["measured"]
+        if math.isfinite(m["D50"]):
+            ax.axvspan(m["lo"] / B, m["hi"] / B, color=c, alpha=0.12)
+            ax.axvline(m["D50"] / B, color=c, ls=":", lw=1)
+        lo, hi = res["design"]["B_c_lo95"], res["design"]["B_c_hi95"]
+        if lo and hi:
+            ax.errorbar([1.0], [1.04 + 0.04 * k], xerr=[[1 - lo / B], [hi / B - 1]], fmt="s",
+                        color=c, capsize=3, ms=4)
+    ax.axvline(1.0, color="k", lw=1.2, label="Jenike's B_c (its 95 % interval above)")
+    ax.set_xlabel("outlet D / Jenike's B_c")
+    ax.set_ylabel("fraction of realisations that arch")
+    ax.set_ylim(-0.05, 1.2)
+    ax.legend(fontsize=8, loc="center right")
+    fig.savefig(path, dpi=130)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--law", nargs=3, action="append", metavar=("NAME", "DESIGN_JSON", "HOPPER_DIR"),
+                    required=True, help="a law's name, its design JSON and its hopper study")
+    ap.add_argument("--plot", type=Path)
+    ap.add_argument("--json", type=Path)
+    ap.add_argument("--csv", type=Path)
+    a = ap.parse_args(argv)
+    results = []
+    for name, dfile, sdir in a.law:
+        dfile, sdir = Path(dfile), Path(sdir)
+        for p, what in ((dfile, "DESIGN_JSON"), (sdir, "HOPPER_DIR")):
+            if not p.exists():
+                print(f"arching: error: parameter {what} = '{p}' is invalid: valid range is an "
+                      "existing path", file=sys.stderr)
+                return 2
+        results.append(analyse(name, dfile, sdir))
+    for res in results:
+        de, m = res["design"], res["measured"]
+        d50 = res["d50"]
+        iv = (f" [{de['B_c_lo95'] / d50:.3g}, {de['B_c_hi95'] / d50:.3g}]" if de["B_c_lo95"] else "")
+        print(f"{res['law']}: Jenike B_c = {de['B_c'] * 1e3:.3g} mm = {de['B_c'] / d50:.3g} d50{iv}"
+              f" (theta = {de['theta']:.3g} deg, ff = {de['ff']:.3g})")
+        for r in res["outlets"]:
+            print(f"  D = {r['D_over_d50']:.3g} d50 ({r['D_over_B_c']:.2f} B_c): arched "
+                  f"{r['n_arched']}/{r['n']} (95 % {r['lo95']:.2f}-{r['hi95']:.2f})"
+                  + (f", {r['still_flowing']} still flowing at the time limit" if r["still_flowing"] else ""))
+        if math.isfinite(m["D50"]):
+            print(f"  measured critical outlet D_50 = {m['D50'] / d50:.3g} d50 "
+                  f"[{m['lo'] / d50:.3g}, {m['hi'] / d50:.3g}] = {m['D50'] / de['B_c']:.2f} B_c"
+                  + (f" ({m['note']})" if m["note"] else ""))
+        else:
+            print(f"  measured critical outlet: {m['note']}")
+    if a.json:
+        a.json.write_text(json.dumps(results, indent=1))
+    if a.csv:
+        with open(a.csv, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=["law", "D", "D_over_d50", "D_over_B_c", "n", "n_arched",
+                                               "fraction", "lo95", "hi95", "still_flowing", "seeds"])
+            w.writeheader()
+            for res in results:
+                for r in res["outlets"]:
+                    w.writerow(dict(r, seeds=" ".join(map(str, r["seeds"]))))
+    if a.plot:
+        plot(results, a.plot)
+        print(f"wrote {a.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
