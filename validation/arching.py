@@ -91,7 +91,12 @@ def wilson(k: int, n: int, z: float = 1.959963984540054):
 
 def analyse(law: str, design_file: Path, study: Path) -> dict:
     d = json.loads(design_file.read_text())
-    des = d["designs"][0] if "designs" in d else d
+    designs = d["designs"] if "designs" in d else [d]
+    named = [x for x in designs if x.get("variant") == law]
+    if not named and len(designs) > 1:
+        raise SystemExit(f"arching: error: parameter NAME = '{law}' is invalid: valid range is a "
+                         f"variant of {design_file}: " + " | ".join(str(x.get("variant")) for x in designs))
+    des = named[0] if named else designs[0]
     B_c = des["B_c"]
     iv = (des.get("interval") or {}).get("B_c")
     rows = realisations(study)
@@ -153,7 +158,8 @@ def plot(results: list[dict], path: Path):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--law", nargs=3, action="append", metavar=("NAME", "DESIGN_JSON", "HOPPER_DIR"),
-                    required=True, help="a law's name, its design JSON and its hopper study")
+                    required=True, help="a law's name (its variant in the design JSON, when that "
+                                        "has several), its design JSON and its hopper study")
     ap.add_argument("--plot", type=Path)
     ap.add_argument("--json", type=Path)
     ap.add_argument("--csv", type=Path)

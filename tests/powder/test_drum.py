@@ -120,6 +120,23 @@ def test_the_drum_turns_at_its_froude_number_and_carries_the_bed(dry):
     assert dry.results["stages"]["rotate"]["wall_speed_ratio"] > 0.7
 
 
+def test_a_cohesive_bed_fills_the_drum_and_turns_with_its_adhesion(dry, tmp_path):
+    """Bo = 8: poured with its adhesion, the 150 particles stuck into a heap under the insert
+    region and only 104 were placed; the fill is of the law without adhesion (every particle
+    placed, the bed settled), the rotation of the law with it."""
+    t = _run(tmp_path / "wet", bond=8.0)
+    d = t.drum
+    f = t.results["stages"]["fill"]
+    assert f["settled"] and d.sim.state.n == SPEC["n"]
+    assert d.law.adhesion_work > 0 and d.model.materials[0] is d.law
+    assert [m.adhesion_work for m in (d.fill_model.materials[0], d.fill_model.materials[1].material)] == [0.0, 0.0]
+    assert d.fill_model.materials[0].mu == d.law.mu and d.fill_model.materials[0].E == d.law.E
+    assert d.sim.model is d.model          # the rotation: the law with its adhesion
+    assert t.results["stages"]["rotate"]["snapshots"] == 12
+    # a cohesionless law fills with the rotation's own model (its results unchanged)
+    assert dry.drum.fill_model is dry.drum.model
+
+
 def test_resume_is_exact(dry, tmp_path):
     from adhesio.dem.operations import StopRequested
 

@@ -26,10 +26,10 @@ def _law():
     return build_model(str(GLASS), ["E=1MPa"], "hertz-mindlin")
 
 
-def _run(out, d_orifice, stop=None, resume=False, n=150):
+def _run(out, d_orifice, stop=None, resume=False, n=150, vtk=False):
     law, d50, info = _law()
     spec = HopperSample(**dict(SPEC, n=n), d50=d50, d_orifice=d_orifice)
-    test = HopperTest(law, spec, PROTO, out, model=info, vtk=False, stop=stop)
+    test = HopperTest(law, spec, PROTO, out, model=info, vtk=vtk, stop=stop)
     return test, test.run(resume=resume)
 
 
@@ -74,11 +74,29 @@ def test_mass_is_conserved(flow):
 
 
 def test_a_small_orifice_arches(tmp_path):
-    _, res = _run(tmp_path, 1.6e-3)
+    _, res = _run(tmp_path, 1.6e-3, vtk=True)
     d = res["stages"]["discharge"]
     assert d["status"] == "arched" and d["arched"] and not d["valid"]
     assert d["stopped_at"] is not None and d["stopped_at"] < PROTO.max_time
     assert d["remaining_count"] > 100 and any("arched" in f for f in d["flags"])
+    # the VTK output: the particles after the fill and at the end, each wall once
+    vtk = tmp_path / "vtk"
+    assert sorted(p.name for p in vtk.iterdir()) == ["discharge.vtu", "fill.vtu", "wall_plate.vtu",
+                                                    "wall_tube.vtu"]
+    # the rendered cut-open view reads them back: every particle left, half behind the axis
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[2] / "validation" / "render_hopper.py"
+    spec = importlib.util.spec_from_file_location("render_hopper", path)
+    rh = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rh)
+    x, r, walls = rh.load(tmp_path, "discharge")
+    assert len(r) == d["remaining_count"] and np.all(r > 0) and len(walls) == 2
+    assert 0.25 < float(np.mean(x[:, 1] >= 0)) < 0.75
+    assert rh.main([str(tmp_path), "--out", str(tmp_path / "arch.png")]) == 0
+    assert (tmp_path / "arch.png").stat().st_size > 10_000
+    with pytest.raises(SystemExit, match="--stage"):
+        rh.load(tmp_path, "zzz")
 
 
 def test_resume_is_exact(flow, tmp_path):

@@ -15,7 +15,10 @@ the -x side and its surface falls towards +x.
 Filling: the particles (log-normal diameters about d50) start on a loose cubic lattice in the
 lowest part of the drum, ``n`` of them, D chosen so that they fill the fraction ``fill`` of
 the drum's volume at a solid fraction of :data:`SOLID_FRACTION`; they settle in the resting
-drum (stage ``fill``) until their largest speed is below 1 % of sqrt(g d50).  Then the drum
+drum (stage ``fill``) until their largest speed is below 1 % of sqrt(g d50).  The fill is of
+the particles' law without its adhesion (``Drum.fill_model``; the law itself when it has
+none), so that a cohesive powder fills the drum as a cohesionless one does instead of sticking
+into a heap under the pour.  Then the drum
 turns (stage ``rotate``, a new simulation from the settled state, the contacts' history
 reset): ``warmup`` turns, then ``turns`` turns with ``snapshots_per_turn`` snapshots per
 turn.
@@ -363,6 +366,19 @@ def _frictionless(law):
     return m
 
 
+def _without_adhesion(law):
+    """``law`` without its adhesion (:func:`adhesio.powder.wall.without_adhesion`), or ``law``
+    itself when it has none to take away (a cohesionless Hertz-Mindlin law; a law without an
+    adhesion parameter): then the fill is the rotation's model, bit for bit."""
+    from .wall import without_adhesion
+
+    try:
+        bare = without_adhesion(law)
+    except ParameterError:
+        return law
+    return law if bare == law else bare
+
+
 class Drum:
     """The drum's particles, walls and simulations (module docstring).
 
@@ -388,13 +404,22 @@ class Drum:
         self.law = make_law(law, 0.1, rmax)
         caps = self.law if spec.caps == "same" else _frictionless(self.law)
         self.model = dem.ContactModel([self.law, dem.Rigid(self.law), dem.Rigid(caps)])
+        # the pour and the settling: the law without its adhesion (a cohesive powder would
+        # stick into a heap under the insert region and never fill the drum); the rotation
+        # starts from the settled bed with the full law and fresh contact histories
+        bare = _without_adhesion(self.law)
+        if bare is self.law:
+            self.fill_model = self.model
+        else:
+            bare_caps = bare if spec.caps == "same" else _frictionless(bare)
+            self.fill_model = dem.ContactModel([bare, dem.Rigid(bare), dem.Rigid(bare_caps)])
         self.shell, self.caps = _meshes(self.D, self.W, d50)
         # the time step of the sizes poured (a probe of the smallest and the largest)
         probe = dem.ParticleState.spheres([[0.0, 0.0, 0.0], [0.0, 0.0, 10 * self.D]],
                                           [self.radii.min, rmax], spec.rho)
         self.dt = float(dem.estimate_timestep(probe, self.model, self._walls(0.0)).recommended)
         empty = dem.ParticleState.spheres(np.zeros((0, 3)), np.zeros(0), spec.rho)
-        self.sim = self._simulation(empty, 0.0)
+        self.sim = self._simulation(empty, 0.0, self.fill_model)
 
     def pour(self):
         """The fill's :class:`adhesio.dem.flux.Insert`: ``n`` particles into the box of the
@@ -417,10 +442,10 @@ class Drum:
                 MeshWall(self.caps[0], motion, material=2, name="cap-"),
                 MeshWall(self.caps[1], motion, material=2, name="cap+")]
 
-    def _simulation(self, state, omega):
+    def _simulation(self, state, omega, model=None):
         from .. import dem
 
-        return dem.Simulation(state, self.model, meshes=self._walls(omega), gravity=(0.0, 0.0, -G),
+        return dem.Simulation(state, self.model if model is None else model, meshes=self._walls(omega), gravity=(0.0, 0.0, -G),
                               threads=self.threads, energy_every=0, dt=self.dt,
                               skin=0.2 * self.spec.d50)
 

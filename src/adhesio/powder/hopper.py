@@ -622,7 +622,7 @@ class HopperTest:
         d.mkdir(parents=True, exist_ok=True)
         io.write_particles_vtk(str(d / name), self.sim.state)
         for k, w in enumerate(self.sim.meshes):
-            self.sim.meshes.write_vtk(k, d / f"wall_{w.name}.vtu")
+            self.sim.meshes.write_vtk(k, d / f"wall_{w.name}")     # (the writer adds .vtu)
 
 
 def _last_change(t, m) -> float:
