@@ -73,6 +73,25 @@ def test_mass_is_conserved(flow):
     assert d["discharged_count"] + d["remaining_count"] == 150
 
 
+def test_what_is_held_over_the_orifice_is_the_column_above_it(flow):
+    """The stop rule's test: centres in the column of radius D/2 above the orifice at any
+    height (an arch in a narrow cone spans it above the region of height D, which had called
+    such a run emptied); the dead zones of an emptied flat silo lie outside it."""
+    _, test, res = flow
+    st = test.sim.state
+    assert res["stages"]["discharge"]["status"] == "emptied" and st.n > 0
+    assert test._held_over_orifice() == 0
+    saved = st.x[0].copy()
+    try:
+        D = test.vessel.D
+        st.x[0] = (0.2 * D, -0.1 * D, 3.0 * D)       # over the hole, above the density region
+        assert test._held_over_orifice() == 1 and test._over_orifice()[0] == 0
+        st.x[0] = (0.6 * D, 0.0, 0.5 * D)            # beside it
+        assert test._held_over_orifice() == 0
+    finally:
+        st.x[0] = saved
+
+
 def test_a_small_orifice_arches(tmp_path):
     _, res = _run(tmp_path, 1.6e-3, vtk=True)
     d = res["stages"]["discharge"]

@@ -16,7 +16,8 @@ the centre of its bounding box).  The orifice lies in z = 0.
    removes what leaves and records the discharged mass m(t).  The discharge ends when the
    silo is empty, when the flow stopped (no mass through the outlet for ``stop_time``), or
    at ``max_time``.  A flow that stopped with particles over the orifice (centres in the
-   cylinder of radius D/2 up to a height D above it) and those at rest (mean kinetic energy
+   column of radius D/2 above it, at any height: an arch can span the cone some diameters
+   above a small outlet) and those at rest (mean kinetic energy
    of the particles left below ``stop_ke`` m g d50) **arched**; a flow that stopped with
    nothing over the orifice **emptied**, whether or not what is left still moves (a flat
    bottom keeps its dead zones, where spheres without rolling friction may roll on).
@@ -396,6 +397,14 @@ class HopperTest:
         vol = float(np.sum(4.0 / 3.0 * math.pi * st.radius[inside] ** 3))
         return int(inside.sum()), vol / (math.pi * r * r * D)
 
+    def _held_over_orifice(self) -> int:
+        """Particles with centres in the column of radius D/2 above the orifice (any height):
+        held over the hole when the flow has stopped (an emptied silo keeps its dead zones
+        outside it)."""
+        x = self.sim.state.x
+        r = 0.5 * self.vessel.D
+        return int(np.count_nonzero((x[:, 0] ** 2 + x[:, 1] ** 2 <= r * r) & (x[:, 2] >= 0.0)))
+
     def _bed_density(self) -> float:
         st = self.sim.state
         if not st.n:
@@ -556,8 +565,7 @@ class HopperTest:
                 # no mass out for stop_time: emptied when nothing is left over the orifice
                 # (what stays lies in the dead zones, and may still roll there: spheres
                 # without rolling friction do), arched when what is over it is at rest
-                n_over = self._over_orifice()[0]
-                if n_over == 0:
+                if self._held_over_orifice() == 0:
                     status = "emptied"
                     break
                 if self._ke_ratio() < p.stop_ke:
