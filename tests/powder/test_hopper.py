@@ -73,6 +73,28 @@ def test_mass_is_conserved(flow):
     assert d["discharged_count"] + d["remaining_count"] == 150
 
 
+def test_a_discharge_can_end_after_a_fraction_of_the_mass(flow, tmp_path):
+    """max_discharged = 0.4: the same silo (the same trajectory, bit for bit, to that point)
+    ends, valid, once 40 % of the poured mass has left; W is the slope over the middle of that
+    part of m(t), within the whole discharge's rate (the head fell by less)."""
+    import dataclasses
+
+    _, _, full = flow
+    law, d50, info = _law()
+    spec = HopperSample(**SPEC, d50=d50, d_orifice=4e-3)
+    proto = dataclasses.replace(PROTO, max_discharged=0.4)
+    res = HopperTest(law, spec, proto, tmp_path, model=info, vtk=False).run()
+    d, f = res["stages"]["discharge"], full["stages"]["discharge"]
+    assert d["status"] == "measured" and d["valid"] and not d["flags"] and d["stopped_at"] is None
+    # it stops at the first decision (every 10 ms, some 2 % of this small silo's mass) past 0.4
+    assert 0.4 <= d["discharged_mass"] / d["inserted_mass"] < 0.45
+    assert d["steps"] < f["steps"]
+    rows = list(csv.DictReader(open(tmp_path / "mass_flow.csv")))
+    ref = list(csv.DictReader(open(flow[0] / "mass_flow.csv")))[:len(rows)]
+    assert [r["mass"] for r in rows] == [r["mass"] for r in ref]
+    assert 0.5 * f["W"] < d["W"] < 2.0 * f["W"]
+
+
 def test_what_is_held_over_the_orifice_is_the_column_above_it(flow):
     """The stop rule's test: centres in the column of radius D/2 above the orifice at any
     height (an arch in a narrow cone spans it above the region of height D, which had called
@@ -156,6 +178,8 @@ def test_resume_is_exact(flow, tmp_path):
     (["--sigma-ln", "0.9"], "--sigma-ln"),
     (["--wall-friction", "-0.5"], "--wall-friction"),
     (["--wall-adhesion", "half"], "--wall-adhesion"),
+    (["--max-discharged", "0"], "--max-discharged"),
+    (["--max-discharged", "1.5"], "--max-discharged"),
 ])
 def test_bad_options_are_refused_in_one_line(argv, option, tmp_path, capsys):
     out = tmp_path / "o"

@@ -15,7 +15,8 @@ the centre of its bounding box).  The orifice lies in z = 0.
    :class:`~adhesio.dem.flux.Outlet` (the half-space ``outlet_depth`` d50 below the orifice)
    removes what leaves and records the discharged mass m(t).  The discharge ends when the
    silo is empty, when the flow stopped (no mass through the outlet for ``stop_time``), or
-   at ``max_time``.  A flow that stopped with particles over the orifice (centres in the
+   at ``max_time``; or, with ``max_discharged`` < 1, once that fraction of the poured mass has
+   left (status ``measured``: a rate under a head that fell by no more).  A flow that stopped with particles over the orifice (centres in the
    column of radius D/2 above it, at any height: an arch can span the cone some diameters
    above a small outlet) and those at rest (mean kinetic energy
    of the particles left below ``stop_ke`` m g d50) **arched**; a flow that stopped with
@@ -151,8 +152,14 @@ class HopperProtocol:
     outlet_depth: float = 3.0
     #: decision intervals between checkpoints
     checkpoint_every: int = 20
+    #: the discharge ends once this fraction of the poured mass has left (status "measured":
+    #: W from the flow under a head that fell by no more than that; 1: discharge it all)
+    max_discharged: float = 1.0
 
     def __post_init__(self):
+        if not (isinstance(self.max_discharged, (int, float)) and not isinstance(self.max_discharged, bool)
+                and 0.0 < self.max_discharged <= 1.0):
+            raise ParameterError("max_discharged", self.max_discharged, "(0, 1] (a fraction of the poured mass)")
         for k in ("settle_ke", "stop_ke", "max_fill_time", "max_time", "chunk_time", "gate_speed",
                   "outlet_depth"):
             v = getattr(self, k)
@@ -559,6 +566,9 @@ class HopperTest:
             if k > 0 and st.n == 0:
                 status = "emptied"
                 break
+            if p.max_discharged < 1.0 and out.mass >= p.max_discharged * self.insert.inserted_mass:
+                status = "measured"
+                break
             a = out.arrays()
             last = _last_change(a["time"], a["mass"])
             if k > 0 and st.time - max(last, t_open) >= stop_time:
@@ -605,7 +615,7 @@ class HopperTest:
         fill = self.results["stages"].get("fill", {})
         if not fill.get("settled", True):
             flags.append("the bed never settled")
-        summ = {"status": status, "arched": arched, "stopped_at": last if status != "max time" else None,
+        summ = {"status": status, "arched": arched, "stopped_at": last if status not in ("max time", "measured") else None,
                 "W": fit["W"], "W_se": fit["W_se"], "fit_points": fit["points"],
                 "fit_t0": fit["t0"], "fit_t1": fit["t1"], "bulk_density_outlet": rho_out,
                 "discharged_mass": out.mass, "discharged_count": out.count,
@@ -737,7 +747,8 @@ OPTION_OF = {"n": "--n", "fill_height": "--fill-height", "sigma_ln": "--sigma-ln
              "theta": "--theta", "silo_height": "--silo-height", "mesh": "--mesh",
              "mesh_unit": "--unit", "dt_fraction": "--dt-fraction", "max_time": "--max-time",
              "max_fill_time": "--max-fill-time", "stop_time": "--stop-time", "d50": "--d50",
-             "wall_friction": "--wall-friction", "wall_adhesion": "--wall-adhesion"}
+             "wall_friction": "--wall-friction", "wall_adhesion": "--wall-adhesion",
+             "max_discharged": "--max-discharged"}
 
 
 def add_parser(sub, formatter=None, model_choices=None):
@@ -785,6 +796,9 @@ def add_parser(sub, formatter=None, model_choices=None):
                    help="same: the particles' law's adhesion against the walls; none: walls the "
                         "particles do not stick to")
     s.add_argument("--max-time", default="5s", metavar="TIME", help="discharge time limit")
+    s.add_argument("--max-discharged", type=float, default=1.0, metavar="FRACTION",
+                   help="end the discharge once this fraction of the poured mass has left (W "
+                        "under a head that fell by no more than that) [-]")
     s.add_argument("--dt-fraction", type=float, default=0.5, help="time step / stable limit [-]")
     s.add_argument("--threads", type=int, default=None, help="engine threads (default: the engine's choice)")
     s.add_argument("--out", default=None, help="results folder (default: hopper_YYYYmmdd_HHMMSS)")
@@ -886,7 +900,7 @@ def run_command(args, C) -> int:
                             sigma_ln=args.sigma_ln, rho=rho, seed=args.seed, theta=args.theta,
                             mesh=args.mesh, mesh_unit=args.unit, dt_fraction=args.dt_fraction,
                             wall_friction=args.wall_friction, wall_adhesion=args.wall_adhesion, **lengths)
-        proto = HopperProtocol(max_time=max_time)
+        proto = HopperProtocol(max_time=max_time, max_discharged=args.max_discharged)
     except ParameterError as exc:
         raise _as_option(exc, args) from None
     out = Path(args.out or f"hopper_{time.strftime('%Y%m%d_%H%M%S')}")
