@@ -296,3 +296,83 @@ def test_contact_consolidation_of_the_committed_campaign(capsys):
     assert len(rows) == 4
     for line in rows:
         assert line in doc, line
+
+
+# --------------------------------------------------------------------------- hopper scripts
+def _hopper_folder(tmp_path, rows) -> Path:
+    """A hopper study folder with one task per (variant, seed, hopper summary) of ``rows``."""
+    for variant, seed, h in rows:
+        d = tmp_path / "tasks" / f"{variant}-seed{seed}"
+        d.mkdir(parents=True)
+        (d / "result.json").write_text(json.dumps({"id": d.name, "variant": variant, "seed": seed,
+                                                   "hopper": h}))
+    return tmp_path
+
+
+def test_beverloo_recovers_the_constants_of_a_constructed_series(tmp_path, capsys):
+    """Rates of Beverloo's law at C = 0.6, k = 1.4 (2 % scatter, three seeds per orifice): the
+    fit's intervals hold both; a shallower fill with the same rate gives a ratio of about 1
+    whose interval holds 1; the variant left out is not in the fit."""
+    import numpy as np
+
+    mod = _script("beverloo")
+    rng = np.random.default_rng(4)
+    d, rho = 1e-3, 1650.0
+    rows = []
+    for D in (4, 5, 6, 7, 8):
+        for s in (1, 2, 3):
+            W = 0.6 * rho * 9.81 ** 0.5 * ((D - 1.4) * d) ** 2.5 * (1 + 0.02 * rng.standard_normal())
+            h = {"d_orifice": D * d, "d50": d, "W": W, "W_se": 0.01 * W, "valid": True,
+                 "arched": False, "bulk_density_bed": rho, "bulk_density_outlet": 0.9 * rho,
+                 "status": "measured"}
+            rows.append((f"D{D}", s, h))
+            if D == 6:
+                rows.append(("D6-low", s, dict(h, W=W * (1 + 0.02 * rng.standard_normal()))))
+    folder = _hopper_folder(tmp_path / "bev", rows)
+    out = tmp_path / "b.json"
+    assert mod.main([str(folder), "--exclude", "D6-low", "--head", "D6", "D6-low",
+                     "--json", str(out), "--plot", str(tmp_path / "b.png")]) == 0
+    res = json.loads(out.read_text())
+    assert res["realisations"] == 15 and res["excluded"] == ["D6-low"]
+    assert res["C_ci95"][0] < 0.6 < res["C_ci95"][1] and res["k_ci95"][0] < 1.4 < res["k_ci95"][1]
+    (h,) = res["head"]
+    assert h["n_deep"] == h["n_shallow"] == 3 and h["ratio_ci95"][0] < 1.0 < h["ratio_ci95"][1]
+    assert abs(h["ratio"] - 1) < 0.05
+    assert "agrees" in capsys.readouterr().out
+
+
+def test_arching_fraction_and_the_critical_outlet(tmp_path, capsys):
+    """Outlets 2-10 d: every realisation below 5 d arches, none above 6 d, 2 of 3 at 5 and 1 of
+    3 at 6: the logistic fit's critical outlet lies between 5 and 6 d with an interval inside
+    4-7 d; against a design's B_c of 4 mm the table gives D/B_c; the Wilson intervals are
+    those of the hopper summary; all-arched data have no critical outlet inside the range."""
+    from adhesio.powder.hopper import wilson
+
+    mod = _script("arching")
+    d = 1e-3
+    pattern = {2: [1, 1, 1], 4: [1, 1, 1], 5: [1, 1, 0], 6: [1, 0, 0], 8: [0, 0, 0], 10: [0, 0, 0]}
+    rows = [(f"D{D}", s + 1, {"d_orifice": D * d, "d50": d, "arched": bool(a),
+                              "status": "arched" if a else "emptied", "discharged_mass": 1e-3,
+                              "stopped_at": 0.1, "flags": []})
+            for D, arch in pattern.items() for s, a in enumerate(arch)]
+    folder = _hopper_folder(tmp_path / "h", rows)
+    design = tmp_path / "design.json"
+    design.write_text(json.dumps({"designs": [{"variant": "tomas", "B_c": 4e-3, "theta": 15.0,
+                                               "phi_x": 16.7, "ff": 1.5, "sigma_1_crit": 30.0,
+                                               "sigma_c_crit": 20.0, "extrapolated": False,
+                                               "interval": {"B_c": [2e-3, 4e-3, 7e-3]}},
+                                              {"variant": "jkr", "B_c": 1e-3}]}))
+    res = mod.analyse("tomas", design, folder)
+    m = res["measured"]
+    assert 5 * d < m["D50"] < 6 * d and 4 * d <= m["lo"] < m["D50"] < m["hi"] <= 7 * d
+    by = {r["D_over_d50"]: r for r in res["outlets"]}
+    assert by[5.0]["n_arched"] == 2 and by[5.0]["D_over_B_c"] == 1.25
+    assert (by[5.0]["lo95"], by[5.0]["hi95"]) == wilson(2, 3)
+    assert res["design"]["B_c_lo95"] == 2e-3 and res["design"]["B_c_hi95"] == 7e-3
+    assert mod.main(["--law", "tomas", str(design), str(folder), "--plot", str(tmp_path / "a.png"),
+                     "--csv", str(tmp_path / "a.csv")]) == 0
+    assert "measured critical outlet D_50 = 5." in capsys.readouterr().out
+    with pytest.raises(SystemExit, match="NAME"):
+        mod.analyse("zzz", design, folder)
+    every = mod.logistic_critical([2e-3, 4e-3], [True, True], d)
+    assert every["D50"] != every["D50"] and "above" in every["note"]

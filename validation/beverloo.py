@@ -18,7 +18,8 @@ k = -b/(a d).  The 95 % intervals of C and k follow from the covariance of a and
 residuals, Student's t of n - 2 degrees of freedom) by the delta method; C and k are strongly
 correlated (``corr_C_k``).  The claim holds when the intervals overlap the published ranges.
 
-    python validation/beverloo.py DIR [--plot FILE.png] [--json FILE.json] [--csv FILE.csv]
+    python validation/beverloo.py DIR [--exclude VARIANT] [--head DEEP SHALLOW] [--plot FILE.png]
+        [--json FILE.json] [--csv FILE.csv]
 
 ``DIR``: the study's ``--out`` folder (its ``study.json`` and ``tasks/*/result.json``).
 """
@@ -103,6 +104,29 @@ def fit(rows: list[dict]) -> dict:
     return out
 
 
+def head_check(rows: list[dict], deep: str, shallow: str) -> dict:
+    """W of variant ``shallow`` (a lower fill) over W of ``deep`` (the same orifice), with the
+    95 % interval of the ratio of the means (Student t on each mean, the delta method on the
+    ratio: relative errors added in quadrature, Welch's degrees of freedom)."""
+    from adhesio.powder.ensemble import t_quantile
+
+    w = {}
+    for name in (deep, shallow):
+        x = np.array([r["W"] for r in rows if r["variant"] == name and r["valid"]], float)
+        if len(x) < 2:
+            raise SystemExit(f"beverloo: error: parameter --head = '{name}' is invalid: valid range "
+                             "is a variant with two or more valid realisations")
+        w[name] = x
+    m1, m2 = w[deep].mean(), w[shallow].mean()
+    v1, v2 = w[deep].var(ddof=1) / len(w[deep]), w[shallow].var(ddof=1) / len(w[shallow])
+    rel = math.sqrt(v1 / m1 ** 2 + v2 / m2 ** 2)
+    dof = (v1 + v2) ** 2 / (v1 ** 2 / (len(w[deep]) - 1) + v2 ** 2 / (len(w[shallow]) - 1)) if v1 + v2 > 0 else 1e9
+    q = m2 / m1
+    h = t_quantile(0.975, dof) * rel * q
+    return {"deep": deep, "shallow": shallow, "W_deep": m1, "W_shallow": m2, "ratio": q,
+            "ratio_ci95": [q - h, q + h], "n_deep": len(w[deep]), "n_shallow": len(w[shallow])}
+
+
 def plot(rows: list[dict], res: dict, path) -> None:
     import matplotlib
 
@@ -141,9 +165,20 @@ def main(argv=None) -> int:
     ap.add_argument("--plot", default=None)
     ap.add_argument("--json", default=None)
     ap.add_argument("--csv", default=None, help="the realisations' rows")
+    ap.add_argument("--exclude", action="append", default=[], metavar="VARIANT",
+                    help="a variant left out of the fit (repeatable), e.g. a check of the head")
+    ap.add_argument("--head", nargs=2, action="append", default=[], metavar=("DEEP", "SHALLOW"),
+                    help="compare W of two variants of one orifice and two fill heights")
     a = ap.parse_args(argv)
-    rows = load(Path(a.folder))
+    all_rows = load(Path(a.folder))
+    rows = [r for r in all_rows if r["variant"] not in set(a.exclude)]
     res = fit(rows)
+    res["excluded"] = sorted(set(a.exclude))
+    res["head"] = [head_check(all_rows, deep, shallow) for deep, shallow in a.head]
+    for h in res["head"]:
+        print(f"head: W({h['shallow']}) / W({h['deep']}) = {h['ratio']:.3g} (95 % interval "
+              f"{h['ratio_ci95'][0]:.3g} to {h['ratio_ci95'][1]:.3g}; {h['n_deep']} and "
+              f"{h['n_shallow']} realisations)")
     print(f"{res['realisations']} valid realisations, D/d = "
           + ", ".join(f"{x / res['d']:.3g}" for x in res["orifices"])
           + f", bulk density {res['rho_bed']:.4g} kg/m^3")
