@@ -731,7 +731,7 @@ def _as_option(exc, args):
     from .wall import WallProtocol
 
     fields = {f.name for c in (CellSpec, ShearProtocol, WallProtocol) for f in dataclasses.fields(c)}
-    fields |= {"wall_material", "wall_friction", "wall_adhesion"}      # WallSpec's, as its refusals name them
+    fields |= {"wall_material", "wall_friction", "wall_adhesion"}   # WallSpec's refusals name them
     name = getattr(exc, "name", None)
     if not isinstance(exc, ParameterError) or args is None or name not in fields \
             or not hasattr(args, name):

@@ -12,8 +12,8 @@ caps of the cylinder's law, for comparison).  Gravity is -z; the drum turns abou
 angular speed omega of the Froude number Fr = omega^2 R / g (R = D/2), so the bed rises on
 the -x side and its surface falls towards +x.
 
-Filling: the particles (log-normal diameters about d50) start on a loose cubic lattice in the
-lowest part of the drum, ``n`` of them, D chosen so that they fill the fraction ``fill`` of
+Filling: the particles (log-normal diameters about d50) are poured into the drum's upper
+middle (:meth:`Drum.pour`), ``n`` of them, D chosen so that they fill the fraction ``fill`` of
 the drum's volume at a solid fraction of :data:`SOLID_FRACTION`; they settle in the resting
 drum (stage ``fill``) until their largest speed is below 1 % of sqrt(g d50).  The fill is of
 the particles' law without its adhesion (``Drum.fill_model``; the law itself when it has
@@ -445,8 +445,8 @@ class Drum:
     def _simulation(self, state, omega, model=None):
         from .. import dem
 
-        return dem.Simulation(state, self.model if model is None else model, meshes=self._walls(omega), gravity=(0.0, 0.0, -G),
-                              threads=self.threads, energy_every=0, dt=self.dt,
+        return dem.Simulation(state, self.model if model is None else model,
+                              meshes=self._walls(omega), gravity=(0.0, 0.0, -G), threads=self.threads, energy_every=0, dt=self.dt,
                               skin=0.2 * self.spec.d50)
 
     def rotating(self):

@@ -16,8 +16,8 @@ the centre of its bounding box).  The orifice lies in z = 0.
    removes what leaves and records the discharged mass m(t).  The discharge ends when the
    silo is empty, when the flow stopped (no mass through the outlet for ``stop_time``), or
    at ``max_time``; or, with ``max_discharged`` < 1, once that fraction of the poured mass has
-   left (status ``measured``: a rate under a head that fell by no more).  A flow that stopped with particles over the orifice (centres in the
-   column of radius D/2 above it, at any height: an arch can span the cone some diameters
+   left (status ``measured``: a rate under a head that fell by no more).  A flow that stopped
+   with particles over the orifice (centres in the column of radius D/2 above it, at any height: an arch can span the cone some diameters
    above a small outlet) and those at rest (mean kinetic energy
    of the particles left below ``stop_ke`` m g d50) **arched**; a flow that stopped with
    nothing over the orifice **emptied**, whether or not what is left still moves (a flat
@@ -120,8 +120,10 @@ class HopperSample:
         if f is not None and not (isinstance(f, (int, float)) and not isinstance(f, bool)
                                   and math.isfinite(f) and 0.0 <= f <= 10.0):
             raise ParameterError("wall_friction", f, "[0, 10] (a friction coefficient)")
-        if self.wall_adhesion not in ("same", "none"):
-            raise ParameterError("wall_adhesion", self.wall_adhesion, "same | none")
+        from .wall import WALL_ADHESIONS
+
+        if self.wall_adhesion not in WALL_ADHESIONS:
+            raise ParameterError("wall_adhesion", self.wall_adhesion, " | ".join(WALL_ADHESIONS))
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -157,9 +159,9 @@ class HopperProtocol:
     max_discharged: float = 1.0
 
     def __post_init__(self):
-        if not (isinstance(self.max_discharged, (int, float)) and not isinstance(self.max_discharged, bool)
-                and 0.0 < self.max_discharged <= 1.0):
-            raise ParameterError("max_discharged", self.max_discharged, "(0, 1] (a fraction of the poured mass)")
+        f = self.max_discharged
+        if not (isinstance(f, (int, float)) and not isinstance(f, bool) and 0.0 < f <= 1.0):
+            raise ParameterError("max_discharged", f, "(0, 1] (a fraction of the poured mass)")
         for k in ("settle_ke", "stop_ke", "max_fill_time", "max_time", "chunk_time", "gate_speed",
                   "outlet_depth"):
             v = getattr(self, k)
@@ -452,8 +454,11 @@ class HopperTest:
             return None
         old = json.loads(p.read_text())
         now = json.loads(json.dumps(_clean(self.results)))
-        # a folder written before the sample had wall_friction: the particles' own friction
-        old_spec = dict({"wall_friction": None, "wall_adhesion": "same"}, **old["spec"]) if isinstance(old.get("spec"), dict) else None
+        # a folder written before the sample had the wall's friction and adhesion: the
+        # particles' own
+        old_spec = old.get("spec")
+        if isinstance(old_spec, dict):
+            old_spec = dict({"wall_friction": None, "wall_adhesion": "same"}, **old_spec)
         if old_spec != now["spec"] or old.get("protocol") != now["protocol"] or \
                 old.get("model") != now["model"]:
             raise ParameterError("--resume", str(self.out), "a results folder of the same test",
@@ -615,7 +620,8 @@ class HopperTest:
         fill = self.results["stages"].get("fill", {})
         if not fill.get("settled", True):
             flags.append("the bed never settled")
-        summ = {"status": status, "arched": arched, "stopped_at": last if status not in ("max time", "measured") else None,
+        stopped = status in ("arched", "emptied")
+        summ = {"status": status, "arched": arched, "stopped_at": last if stopped else None,
                 "W": fit["W"], "W_se": fit["W_se"], "fit_points": fit["points"],
                 "fit_t0": fit["t0"], "fit_t1": fit["t1"], "bulk_density_outlet": rho_out,
                 "discharged_mass": out.mass, "discharged_count": out.count,
@@ -899,7 +905,8 @@ def run_command(args, C) -> int:
         spec = HopperSample(n=0 if args.fill_height is not None else (args.n or 300), d50=d50,
                             sigma_ln=args.sigma_ln, rho=rho, seed=args.seed, theta=args.theta,
                             mesh=args.mesh, mesh_unit=args.unit, dt_fraction=args.dt_fraction,
-                            wall_friction=args.wall_friction, wall_adhesion=args.wall_adhesion, **lengths)
+                            wall_friction=args.wall_friction, wall_adhesion=args.wall_adhesion,
+                            **lengths)
         proto = HopperProtocol(max_time=max_time, max_discharged=args.max_discharged)
     except ParameterError as exc:
         raise _as_option(exc, args) from None
