@@ -12,7 +12,9 @@ interval of D_50 (2 (l_max - l(D_50)) <= 3.84, the scale s profiled out between 
 fit is the step and the interval is set by the outlets next to the step).
 
     python validation/arching.py --law tomas DESIGN.json HOPPER_DIR [--law hm ...] \
-        [--plot arching.png] [--json arching.json] [--csv arching.csv]
+        [--law dry none DRY_DIR] [--plot arching.png] [--json arching.json] [--csv arching.csv]
+
+DESIGN_JSON "none": a control without a design (the cohesionless powder).
 
 Only realisations whose fill settled count; a realisation that neither arched nor emptied
 before the time limit (``still flowing``) counts as not arched and is listed.
@@ -35,7 +37,9 @@ def realisations(study: Path) -> list[dict]:
     """One row per finished task of a hopper study: variant, seed, D, d50, arched, status,
     discharged mass, valid, flags."""
     rows = []
-    for f in sorted((study / "tasks").glob("*/result.json")):
+    # a study's folder (tasks/<id>/result.json) or its results as committed (tasks/<id>.json)
+    files = sorted((study / "tasks").glob("*/result.json")) + sorted((study / "tasks").glob("*.json"))
+    for f in files:
         r = json.loads(f.read_text())
         h = r.get("hopper")
         if not h:
@@ -89,15 +93,17 @@ def wilson(k: int, n: int, z: float = 1.959963984540054):
     return (0.0 if k == 0 else max(0.0, c - h)), (1.0 if k == n else min(1.0, c + h))
 
 
-def analyse(law: str, design_file: Path, study: Path) -> dict:
-    d = json.loads(design_file.read_text())
+def analyse(law: str, design_file: Path | None, study: Path) -> dict:
+    """One law's outlets, arching fractions and critical outlet against its design
+    (``design_file`` None: a control without a design, e.g. the cohesionless powder)."""
+    d = json.loads(design_file.read_text()) if design_file is not None else {"designs": [{}]}
     designs = d["designs"] if "designs" in d else [d]
     named = [x for x in designs if x.get("variant") == law]
     if not named and len(designs) > 1:
         raise SystemExit(f"arching: error: parameter NAME = '{law}' is invalid: valid range is a "
                          f"variant of {design_file}: " + " | ".join(str(x.get("variant")) for x in designs))
     des = named[0] if named else designs[0]
-    B_c = des["B_c"]
+    B_c = des.get("B_c")
     iv = (des.get("interval") or {}).get("B_c")
     rows = realisations(study)
     d50 = rows[0]["d50"]
@@ -110,7 +116,7 @@ def analyse(law: str, design_file: Path, study: Path) -> dict:
         k = sum(r["arched"] for r in rs)
         lo, hi = wilson(k, len(rs))
         table.append({"law": law, "D": rs[0]["D"], "D_over_d50": x,
-                      "D_over_B_c": rs[0]["D"] / B_c if B_c and math.isfinite(B_c) else None,
+                      "D_over_B_c": rs[0]["D"] / B_c if B_c and B_c > 0 and math.isfinite(B_c) else None,
                       "n": len(rs), "n_arched": k, "fraction": k / len(rs), "lo95": lo, "hi95": hi,
                       "still_flowing": sum(r["status"] == "max time" for r in rs),
                       "seeds": [r["seed"] for r in rs]})
@@ -125,6 +131,9 @@ def analyse(law: str, design_file: Path, study: Path) -> dict:
 
 
 def plot(results: list[dict], path: Path):
+    """The arching fraction against D/d50 per law, with Jenike's B_c and its 95 % interval
+    (a band) and the measured critical outlet where there is one (dotted, its interval
+    shaded lighter)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -132,26 +141,29 @@ def plot(results: list[dict], path: Path):
     fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
     for k, res in enumerate(results):
         c = f"C{k}"
-        B = res["design"]["B_c"]
+        d50 = res["d50"]
         t = res["outlets"]
-        x = np.array([r["D"] / B for r in t])
+        x = np.array([r["D_over_d50"] for r in t]) * (1 + 0.015 * k)     # side by side
         f = np.array([r["fraction"] for r in t])
         err = np.array([[r["fraction"] - r["lo95"] for r in t], [r["hi95"] - r["fraction"] for r in t]])
         ax.errorbar(x, f, yerr=err, fmt="o-", color=c, capsize=3,
                     label=f"{res['law']}: DEM, {sum(r['n'] for r in t)} realisations")
         m = res["measured"]
         if math.isfinite(m["D50"]):
-            ax.axvspan(m["lo"] / B, m["hi"] / B, color=c, alpha=0.12)
-            ax.axvline(m["D50"] / B, color=c, ls=":", lw=1)
-        lo, hi = res["design"]["B_c_lo95"], res["design"]["B_c_hi95"]
-        if lo and hi:
-            ax.errorbar([1.0], [1.04 + 0.04 * k], xerr=[[1 - lo / B], [hi / B - 1]], fmt="s",
-                        color=c, capsize=3, ms=4)
-    ax.axvline(1.0, color="k", lw=1.2, label="Jenike's B_c (its 95 % interval above)")
-    ax.set_xlabel("outlet D / Jenike's B_c")
+            ax.axvspan(m["lo"] / d50, m["hi"] / d50, color=c, alpha=0.08)
+            ax.axvline(m["D50"] / d50, color=c, ls=":", lw=1)
+        de = res["design"]
+        if de["B_c"] is not None and math.isfinite(de["B_c"]):  # (a control has none)
+            lo, hi = de["B_c_lo95"], de["B_c_hi95"]
+            if lo is not None and hi is not None:
+                ax.axvspan(lo / d50, hi / d50, ymin=0.93 - 0.05 * k, ymax=0.97 - 0.05 * k, color=c, alpha=0.5)
+            ax.axvline(de["B_c"] / d50, color=c, lw=1.5, ls="--",
+                       label=f"{res['law']}: Jenike's B_c = {de['B_c'] / d50:.2g} d50 (band: its 95 % interval)")
+    ax.set_xlabel("outlet D / d50")
     ax.set_ylabel("fraction of realisations that arch")
+    ax.set_xlim(left=0)
     ax.set_ylim(-0.05, 1.2)
-    ax.legend(fontsize=8, loc="center right")
+    ax.legend(fontsize=7, loc="lower right")
     fig.savefig(path, dpi=130)
 
 
@@ -166,9 +178,9 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     results = []
     for name, dfile, sdir in a.law:
-        dfile, sdir = Path(dfile), Path(sdir)
+        dfile, sdir = (None if dfile == "none" else Path(dfile)), Path(sdir)
         for p, what in ((dfile, "DESIGN_JSON"), (sdir, "HOPPER_DIR")):
-            if not p.exists():
+            if p is not None and not p.exists():
                 print(f"arching: error: parameter {what} = '{p}' is invalid: valid range is an "
                       "existing path", file=sys.stderr)
                 return 2
@@ -176,16 +188,23 @@ def main(argv=None) -> int:
     for res in results:
         de, m = res["design"], res["measured"]
         d50 = res["d50"]
-        iv = (f" [{de['B_c_lo95'] / d50:.3g}, {de['B_c_hi95'] / d50:.3g}]" if de["B_c_lo95"] else "")
-        print(f"{res['law']}: Jenike B_c = {de['B_c'] * 1e3:.3g} mm = {de['B_c'] / d50:.3g} d50{iv}"
-              f" (theta = {de['theta']:.3g} deg, ff = {de['ff']:.3g})")
+        iv = (f" [{de['B_c_lo95'] / d50:.3g}, {de['B_c_hi95'] / d50:.3g}]"
+              if de["B_c_lo95"] is not None and de["B_c_hi95"] is not None else "")
+        if de["B_c"] is None:
+            print(f"{res['law']}: no design (a control)")
+        else:
+            print(f"{res['law']}: Jenike B_c = {de['B_c'] * 1e3:.3g} mm = {de['B_c'] / d50:.3g} d50{iv}"
+                  f" (theta = {de['theta']:.3g} deg, ff = {de['ff']:.3g})")
         for r in res["outlets"]:
-            print(f"  D = {r['D_over_d50']:.3g} d50 ({r['D_over_B_c']:.2f} B_c): arched "
+            rel = ("" if de["B_c"] is None else
+                   f" ({r['D_over_B_c']:.2f} B_c)" if r["D_over_B_c"] is not None else " (B_c = 0)")
+            print(f"  D = {r['D_over_d50']:.3g} d50{rel}: arched "
                   f"{r['n_arched']}/{r['n']} (95 % {r['lo95']:.2f}-{r['hi95']:.2f})"
                   + (f", {r['still_flowing']} still flowing at the time limit" if r["still_flowing"] else ""))
         if math.isfinite(m["D50"]):
+            rel = f" = {m['D50'] / de['B_c']:.2f} B_c" if de["B_c"] and de["B_c"] > 0 else ""
             print(f"  measured critical outlet D_50 = {m['D50'] / d50:.3g} d50 "
-                  f"[{m['lo'] / d50:.3g}, {m['hi'] / d50:.3g}] = {m['D50'] / de['B_c']:.2f} B_c"
+                  f"[{m['lo'] / d50:.3g}, {m['hi'] / d50:.3g}]{rel}"
                   + (f" ({m['note']})" if m["note"] else ""))
         else:
             print(f"  measured critical outlet: {m['note']}")

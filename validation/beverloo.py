@@ -47,7 +47,9 @@ def load(folder: Path) -> list[dict]:
     """One row per finished realisation: variant, seed, D, d, W, W_se, valid, arched,
     bulk densities."""
     rows = []
-    for p in sorted((folder / "tasks").glob("*/result.json")):
+    # a study's folder (tasks/<id>/result.json) or its results as committed (tasks/<id>.json)
+    files = sorted((folder / "tasks").glob("*/result.json")) + sorted((folder / "tasks").glob("*.json"))
+    for p in files:
         r = json.loads(p.read_text())
         h = r.get("hopper")
         if not h:
