@@ -174,20 +174,24 @@ def test_bad_options_are_refused_in_one_line(argv, option, tmp_path, capsys):
 def test_the_drum_study_summary_counts_an_invalid_realisation_without_averaging_it():
     from adhesio.powder.drum import describe_summary, summarise, summary_of
 
-    def run(angle, ratio=0.95, ci=0.01, snapshots=12, settled=True):
+    def run(angle, ratio=0.95, ci=0.01, snapshots=12, settled=True, fill=0.45):
         return {"drum": summary_of({
             "spec": {"d50": 0.01}, "protocol": {"froude": 0.008, "turns": 0.3, "snapshots_per_turn": 40},
             "drum": {"diameter": 0.1}, "model": {"bond": 0.0},
-            "stages": {"fill": {"settled": settled, "v_max": 0.5},
+            "stages": {"fill": {"settled": settled, "v_max": 0.5, "fill": 0.47},
                        "rotate": {"snapshots": snapshots, "angle": angle, "angle_std": 1.0,
                                   "angle_sem": 0.5, "cohesive_index": ci, "wall_speed_ratio": ratio,
-                                  "fill": 0.45, "regime": "slipping" if ratio < 0.5 else "rolling",
+                                  "fill": fill, "regime": "slipping" if ratio < 0.5 else "rolling",
                                   "regime_by_froude": "rolling"}}})}
 
     res = {"seed1": run(30.0), "seed2": run(32.0, ci=0.02), "seed3": run(10.0, ratio=0.2),
            "seed4": run(math.nan, snapshots=5, settled=False)}
     assert res["seed1"]["drum"]["valid"] and res["seed1"]["drum"]["D_over_d50"] == pytest.approx(10)
     assert res["seed4"]["drum"]["angle"] is None                   # NaN is never a JSON number
+    # a cohesive bed carried over the top on an adhesive shell: the "surface" is the shell's
+    stuck = run(0.3, fill=0.87)["drum"]
+    assert not stuck["valid"] and "not the bed's free surface" in stuck["flags"][0]
+    assert run(30.0, fill=0.47 + 0.14)["drum"]["valid"]
     s = summarise(res)
     assert s["n"] == 4 and s["n_valid"] == 2
     assert s["angle_mean"] == pytest.approx(31.0) and s["angle_min"] == 30.0 and s["angle_max"] == 32.0

@@ -71,6 +71,12 @@ SLUMP_STD = 2.0
 CASCADE_BEND = 0.03
 #: particles next to the wall slower than this fraction of its speed: the bed slips
 SLIP_RATIO = 0.5
+#: the interface is not the bed's free surface when the fill measured from it while the drum
+#: turns exceeds the fill at rest by more than this: particles stuck to the shell and carried
+#: over the top count as the surface (the middle bins' highest particles), and the fitted
+#: "angle" is the shell's (a cohesive bed on an adhesive shell: Bo = 5 and 20 at 600 particles
+#: gave 0.87 against 0.55 at rest, angles swinging by +-20 deg about 0)
+FILL_RISE = 0.15
 CAPS = ("frictionless", "same")
 
 
@@ -754,8 +760,10 @@ def _finite(v):
 def validity(results: dict) -> tuple[list[str], list[str]]:
     """(reasons, notes) of a drum test's results: a realisation is *valid* when ``reasons`` is
     empty -- the rotation finished its snapshots, an angle was fitted in at least three of
-    them, and the bed turns with the drum (wall speed ratio at least :data:`SLIP_RATIO`: a
-    slipping bed's angle is the wall's friction, not the powder's angle of repose).  ``notes``
+    them, the bed turns with the drum (wall speed ratio at least :data:`SLIP_RATIO`: a
+    slipping bed's angle is the wall's friction, not the powder's angle of repose), and the
+    interface is the bed's free surface (the fill measured from it while turning at most
+    :data:`FILL_RISE` above the fill at rest).  ``notes``
     do not invalidate: a fill that did not settle within ``settle_time`` (the warm-up turns
     stir it anyway) and an observed regime other than the one by Fr."""
     st = results.get("stages", {})
@@ -772,6 +780,11 @@ def validity(results: dict) -> tuple[list[str], list[str]]:
     ratio = _finite(rot.get("wall_speed_ratio"))
     if ratio is not None and ratio < SLIP_RATIO:
         reasons.append(f"the bed slips on the wall (wall speed ratio {ratio:.2f} < {SLIP_RATIO:g})")
+    f_rest, f_turn = _finite(fill.get("fill")) if fill else None, _finite(rot.get("fill"))
+    if f_rest is not None and f_turn is not None and f_turn > f_rest + FILL_RISE:
+        reasons.append(f"the interface is not the bed's free surface: the fill measured from it "
+                       f"while turning is {f_turn:.2f} against {f_rest:.2f} at rest (particles "
+                       "carried on the shell)")
     if fill and not fill.get("settled", True):
         notes.append(f"the fill did not settle (v_max {fill.get('v_max', math.nan):.2g} m/s)")
     if rot.get("regime") != rot.get("regime_by_froude") and rot.get("regime") != "slipping":
