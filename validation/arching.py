@@ -138,7 +138,7 @@ def plot(results: list[dict], path: Path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
+    fig, ax = plt.subplots(figsize=(6.4, 5.4), layout="constrained")
     for k, res in enumerate(results):
         c = f"C{k}"
         d50 = res["d50"]
@@ -163,7 +163,7 @@ def plot(results: list[dict], path: Path):
     ax.set_ylabel("fraction of realisations that arch")
     ax.set_xlim(left=0)
     ax.set_ylim(-0.05, 1.2)
-    ax.legend(fontsize=7, loc="lower right")
+    fig.legend(fontsize=7, loc="outside lower center", ncol=2)
     fig.savefig(path, dpi=130)
 
 
