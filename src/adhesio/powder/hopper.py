@@ -116,14 +116,9 @@ class HopperSample:
             raise ParameterError("dt_fraction", self.dt_fraction, "(0, 1]")
         if not (isinstance(self.segments, (int, np.integer)) and self.segments >= 8 and self.segments % 8 == 0):
             raise ParameterError("segments", self.segments, "a multiple of 8, >= 8")
-        f = self.wall_friction
-        if f is not None and not (isinstance(f, (int, float)) and not isinstance(f, bool)
-                                  and math.isfinite(f) and 0.0 <= f <= 10.0):
-            raise ParameterError("wall_friction", f, "[0, 10] (a friction coefficient)")
-        from .wall import WALL_ADHESIONS
+        from .wall import check_wall_contact
 
-        if self.wall_adhesion not in WALL_ADHESIONS:
-            raise ParameterError("wall_adhesion", self.wall_adhesion, " | ".join(WALL_ADHESIONS))
+        check_wall_contact(self.wall_friction, self.wall_adhesion)
 
     def as_dict(self) -> dict:
         return asdict(self)

@@ -87,18 +87,25 @@ class WallSpec:
     def __post_init__(self):
         if self.material not in WALL_MATERIALS:
             raise ParameterError("wall_material", self.material, " | ".join(WALL_MATERIALS))
-        f = self.friction
-        if f is not None and not (isinstance(f, (int, float)) and not isinstance(f, bool)
-                                  and math.isfinite(f) and 0.0 <= f <= 10.0):
-            raise ParameterError("wall_friction", f, "[0, 10] (a friction coefficient)")
-        if self.adhesion not in WALL_ADHESIONS:
-            raise ParameterError("wall_adhesion", self.adhesion, " | ".join(WALL_ADHESIONS))
+        check_wall_contact(self.friction, self.adhesion)
 
     def as_dict(self) -> dict:
         d = asdict(self)
         if d["adhesion"] == "same":     # the record of a folder written before the option
             del d["adhesion"]
         return d
+
+
+def check_wall_contact(friction, adhesion: str) -> None:
+    """Refuse a particle-wall friction coefficient outside [0, 10] (None: the particles' own)
+    or an adhesion other than :data:`WALL_ADHESIONS`, naming ``wall_friction`` or
+    ``wall_adhesion`` (the wall test's and the hopper test's fields)."""
+    f = friction
+    if f is not None and not (isinstance(f, (int, float)) and not isinstance(f, bool)
+                              and math.isfinite(f) and 0.0 <= f <= 10.0):
+        raise ParameterError("wall_friction", f, "[0, 10] (a friction coefficient)")
+    if adhesion not in WALL_ADHESIONS:
+        raise ParameterError("wall_adhesion", adhesion, " | ".join(WALL_ADHESIONS))
 
 
 def with_friction(law, mu: float | None):
@@ -525,6 +532,6 @@ def plot_locus(loc: dict, path, title: str = "") -> None:
 
 
 __all__ = ["WallSpec", "WallCell", "WallDriver", "WallProtocol", "WallTest", "WALL_MATERIALS",
-           "WALL_SLIP_MIN", "WALL_ADHESIONS", "with_friction", "without_adhesion", "wall_law",
+           "WALL_SLIP_MIN", "WALL_ADHESIONS", "check_wall_contact", "with_friction", "without_adhesion", "wall_law",
            "wall_locus", "evaluate_wall", "point_reasons",
            "format_locus", "plot_locus"]
