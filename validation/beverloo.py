@@ -57,7 +57,8 @@ def load(folder: Path) -> list[dict]:
         rows.append({"variant": r["variant"], "seed": r["seed"], "D": h["d_orifice"], "d": h["d50"],
                      "W": h["W"], "W_se": h["W_se"], "valid": bool(h["valid"]),
                      "arched": bool(h["arched"]), "rho_bed": h["bulk_density_bed"],
-                     "rho_outlet": h["bulk_density_outlet"], "status": h["status"]})
+                     "rho_outlet": h["bulk_density_outlet"], "status": h["status"],
+                     "mass_flow": str(p.parent / "mass_flow.csv")})
     return rows
 
 
@@ -136,7 +137,25 @@ def plot(rows: list[dict], res: dict, path) -> None:
     import matplotlib.pyplot as plt
 
     d, rho = res["d"], res["rho_bed"]
-    fig, ax = plt.subplots(figsize=(6, 4.2))
+    series = {}
+    for r in sorted(rows, key=lambda r: (r["D"], r["seed"])):
+        f = Path(r.get("mass_flow", ""))
+        if r["valid"] and r["D"] not in series and f.is_file():
+            series[r["D"]] = (r, np.loadtxt(f, delimiter=",", skiprows=1, usecols=(0, 2), ndmin=2))
+    if series:
+        fig, (ax, axm) = plt.subplots(1, 2, figsize=(11, 4.2))
+        for k, (D, (r, a)) in enumerate(sorted(series.items())):
+            t, m = a[:, 0], a[:, 1]
+            grew = np.flatnonzero(m > 0)
+            t0 = t[grew[0]] if len(grew) else t[0]
+            axm.plot((t - t0) * 1e3, m * 1e3, "-", color=f"C{k}", label=f"D/d = {D / r['d']:.3g} (seed {r['seed']})")
+        axm.set_xlim(left=0)
+        axm.set_xlabel("time from the first particle out [ms]")
+        axm.set_ylabel("discharged mass [g]")
+        axm.set_title("m(t), one realisation per orifice")
+        axm.legend(fontsize=8)
+    else:
+        fig, ax = plt.subplots(figsize=(6, 4.2))
     ok = [r for r in rows if r["valid"]]
     ax.plot([r["D"] / d for r in ok], [r["W"] * 1e3 for r in ok], "o", ms=4, color="C0",
             alpha=0.6, label="realisations")
