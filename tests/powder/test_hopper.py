@@ -14,6 +14,7 @@ import pytest
 from adhesio.powder import cli as P
 from adhesio.powder.hopper import (HopperProtocol, HopperSample, HopperTest, beverloo,
                                    steady_rate, summarise, wilson)
+from adhesio.errors import ParameterError
 from adhesio.powder.models import build_model
 
 GLASS = Path(__file__).resolve().parents[2] / "examples" / "studies" / "glass.toml"
@@ -93,6 +94,26 @@ def test_a_discharge_can_end_after_a_fraction_of_the_mass(flow, tmp_path):
     ref = list(csv.DictReader(open(flow[0] / "mass_flow.csv")))[:len(rows)]
     assert [r["mass"] for r in rows] == [r["mass"] for r in ref]
     assert 0.5 * f["W"] < d["W"] < 2.0 * f["W"]
+
+
+def test_a_folder_written_before_the_wall_options_resumes(flow, tmp_path):
+    """A results folder whose sample has no wall_friction or wall_adhesion (written before
+    they existed) is the same test as one with their defaults: it resumes, running nothing;
+    with another wall friction it is refused."""
+    import shutil
+
+    out, _, res = flow
+    old = tmp_path / "old"
+    shutil.copytree(out, old)
+    rec = json.loads((old / "results.json").read_text())
+    del rec["spec"]["wall_friction"], rec["spec"]["wall_adhesion"]
+    (old / "results.json").write_text(json.dumps(rec))
+    _, again = _run(old, 4e-3, resume=True)
+    assert again["stages"]["discharge"]["steps"] == res["stages"]["discharge"]["steps"]
+    law, d50, info = _law()
+    spec = HopperSample(**SPEC, d50=d50, d_orifice=4e-3, wall_friction=0.1)
+    with pytest.raises(ParameterError, match="--resume"):
+        HopperTest(law, spec, PROTO, old, model=info, vtk=False).run(resume=True)
 
 
 def test_what_is_held_over_the_orifice_is_the_column_above_it(flow):

@@ -17,9 +17,9 @@ the centre of its bounding box).  The orifice lies in z = 0.
    silo is empty, when the flow stopped (no mass through the outlet for ``stop_time``), or
    at ``max_time``; or, with ``max_discharged`` < 1, once that fraction of the poured mass has
    left (status ``measured``: a rate under a head that fell by no more).  A flow that stopped
-   with particles over the orifice (centres in the column of radius D/2 above it, at any height: an arch can span the cone some diameters
-   above a small outlet) and those at rest (mean kinetic energy
-   of the particles left below ``stop_ke`` m g d50) **arched**; a flow that stopped with
+   with particles over the orifice (centres in the column of radius D/2 above it, at any
+   height: an arch can span the cone some diameters above a small outlet) and those at rest
+   (mean kinetic energy of the particles left below ``stop_ke`` m g d50) **arched**; a flow that stopped with
    nothing over the orifice **emptied**, whether or not what is left still moves (a flat
    bottom keeps its dead zones, where spheres without rolling friction may roll on).
 
@@ -42,7 +42,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -449,11 +449,13 @@ class HopperTest:
             return None
         old = json.loads(p.read_text())
         now = json.loads(json.dumps(_clean(self.results)))
-        # a folder written before the sample had the wall's friction and adhesion: the
-        # particles' own
+        # a folder written before the sample had the wall's friction and adhesion: their
+        # defaults (the particles' own)
         old_spec = old.get("spec")
         if isinstance(old_spec, dict):
-            old_spec = dict({"wall_friction": None, "wall_adhesion": "same"}, **old_spec)
+            added = {f.name: f.default for f in fields(HopperSample)
+                     if f.name in ("wall_friction", "wall_adhesion")}
+            old_spec = dict(added, **old_spec)
         if old_spec != now["spec"] or old.get("protocol") != now["protocol"] or \
                 old.get("model") != now["model"]:
             raise ParameterError("--resume", str(self.out), "a results folder of the same test",
