@@ -146,9 +146,8 @@ def without_adhesion(law):
 def wall_law(law, friction: float | None = None, adhesion: str = "same"):
     """The particle-wall contact of the particles' law ``law``: its friction coefficient
     ``friction`` (:func:`with_friction`) and, for ``adhesion = "none"``, no adhesion
-    (:func:`without_adhesion`)."""
-    if adhesion not in WALL_ADHESIONS:
-        raise ParameterError("wall_adhesion", adhesion, " | ".join(WALL_ADHESIONS))
+    (:func:`without_adhesion`); both checked by :func:`check_wall_contact`."""
+    check_wall_contact(friction, adhesion)
     law = with_friction(law, friction)
     return without_adhesion(law) if adhesion == "none" else law
 
@@ -532,6 +531,6 @@ def plot_locus(loc: dict, path, title: str = "") -> None:
 
 
 __all__ = ["WallSpec", "WallCell", "WallDriver", "WallProtocol", "WallTest", "WALL_MATERIALS",
-           "WALL_SLIP_MIN", "WALL_ADHESIONS", "check_wall_contact", "with_friction", "without_adhesion", "wall_law",
-           "wall_locus", "evaluate_wall", "point_reasons",
+           "WALL_SLIP_MIN", "WALL_ADHESIONS", "check_wall_contact", "with_friction",
+           "without_adhesion", "wall_law", "wall_locus", "evaluate_wall", "point_reasons",
            "format_locus", "plot_locus"]
