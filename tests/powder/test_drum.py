@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from adhesio.powder.drum import (DrumProtocol, DrumSpec, DrumTest, cohesive_index, fit_surface,
-                                 observed_regime, regime_by_froude, segment_fill, surface_profile)
+from adhesio.powder.drum import (FILL_RISE, DrumProtocol, DrumSpec, DrumTest, cohesive_index,
+                                 fit_surface, observed_regime, regime_by_froude, segment_fill,
+                                 surface_profile, validity)
 
 
 # --------------------------------------------------------------------------- analysis alone
@@ -135,6 +136,115 @@ def test_a_cohesive_bed_fills_the_drum_and_turns_with_its_adhesion(dry, tmp_path
     assert t.results["stages"]["rotate"]["snapshots"] == 12
     # a cohesionless law fills with the rotation's own model (its results unchanged)
     assert dry.drum.fill_model is dry.drum.model
+    # on the particles' own (adhesive) shell the cohesive bed is carried over the top: the
+    # interface measured is the shell's (fill 0.99 against 0.56 at rest, flagged); on a shell
+    # without adhesion it is not (0.70)
+    wet = t.results["stages"]["rotate"]["fill"]
+    assert wet > f["fill"] + FILL_RISE and "not the bed's free surface" in " ".join(validity(t.results)[0])
+    law, info = _law(8.0)
+    bare = DrumTest(law, DrumSpec(**dict(SPEC, wall_adhesion="none")), DrumProtocol(**PROTO),
+                    tmp_path / "bare", vtk=False, model=info)
+    bare.run()
+    assert bare.results["stages"]["fill"]["fill"] == f["fill"]      # the same fill, bit for bit
+    assert bare.results["stages"]["rotate"]["fill"] < wet - FILL_RISE
+    assert bare.results["stages"]["rotate"]["wall_speed_ratio"] > 0.7
+
+
+def test_the_caps_are_frictionless_and_the_shell_is_the_particles_law_by_default(dry):
+    """The pairs with the walls are the walls' own contacts, not the engine's mixing of them
+    with the particles' law (which averages the friction coefficients: "frictionless" caps
+    of mu = 0.25, mu_roll = 0.05)."""
+    from adhesio.contact.peers.hertz_mindlin import HM_ADH, HM_MU, HM_MUR
+
+    d = dry.drum
+    p = d.model.params
+    law = d.law
+    assert law.mu == 0.5 and law.rolling_friction == 0.1
+    assert p[0, 1, HM_MU] == law.mu and p[0, 1, HM_MUR] == law.rolling_friction      # the shell
+    assert p[0, 2, HM_MU] == 0.0 and p[0, 2, HM_MUR] == 0.0                          # the caps
+    assert d.wall is law
+
+
+def _drum(**spec):
+    from adhesio.powder.drum import Drum
+
+    law, _ = _law(bond=8.0)
+    return Drum(law, DrumSpec(**dict(SPEC, **spec)), DrumProtocol(**PROTO))
+
+
+def test_the_shell_takes_its_own_friction_and_no_adhesion():
+    from adhesio.contact.peers.hertz_mindlin import HM_ADH, HM_MU, HM_MUR
+
+    same = _drum()
+    p = same.model.params
+    assert p[0, 0, HM_ADH] > 0 and p[0, 1, HM_ADH] == p[0, 0, HM_ADH] == p[0, 2, HM_ADH]
+    bare = _drum(wall_adhesion="none", wall_friction=0.8)
+    q = bare.model.params
+    assert q[0, 0, HM_ADH] == p[0, 0, HM_ADH] and q[0, 0, HM_MU] == 0.5          # the particles'
+    assert q[0, 1, HM_ADH] == 0.0 and q[0, 1, HM_MU] == 0.8 and q[0, 1, HM_MUR] == 0.1
+    assert q[0, 2, HM_ADH] == 0.0 and q[0, 2, HM_MU] == 0.0 and q[0, 2, HM_MUR] == 0.0
+    caps = _drum(wall_adhesion="none", wall_friction=0.8, caps="same").model.params
+    assert caps[0, 2, HM_MU] == 0.8 and caps[0, 2, HM_ADH] == 0.0
+    # the fill: no adhesion anywhere, the shell's friction kept
+    f = bare.fill_model.params
+    assert f[0, 0, HM_ADH] == 0.0 and f[0, 1, HM_ADH] == 0.0 and f[0, 1, HM_MU] == 0.8
+    from adhesio.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="wall_friction"):
+        DrumSpec(**dict(SPEC, wall_friction=-0.1))
+    with pytest.raises(ParameterError, match="wall_adhesion"):
+        DrumSpec(**dict(SPEC, wall_adhesion="half"))
+
+
+def test_the_centre_angle_is_the_slope_of_the_mean_interface_at_the_axis():
+    from adhesio.powder.drum import centre_angle, mean_interface
+
+    D = 0.1
+    c = np.linspace(-0.045, 0.045, 19)
+    line = -math.tan(math.radians(35.0)) * c
+    rng = np.random.default_rng(2)
+    P = line + rng.normal(0.0, 5e-4, (200, len(c)))
+    assert centre_angle(P, c, D) == pytest.approx(35.0, abs=0.5)
+    # snapshots with a step in the middle (an avalanche's front): their own fits scatter,
+    # the mean interface's slope at the axis is the mean of the two surfaces' slopes
+    a, b = -math.tan(math.radians(30.0)) * c, -math.tan(math.radians(40.0)) * c
+    Q = np.vstack([np.tile(a, (50, 1)), np.tile(b, (50, 1))])
+    assert centre_angle(Q, c, D) == pytest.approx(math.degrees(math.atan(
+        0.5 * (math.tan(math.radians(30.0)) + math.tan(math.radians(40.0))))), abs=1e-9)
+    # only the bins within D/4 of the axis count: a toe and a plateau do not move it
+    R = P.copy()
+    R[:, np.abs(c) > 0.03] = 0.0
+    assert centre_angle(R, c, D) == pytest.approx(35.0, abs=0.5)
+    # a bin present in fewer than 80 % of the snapshots is left out of the mean
+    S = np.tile(line, (10, 1))
+    S[:3, 9] = np.nan
+    assert math.isnan(mean_interface(S)[9]) and mean_interface(S)[8] == pytest.approx(line[8], rel=1e-12)
+    assert math.isnan(centre_angle(S[:, :3], c[:3], D))                      # no bin at the axis
+
+
+def test_the_centre_angle_of_a_rolling_bed_is_near_its_snapshot_angle(dry):
+    s = dry.results["stages"]["rotate"]
+    assert abs(s["angle_centre"] - s["angle"]) < 3 * max(s["angle_std"], 1.0), s
+
+
+def test_a_folder_written_before_the_wall_options_resumes(dry, tmp_path):
+    import json
+    import shutil
+
+    out = tmp_path / "old"
+    shutil.copytree(dry.out, out)
+    res = json.loads((out / "results.json").read_text())
+    for k in ("wall_friction", "wall_adhesion"):
+        del res["spec"][k]
+    (out / "results.json").write_text(json.dumps(res))
+    t = _run(out, resume=True)
+    assert np.array_equal(t.drum.sim.state.x, dry.drum.sim.state.x)
+    res["spec"]["wall_friction"] = 0.9
+    (out / "results.json").write_text(json.dumps(res))
+    from adhesio.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="--resume"):
+        _run(out, resume=True)
 
 
 def test_resume_is_exact(dry, tmp_path):
@@ -160,7 +270,9 @@ def test_resume_is_exact(dry, tmp_path):
     (["--fill", "0.95"], "--fill"), (["--depth", "1"], "--depth"), (["--turns", "0"], "--turns"),
     (["--d50", "2"], "--d50"), (["--bond", "-1"], "--bond"), (["--n", "5"], "--n"),
     (["--model", "tomas2007", "--bond", "2"], "--bond"),
-    (["--bond", "1", "--adhesion-work", "0.1J/m^2"], "--bond")])
+    (["--bond", "1", "--adhesion-work", "0.1J/m^2"], "--bond"),
+    (["--wall-friction", "-0.5"], "--wall-friction"), (["--wall-friction", "20"], "--wall-friction"),
+    (["--wall-adhesion", "half"], "--wall-adhesion")])
 def test_bad_options_are_refused_in_one_line(argv, option, tmp_path, capsys):
     from adhesio.powder.cli import main
 

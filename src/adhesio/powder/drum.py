@@ -3,12 +3,17 @@
 
 Geometry (docs/powder.md, "Rotating drum"): a *thin drum*, fully 3D: a cylinder of inner
 diameter D whose axis is horizontal along y through the origin, ``depth`` particle diameters
-deep, closed by two end caps.  The cylinder is a rigid wall of the particles' own law (their
-friction and adhesion); the end caps are rigid and *frictionless* by default (``caps =
-"frictionless"``: the particles' law with zero sliding and rolling friction, their adhesion
-kept), so they confine the bed without holding it up: the surface is that of the middle of a
-long drum, not the steeper one that friction on near end walls builds (``caps = "same"``: end
-caps of the cylinder's law, for comparison).  Gravity is -z; the drum turns about +y at the
+deep, closed by two end caps.  The cylinder (the *shell*) is a rigid wall whose contact with
+the particles is their own law (their friction and adhesion) unless the spec sets its friction
+coefficient (``wall_friction``) or takes its adhesion away (``wall_adhesion = "none"``:
+:func:`adhesio.powder.wall.wall_law`, as for the hopper's walls).  A cohesive bed needs the
+latter: on a shell as adhesive as the powder it sticks to the shell and is carried round, and
+the "surface" measured is the shell's (:data:`FILL_RISE`); the drums of the GranuDrum are of
+a material the powder does not stick to, roughened so that it does not slip.  The end caps are
+rigid and *frictionless* by default (``caps = "frictionless"``: the shell's contact with zero
+sliding and rolling friction, its adhesion kept), so they confine the bed without holding it
+up: the surface is that of the middle of a long drum, not the steeper one that friction on
+near end walls builds (``caps = "same"``: end caps of the shell's contact, for comparison).  Gravity is -z; the drum turns about +y at the
 angular speed omega of the Froude number Fr = omega^2 R / g (R = D/2), so the bed rises on
 the -x side and its surface falls towards +x.
 
@@ -78,6 +83,9 @@ SLIP_RATIO = 0.5
 #: gave 0.87 against 0.55 at rest, angles swinging by +-20 deg about 0)
 FILL_RISE = 0.15
 CAPS = ("frictionless", "same")
+#: half-width, in D, of the window about the drum's axis in which the mean interface's slope
+#: is the GranuDrum's angle (:func:`centre_angle`)
+CENTRE = 0.25
 
 
 def _number(name, v, lo, hi, lo_open=True, hi_open=False, unit=""):
@@ -97,7 +105,10 @@ class DrumSpec:
     (log-normal, clipped at +-2 sigma; a little spread keeps a bed from crystallising);
     rho [kg/m^3]; seed : of the sizes and the lattice jitter; fill : the fraction of the
     drum's volume the bed fills (at :data:`SOLID_FRACTION`); depth : the drum's depth along
-    its axis in d50; caps : ``"frictionless"`` or ``"same"`` (module docstring).
+    its axis in d50; caps : ``"frictionless"`` or ``"same"`` (module docstring);
+    wall_friction : the friction coefficient [-] of the particle-shell contact (None: the
+    particles' own); wall_adhesion : ``"same"`` (the particles' adhesion against the drum's
+    walls) or ``"none"`` (walls the particles do not stick to).
     """
 
     n: int = 1000
@@ -108,6 +119,8 @@ class DrumSpec:
     fill: float = 0.4
     depth: float = 4.0
     caps: str = "frictionless"
+    wall_friction: float | None = None
+    wall_adhesion: str = "same"
 
     def __post_init__(self):
         if not (isinstance(self.n, (int, np.integer)) and not isinstance(self.n, bool)
@@ -122,6 +135,9 @@ class DrumSpec:
         _number("depth", self.depth, 1.5, 1000.0, lo_open=False)
         if self.caps not in CAPS:
             raise ParameterError("caps", self.caps, " | ".join(CAPS))
+        from .wall import check_wall_contact
+
+        check_wall_contact(self.wall_friction, self.wall_adhesion)
 
     def diameter(self) -> float:
         """The drum's inner diameter D [m] that ``n`` particles of the expected mean volume
@@ -263,14 +279,45 @@ def cohesive_index(profiles, c, D: float, middle: float = 0.6, min_presence: flo
     P = np.asarray(profiles, float)
     if P.ndim != 2 or len(P) < 2:
         return math.nan
-    present = np.isfinite(P).mean(axis=0) >= min_presence
-    mean = np.where(present, np.nanmean(np.where(np.isfinite(P), P, np.nan), axis=0)
-                    if present.any() else np.nan, np.nan)
+    mean = mean_interface(P, min_presence)
     m = _middle(np.asarray(c, float), mean, middle)
     if not m.any():
         return math.nan
     sd = np.nanstd(P[:, m], axis=0)
     return float(np.mean(sd) / D)
+
+
+def mean_interface(profiles, min_presence: float = 0.8):
+    """The mean over the snapshots (rows of ``profiles``) of the interface height of each bin,
+    NaN where a bin holds a particle in fewer than ``min_presence`` of the snapshots."""
+    P = np.asarray(profiles, float)
+    if P.ndim != 2 or len(P) < 1:
+        return np.full(P.shape[-1] if P.ndim == 2 else 0, np.nan)
+    present = np.isfinite(P).mean(axis=0) >= min_presence
+    out = np.full(P.shape[1], np.nan)
+    for k in np.flatnonzero(present):
+        col = P[:, k]
+        out[k] = float(np.mean(col[np.isfinite(col)]))
+    return out
+
+
+def centre_angle(profiles, c, D: float, half_width: float = CENTRE,
+                 min_presence: float = 0.8) -> float:
+    """The dynamic angle as the GranuDrum measures it (Lumay et al. 2012: the flowing angle at
+    the centre of the averaged interface): the slope, atan(-b) [deg], of the line fitted to the
+    mean interface (:func:`mean_interface`) over the bins within ``half_width`` D of the axis;
+    NaN with fewer than three such bins.  Unlike the mean of the snapshots' own angles it is
+    not pulled by snapshots whose middle part is a step or a lump (a cohesive bed's
+    avalanches)."""
+    m = mean_interface(profiles, min_presence)
+    c = np.asarray(c, float)
+    if len(m) != len(c):
+        return math.nan
+    sel = np.isfinite(m) & (np.abs(c) <= half_width * D + 1e-12 * D)
+    if sel.sum() < 3:
+        return math.nan
+    b, _ = np.polyfit(c[sel], m[sel], 1)
+    return math.degrees(math.atan(-b))
 
 
 def regime_by_froude(fr: float) -> str:
@@ -408,17 +455,19 @@ class Drum:
             raise ParameterError("depth", spec.depth, f">= {2.2 * rmax / d50:.3g} d50 (the largest "
                                  "particle, with room to pour it)")
         self.law = make_law(law, 0.1, rmax)
-        caps = self.law if spec.caps == "same" else _frictionless(self.law)
-        self.model = dem.ContactModel([self.law, dem.Rigid(self.law), dem.Rigid(caps)])
+        from .wall import wall_law
+
+        #: the particle-shell contact (the particles' law itself by default)
+        self.wall = wall_law(self.law, spec.wall_friction, spec.wall_adhesion)
+        self.model = self._model(self.law, self.wall)
         # the pour and the settling: the law without its adhesion (a cohesive powder would
         # stick into a heap under the insert region and never fill the drum); the rotation
         # starts from the settled bed with the full law and fresh contact histories
         bare = _without_adhesion(self.law)
-        if bare is self.law:
+        if bare is self.law and _without_adhesion(self.wall) is self.wall:
             self.fill_model = self.model
         else:
-            bare_caps = bare if spec.caps == "same" else _frictionless(bare)
-            self.fill_model = dem.ContactModel([bare, dem.Rigid(bare), dem.Rigid(bare_caps)])
+            self.fill_model = self._model(bare, _without_adhesion(self.wall))
         self.shell, self.caps = _meshes(self.D, self.W, d50)
         # the time step of the sizes poured (a probe of the smallest and the largest)
         probe = dem.ParticleState.spheres([[0.0, 0.0, 0.0], [0.0, 0.0, 10 * self.D]],
@@ -426,6 +475,17 @@ class Drum:
         self.dt = float(dem.estimate_timestep(probe, self.model, self._walls(0.0)).recommended)
         empty = dem.ParticleState.spheres(np.zeros((0, 3)), np.zeros(0), spec.rho)
         self.sim = self._simulation(empty, 0.0, self.fill_model)
+
+    def _model(self, law, wall):
+        """The contact model of particles of ``law`` in a shell whose contact is ``wall`` and
+        caps whose contact is ``wall`` or ``wall`` without friction.  Both are the pairs' own
+        laws, not mixed with the particles' (the engine's mixing rule averages the friction
+        coefficients: frictionless caps would have half the particles' friction)."""
+        from .. import dem
+
+        caps = wall if self.spec.caps == "same" else _frictionless(wall)
+        return dem.ContactModel([law, dem.Rigid(wall), dem.Rigid(caps)],
+                                pairs={(0, 1): wall, (0, 2): caps})
 
     def pour(self):
         """The fill's :class:`adhesio.dem.flux.Insert`: ``n`` particles into the box of the
@@ -601,6 +661,14 @@ class DrumTest:
         if not (self.out / "results.json").exists():
             return {}
         old = json.loads((self.out / "results.json").read_text())
+        # a folder written before the spec had the walls' friction and adhesion: their
+        # defaults (the particles' own)
+        if isinstance(old.get("spec"), dict):
+            from dataclasses import fields
+
+            added = {f.name: f.default for f in fields(DrumSpec)
+                     if f.name in ("wall_friction", "wall_adhesion")}
+            old["spec"] = dict(added, **old["spec"])
         same = all(old.get(k) == json.loads(json.dumps(self.results[k], default=float))
                    for k in ("spec", "protocol", "model"))
         if not same or old.get("test") != "drum":
@@ -723,6 +791,7 @@ class DrumTest:
         h0 = float(np.nanmean([r["intercept"] for r in self.rows]))
         return {"snapshots": len(self.rows), "angle": float(np.mean(a[ok])) if ok.any() else math.nan,
                 "angle_std": float(np.std(a[ok])) if ok.any() else math.nan, "angle_sem": sem,
+                "angle_centre": centre_angle(self.profiles, self.centres, d.D),
                 "cohesive_index": ci, "wall_speed_ratio": ratio,
                 "surface_speed": float(np.nanmean([r["surface_speed"] for r in self.rows])),
                 "bend": float(np.nanmedian(bends)),
@@ -803,6 +872,7 @@ def summary_of(results: dict) -> dict:
     d50, D = spec.get("d50"), drum.get("diameter")
     return {"angle": _finite(rot.get("angle")), "angle_std": _finite(rot.get("angle_std")),
             "angle_sem": _finite(rot.get("angle_sem")),
+            "angle_centre": _finite(rot.get("angle_centre")),
             "cohesive_index": _finite(rot.get("cohesive_index")),
             "wall_speed_ratio": _finite(rot.get("wall_speed_ratio")),
             "fill": _finite(rot.get("fill")), "snapshots": rot.get("snapshots", 0),
@@ -826,6 +896,7 @@ def summarise(results: dict) -> dict:
     valid = {k: s for k, s in runs.items() if s.get("valid")}
     a = stats([s.get("angle") for s in valid.values()])
     se = stats([s.get("angle_sem") for s in valid.values()])
+    ac = stats([s.get("angle_centre") for s in valid.values()])
     ci = stats([s.get("cohesive_index") for s in valid.values()])
     seen: dict = {}
     for s in runs.values():
@@ -834,7 +905,10 @@ def summarise(results: dict) -> dict:
     bonds = stats([s.get("bond") for s in runs.values()])
     return {"n": len(runs), "n_valid": len(valid), "angle_mean": a["mean"], "angle_std": a["std"],
             "angle_ci95": a["ci95"], "angle_min": a["min"], "angle_max": a["max"],
-            "angle_sem_mean": se["mean"], "cohesive_index_mean": ci["mean"],
+            "angle_sem_mean": se["mean"], "angle_centre_mean": ac["mean"],
+            "angle_centre_std": ac["std"], "angle_centre_ci95": ac["ci95"],
+            "angle_centre_min": ac["min"], "angle_centre_max": ac["max"],
+            "cohesive_index_mean": ci["mean"],
             "cohesive_index_std": ci["std"], "cohesive_index_ci95": ci["ci95"],
             "regimes": [f"{r} x{c}" for r, c in sorted(seen.items())],
             "regime_by_froude": first.get("regime_by_froude"), "froude": first.get("froude"),
@@ -855,7 +929,8 @@ def describe_summary(s: dict) -> str:
         head += f", Bo = {s['bond']:.3g}"
     lines = [f"{head} ({s.get('regime_by_froude')} by Fr): dynamic angle "
              f"{mean_pm(s['angle_mean'], s['angle_ci95'], 1, '.3g')} deg (mean ± 95 % CI, "
-             f"{s['n_valid']} of {s['n']} valid); cohesive index "
+             f"{s['n_valid']} of {s['n']} valid), at the centre of the mean interface "
+             f"{mean_pm(s.get('angle_centre_mean'), s.get('angle_centre_ci95'), 1, '.3g')} deg; cohesive index "
              f"{mean_pm(s['cohesive_index_mean'], s['cohesive_index_ci95'], 1, '.3g')}; "
              f"regimes seen: {', '.join(s.get('regimes') or ['-'])}"]
     lines += [f"  invalid {f}" for f in s.get("flags", [])]
@@ -864,7 +939,7 @@ def describe_summary(s: dict) -> str:
 
 
 __all__ = ["DrumSpec", "DrumSample", "DrumProtocol", "DrumTest", "Drum", "surface_profile", "fit_surface",
-           "cohesive_index", "regime_by_froude", "observed_regime", "segment_fill",
+           "cohesive_index", "mean_interface", "centre_angle", "regime_by_froude", "observed_regime", "segment_fill",
            "bond_adhesion_work", "bond_number", "validity", "summary_of", "summarise",
            "describe_summary", "SOLID_FRACTION"]
 
@@ -872,7 +947,7 @@ __all__ = ["DrumSpec", "DrumSample", "DrumProtocol", "DrumTest", "Drum", "surfac
 # --------------------------------------------------------------------------- command line
 #: the options of `adhesio test drum` whose value may start with "-" (parsed, then refused)
 VALUE_OPTIONS = ("--froude", "--fill", "--depth", "--turns", "--warmup", "--d50", "--bond",
-                 "--snapshots-per-turn", "--bin-width")
+                 "--snapshots-per-turn", "--bin-width", "--wall-friction")
 
 RUNTIME = ("The run time grows about linearly with --n and with --turns + --warmup, and as "
            "1/sqrt(--froude) (slower drums take more steps per turn).  Progress, with the stage, "
@@ -906,7 +981,13 @@ def add_parser(sub, formatter, model_choices):
     s.add_argument("--fill", type=float, default=0.4, help="fraction of the drum's volume filled [-]")
     s.add_argument("--depth", type=float, default=4.0, help="drum depth along its axis [d50]")
     s.add_argument("--caps", choices=CAPS, default="frictionless",
-                   help="end caps: frictionless (the middle of a long drum) or of the drum's own law")
+                   help="end caps: frictionless (the middle of a long drum) or of the shell's contact")
+    s.add_argument("--wall-friction", type=float, default=None, metavar="MU",
+                   help="friction coefficient [-] of the particle-shell contact (default: the "
+                        "particles' own)")
+    s.add_argument("--wall-adhesion", choices=("same", "none"), default="same",
+                   help="adhesion of the particles to the drum's walls: the particles' own (same) "
+                        "or none (a shell the powder does not stick to: needed for a cohesive bed)")
     s.add_argument("--froude", type=float, default=0.01, help="Froude number omega^2 R / g [-]")
     s.add_argument("--turns", type=float, default=1.0, help="turns measured [-]")
     s.add_argument("--warmup", type=float, default=0.5, help="turns before the measurement [-]")
@@ -955,7 +1036,8 @@ def run_cli(args, cli) -> int:
             raise ParameterError("--bond", args.bond, "not with --adhesion-work (both set the adhesion)")
     try:
         spec = DrumSpec(n=args.n, d50=d50, sigma_ln=args.sigma_ln, rho=rho, seed=args.seed,
-                        fill=args.fill, depth=args.depth, caps=args.caps)
+                        fill=args.fill, depth=args.depth, caps=args.caps,
+                        wall_friction=args.wall_friction, wall_adhesion=args.wall_adhesion)
         proto = DrumProtocol(froude=args.froude, turns=args.turns, warmup=args.warmup,
                              snapshots_per_turn=args.snapshots_per_turn, bin_width=args.bin_width)
     except ParameterError as exc:
@@ -970,6 +1052,12 @@ def run_cli(args, cli) -> int:
         law, _, info = build_model(args.material, args.set, args.model, args.mu, args.mu_roll, repr(w))
         info["bond"] = args.bond
     info["d50"] = d50
+    from .wall import wall_law
+
+    try:        # the wall contact of this law (a law without a friction coefficient or adhesion)
+        wall_law(law, spec.wall_friction, spec.wall_adhesion)
+    except ParameterError as exc:
+        raise _as_option(exc) from None
     out = Path(args.out or f"drum_{time.strftime('%Y%m%d_%H%M%S')}")
     from ..dem import io as dem_io
 
@@ -996,13 +1084,18 @@ def run_cli(args, cli) -> int:
     return 0
 
 
+def _nan(v) -> float:
+    return math.nan if v is None else float(v)
+
+
 def format_summary(res: dict) -> list[str]:
     s = res["stages"].get("rotate", {})
     d = res["drum"]
     return [f"drum D = {d['diameter'] * 1e3:.4g} mm, omega = {d['omega']:.4g} rad/s, "
             f"{s.get('snapshots', 0)} snapshots, fill {s.get('fill', math.nan):.3f}",
             f"dynamic angle of repose {s.get('angle', math.nan):.2f} deg (std over snapshots "
-            f"{s.get('angle_std', math.nan):.2f}, standard error {s.get('angle_sem', math.nan):.2f})",
+            f"{s.get('angle_std', math.nan):.2f}, standard error {s.get('angle_sem', math.nan):.2f}); "
+            f"at the centre of the mean interface {_nan(s.get('angle_centre')):.2f} deg",
             f"cohesive index {s.get('cohesive_index', math.nan):.4g}; particles at the wall move "
             f"at {s.get('wall_speed_ratio', math.nan):.2f} of its speed",
             f"regime: {s.get('regime', '?')} (by Fr: {s.get('regime_by_froude', '?')})"]
