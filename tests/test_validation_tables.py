@@ -376,3 +376,83 @@ def test_arching_fraction_and_the_critical_outlet(tmp_path, capsys):
         mod.analyse("zzz", design, folder)
     every = mod.logistic_critical([2e-3, 4e-3], [True, True], d)
     assert every["D50"] != every["D50"] and "above" in every["note"]
+
+
+# --------------------------------------------------------------------------- drum script
+def _drum_folder(tmp, rows, D=0.2):
+    """A drum study folder: one task per (variant, seed, froude, bond, angle, centre, ci, valid),
+    with a profiles.csv of a straight interface at the centre angle."""
+    import math
+
+    import numpy as np
+
+    (tmp / "tasks").mkdir(parents=True)
+    (tmp / "study.json").write_text("{}")
+    c = np.linspace(-0.45 * D, 0.45 * D, 19)
+    for variant, seed, fr, bo, angle, centre, ci, valid in rows:
+        d = tmp / "tasks" / f"{variant}-seed{seed}"
+        d.mkdir()
+        s = {"froude": fr, "bond": bo, "angle": angle, "angle_std": 2.0, "angle_centre": centre,
+             "cohesive_index": ci, "wall_speed_ratio": 0.97, "fill": 0.5, "regime": "rolling",
+             "valid": valid, "flags": [] if valid else ["the bed slips on the wall"]}
+        (d / "result.json").write_text(json.dumps({"variant": variant, "seed": seed, "drum": s}))
+        (d / "test_results.json").write_text(json.dumps({"drum": {"diameter": D, "depth": 0.03},
+                                                         "spec": {"d50": 0.01}}))
+        h = -math.tan(math.radians(centre)) * c
+        P = np.tile(h, (6, 1))
+        head = "snapshot," + ",".join(f"x={v:.6g}" for v in c)
+        body = "\n".join(f"{k}," + ",".join(repr(float(v)) for v in p) for k, p in enumerate(P))
+        (d / "profiles.csv").write_text(head + "\n" + body + "\n")
+    return tmp
+
+
+def test_drum_checks_of_constructed_studies(tmp_path, capsys):
+    """A rate series whose angles scatter about 33 deg without a trend: independent of Fr; a
+    Bond series whose angles rise by 2 deg per unit Bo: the slope's interval is above 0 and holds
+    2; an invalid realisation is counted, never averaged; a flat Bond series does not grow."""
+    import numpy as np
+
+    mod = _script("drum")
+    rng = np.random.default_rng(3)
+    fr_rows = [(f"Fr{fr:g}", s, fr, 0.0, 33 + rng.normal(0, 0.5), 33 + rng.normal(0, 0.5), 0.02, True)
+               for fr in (0.002, 0.004, 0.008) for s in (1, 2, 3)]
+    bo_rows = [(f"Bo{bo}", s, 0.004, float(bo), 33 + 2 * bo + rng.normal(0, 0.5),
+                33 + 2 * bo + rng.normal(0, 0.5), 0.02 + 0.005 * bo + rng.normal(0, 0.001), True)
+               for bo in (0, 1, 2, 4) for s in (1, 2, 3)]
+    bo_rows.append(("Bo4", 4, 0.004, 4.0, 80.0, 80.0, 0.5, False))        # invalid: not averaged
+    ff = _drum_folder(tmp_path / "fr", fr_rows)
+    bb = _drum_folder(tmp_path / "bo", bo_rows)
+    out = tmp_path / "d.json"
+    assert mod.main(["--froude", str(ff), "--bond", str(bb), "--json", str(out), "--csv", str(tmp_path / "d.csv"),
+                     "--plot", str(tmp_path / "d.png")]) == 0
+    res = json.loads(out.read_text())
+    for k in ("angle", "angle_centre"):
+        assert res["froude"]["trend"][k]["independent"] is True
+        t = res["bond"]["trend"][k]
+        assert t["grows"] is True and t["ci95"][0] < 2.0 < t["ci95"][1] and t["n"] == 12
+    assert res["bond"]["trend"]["cohesive_index"]["grows"] is True
+    b4 = [v for v in res["bond"]["variants"] if v["bond"] == 4.0][0]
+    assert b4["n"] == 4 and b4["n_valid"] == 3 and b4["angle"] < 50 and "seed4" in b4["flags"][0]
+    d = res["bond"]["difference_from_bo0"]["angle_centre"]["4"]
+    assert d["ci95"][0] < 8.0 < d["ci95"][1]
+    text = capsys.readouterr().out
+    assert "independent of Fr" in text and "grows with Bo" in text and "invalid seed4" in text
+    assert (tmp_path / "d.png").stat().st_size > 10_000
+    # a flat Bond series: no growth is claimed
+    flat = [(v, s, fr, bo, 33 + rng.normal(0, 0.5), 33 + rng.normal(0, 0.5), 0.02, True)
+            for (v, s, fr, bo, *_ ) in bo_rows[:-1]]
+    res2 = mod.bond_check(mod.load(_drum_folder(tmp_path / "flat", flat)))
+    assert res2["trend"]["angle_centre"]["grows"] is False
+    with pytest.raises(SystemExit, match="not a study folder"):
+        mod.load(tmp_path)
+
+
+def test_drum_checks_of_the_committed_studies(capsys):
+    """The tables of docs/validation.md's drum section are those of the committed studies."""
+    mod = _script("drum")
+    assert mod.main([]) == 0
+    text = capsys.readouterr().out
+    doc = (ROOT / "docs" / "validation.md").read_text()
+    for line in text.splitlines():
+        if line.startswith("  angle") or line.startswith("  cohesive_index"):
+            assert line.strip() in doc, line

@@ -1,116 +1,381 @@
 """Validation of the rotating drum test (docs/validation.md, "Rotating drum").
 
-(a) the dynamic angle of a frictional cohesionless bed does not depend on the rotation rate
-    in the rolling regime: the same drum at Fr = 2e-3, 5e-3 and 1e-2;
-(b) the angle grows with the Bond number Bo = F_0/(m g) of a constant adhesion (the
-    hertz-mindlin twin with the work of adhesion of that Bo): Bo = 0, 5, 20 at Fr = 5e-3.
+Two questions, each a drum study (``adhesio study``, test = "drum"; results as committed in
+validation/results/drum_froude/ and validation/results/drum_bond/):
 
-Every run: 200 particles of 1 cm (log-normal, sigma_ln 0.1), E = 1 MPa (soft: contacts of
-about 2 % overlap under the bed's weight), mu = 0.5, mu_roll = 0.1, restitution 0.5, a drum
-3 d50 deep with frictionless end caps, filled to 0.45, 0.3 turns of warm-up and 0.6 turns
-measured at 40 snapshots per turn.  Writes validation/results/drum/: runs.csv (one row per
-run), summary.json, angle_vs_froude_bond.png and surface.png (the free surface and its fitted
-line of the Fr = 5e-3, Bo = 0 run); each run's folder (results.json, snapshots.csv,
-profiles.csv) under runs/.
+(1) ``--froude DIR`` (``studies/drum_froude.toml``): the dynamic angle of a frictional
+    cohesionless bed does not depend on the rotation rate in the rolling regime.  The trend
+    is the least-squares slope of the angle against ln Fr over the valid realisations with its
+    95 % Student-t interval, quoted as the change of the angle over the Froude range studied;
+    the claim holds when that interval holds 0.
+(2) ``--bond DIR`` (``studies/drum_bond.toml``): for a constant adhesion the dynamic angle and
+    the cohesive index grow with the Bond number Bo = F_0/(m g).  Per Bond number the
+    difference from the cohesionless variant with its Welch 95 % interval, and the slope against
+    Bo over the valid realisations with its interval; the claim holds when the slope's interval
+    lies above 0.
 
-    python validation/drum.py [--quick]      # --quick: only Fr = 5e-3 at Bo = 0 and 20
+Both angles of the drum test are reported: the mean of the snapshots' own fits (``angle``) and
+the slope of the mean interface at the drum's centre (``angle_centre``, the GranuDrum's).  Each
+variant's numbers are over its valid realisations only; the invalid ones are counted and their
+flags listed.
+
+    python validation/drum.py [--froude DIR] [--bond DIR] [--plot FILE.png] [--json FILE.json]
+        [--csv FILE.csv]
+
+``DIR``: a study's ``--out`` folder or its results as committed (``study.json``,
+``tasks/<id>/result.json``; for the figure also ``profiles.csv`` beside it or in ``test/``, and
+the particles from ``test/checkpoints/rotate.h5`` where the study's folder still has it).
+Without options: the committed folders.
 """
 from __future__ import annotations
 
 import argparse
 import csv
 import json
-import shutil
+import math
 import sys
-import time
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-OUT = HERE / "results" / "drum"
+import numpy as np
 
-SPEC = dict(n=200, d50=0.01, sigma_ln=0.1, rho=2500.0, fill=0.45, depth=3.0, seed=1)
-PROTO = dict(turns=0.6, warmup=0.3, snapshots_per_turn=40, settle_time=0.4, checkpoint_every=8)
-RUNS_FR = (2e-3, 5e-3, 1e-2)
-RUNS_BO = (0.0, 5.0, 20.0)
-
-
-def run_one(fr, bo, out):
-    from adhesio.powder.drum import DrumProtocol, DrumSpec, DrumTest, bond_adhesion_work, plot_surface
-    from adhesio.powder.models import build_model
-
-    law, _, info = build_model("limestone", ["E=1MPa"], "hertz-mindlin", mu=0.5, mu_roll=0.1)
-    if bo:
-        w = bond_adhesion_work(law, bo, SPEC["d50"], SPEC["rho"])
-        law, _, info = build_model("limestone", ["E=1MPa"], "hertz-mindlin", mu=0.5, mu_roll=0.1,
-                                   adhesion_work=repr(w))
-    info["bond"] = bo
-    if out.exists():
-        shutil.rmtree(out)
-    t0 = time.perf_counter()
-    test = DrumTest(law, DrumSpec(**SPEC), DrumProtocol(froude=fr, **PROTO), out, vtk=False,
-                    model=info)
-    res = test.run()
-    s = res["stages"]["rotate"]
-    row = {"froude": fr, "bond": bo, "angle": s["angle"], "angle_std": s["angle_std"],
-           "angle_sem": s["angle_sem"], "cohesive_index": s["cohesive_index"],
-           "wall_speed_ratio": s["wall_speed_ratio"], "fill": s["fill"], "regime": s["regime"],
-           "regime_by_froude": s["regime_by_froude"], "steps": s["steps"],
-           "wall_time": time.perf_counter() - t0}
-    print(json.dumps(row), flush=True)
-    return test, row
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
+RESULTS = ROOT / "validation" / "results"
+ANGLES = ("angle", "angle_centre")
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--quick", action="store_true")
-    args = p.parse_args(argv)
-    OUT.mkdir(parents=True, exist_ok=True)
-    plan = [(5e-3, 0.0), (5e-3, 20.0)] if args.quick else \
-        [(fr, 0.0) for fr in RUNS_FR] + [(5e-3, bo) for bo in RUNS_BO if bo]
-    rows, ref = [], None
-    for fr, bo in plan:
-        test, row = run_one(fr, bo, OUT / "runs" / f"fr{fr:g}_bo{bo:g}")
-        rows.append(row)
-        if fr == 5e-3 and bo == 0.0:
-            ref = test
-        for sub in ("checkpoints",):           # the checkpoints are not results
-            shutil.rmtree(test.out / sub, ignore_errors=True)
-    with open(OUT / "runs.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    (OUT / "summary.json").write_text(json.dumps({"spec": SPEC, "protocol": PROTO, "runs": rows},
-                                                 indent=1))
-    if ref is not None:
-        from adhesio.powder.drum import plot_surface
+def _t975(dof: int) -> float:
+    from adhesio.powder.ensemble import t_quantile
 
-        plot_surface(ref, OUT / "surface.png", title="Fr = 5e-3, Bo = 0")
-    _plot(rows, OUT / "angle_vs_froude_bond.png")
-    return 0
+    return t_quantile(0.975, dof)
 
 
-def _plot(rows, path):
+def load(folder: Path) -> list[dict]:
+    """One row per finished realisation: variant, seed, the drum summary's numbers, valid, flags,
+    and the task's folder."""
+    folder = Path(folder)
+    if not (folder / "study.json").exists():
+        raise SystemExit(f"drum.py: {folder}: not a study folder (no study.json)")
+    rows = []
+    for p in sorted((folder / "tasks").glob("*/result.json")):
+        r = json.loads(p.read_text())
+        s = r.get("drum")
+        if not s:
+            continue
+        rows.append({"variant": r["variant"], "seed": r["seed"], "froude": s.get("froude"),
+                     "bond": s.get("bond") or 0.0, "angle": s.get("angle"),
+                     "angle_std": s.get("angle_std"), "angle_centre": s.get("angle_centre"),
+                     "cohesive_index": s.get("cohesive_index"),
+                     "wall_speed_ratio": s.get("wall_speed_ratio"), "fill": s.get("fill"),
+                     "regime": s.get("regime"), "valid": bool(s.get("valid")),
+                     "flags": list(s.get("flags") or []), "folder": p.parent})
+    if not rows:
+        raise SystemExit(f"drum.py: {folder}: no finished drum task")
+    return rows
+
+
+def _finite(rows, key):
+    return [r for r in rows if r["valid"] and r.get(key) is not None and math.isfinite(r[key])]
+
+
+def mean_ci(values) -> dict:
+    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], float)
+    n = len(v)
+    if n == 0:
+        return {"n": 0, "mean": None, "ci95": None}
+    ci = _t975(n - 1) * float(np.std(v, ddof=1)) / math.sqrt(n) if n > 1 else None
+    return {"n": n, "mean": float(v.mean()), "ci95": ci}
+
+
+def slope(x, y) -> dict:
+    """Least-squares slope of y on x with its 95 % Student-t interval (n - 2 degrees of freedom);
+    None where fewer than three points or a single x."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    n = len(x)
+    if n < 3 or np.ptp(x) == 0:
+        return {"n": n, "slope": None, "ci95": None}
+    b, a = np.polyfit(x, y, 1)
+    res = y - (a + b * x)
+    s2 = float(res @ res) / (n - 2)
+    se = math.sqrt(s2 / float(((x - x.mean()) ** 2).sum()))
+    h = _t975(n - 2) * se
+    return {"n": n, "slope": float(b), "ci95": [float(b - h), float(b + h)]}
+
+
+def welch(a, b) -> dict:
+    """Mean of ``b`` minus mean of ``a`` with the Welch 95 % interval."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if len(a) < 2 or len(b) < 2:
+        return {"diff": None, "ci95": None}
+    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    d = float(b.mean() - a.mean())
+    se = math.sqrt(va + vb)
+    if se == 0:
+        return {"diff": d, "ci95": [d, d]}
+    dof = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
+    h = _t975(max(1, int(math.floor(dof)))) * se
+    return {"diff": d, "ci95": [d - h, d + h]}
+
+
+def variants(rows, by: str) -> list[dict]:
+    """Per variant (ordered by ``by``: froude or bond): counts, the two angles and the cohesive
+    index (mean and 95 % interval over the valid realisations), the regimes, the flags."""
+    out = []
+    for name in sorted({r["variant"] for r in rows}, key=lambda v: next(r[by] for r in rows if r["variant"] == v)):
+        rs = [r for r in rows if r["variant"] == name]
+        ok = [r for r in rs if r["valid"]]
+        row = {"variant": name, by: rs[0][by], "n": len(rs), "n_valid": len(ok),
+               "regimes": sorted({r["regime"] or "?" for r in rs}),
+               "flags": [f"seed{r['seed']}: {'; '.join(r['flags'])}" for r in rs if not r["valid"]]}
+        for k in (*ANGLES, "cohesive_index", "wall_speed_ratio", "angle_std"):
+            m = mean_ci([r[k] for r in ok])
+            row[k] = m["mean"]
+            row[k + "_ci95"] = m["ci95"]
+        out.append(row)
+    return out
+
+
+def froude_check(rows) -> dict:
+    table = variants(rows, "froude")
+    fr = sorted({r["froude"] for r in rows})
+    span = math.log(fr[-1] / fr[0]) if len(fr) > 1 else 0.0
+    trend = {}
+    for k in ANGLES:
+        ok = _finite(rows, k)
+        s = slope([math.log(r["froude"]) for r in ok], [r[k] for r in ok])
+        change = None if s["slope"] is None else {"change": s["slope"] * span,
+                                                  "ci95": [c * span for c in s["ci95"]]}
+        trend[k] = {"slope_per_ln_fr": s, "over_range": change,
+                    "independent": None if change is None else change["ci95"][0] <= 0.0 <= change["ci95"][1]}
+    return {"variants": table, "froude_range": [fr[0], fr[-1]], "trend": trend}
+
+
+def bond_check(rows) -> dict:
+    table = variants(rows, "bond")
+    trend, diffs = {}, {}
+    base_bo = min(r["bond"] for r in rows)
+    for k in (*ANGLES, "cohesive_index"):
+        ok = _finite(rows, k)
+        s = slope([r["bond"] for r in ok], [r[k] for r in ok])
+        trend[k] = dict(s, grows=None if s["slope"] is None else s["ci95"][0] > 0.0)
+        base = [r[k] for r in ok if r["bond"] == base_bo]
+        diffs[k] = {f"{bo:g}": welch(base, [r[k] for r in ok if r["bond"] == bo])
+                    for bo in sorted({r["bond"] for r in ok}) if bo != base_bo}
+    return {"variants": table, "trend": trend, "difference_from_bo0": diffs}
+
+
+def _pm(m, h, fmt=".1f"):
+    if m is None:
+        return "-"
+    return f"{m:{fmt}}" + (f" ± {h:{fmt}}" if h is not None else "")
+
+
+def _ci(c, fmt=".2f"):
+    return "-" if not c else f"[{c[0]:{fmt}}, {c[1]:{fmt}}]"
+
+
+def print_froude(res):
+    print("(1) the angle against the rotation rate (cohesionless bed; mean ± 95 % CI over the valid realisations)")
+    print(f"{'Fr':>8} {'valid':>6} {'angle [deg]':>14} {'centre angle':>14} {'cohesive index':>16} {'wall ratio':>10}")
+    for v in res["variants"]:
+        print(f"{v['froude']:8.3g} {v['n_valid']:>2} of {v['n']:<2} {_pm(v['angle'], v['angle_ci95']):>14} "
+              f"{_pm(v['angle_centre'], v['angle_centre_ci95']):>14} "
+              f"{_pm(v['cohesive_index'], v['cohesive_index_ci95'], '.3f'):>16} {_pm(v['wall_speed_ratio'], None, '.2f'):>10}")
+        for f in v["flags"]:
+            print(f"         invalid {f}")
+    lo, hi = res["froude_range"]
+    for k, t in res["trend"].items():
+        c = t["over_range"]
+        if c is None:
+            print(f"  {k}: no trend (too few valid realisations)")
+            continue
+        word = "independent of Fr within its interval" if t["independent"] else "DEPENDS on Fr"
+        print(f"  {k}: change over Fr = {lo:g}-{hi:g}: {c['change']:+.2f} deg, 95 % CI {_ci(c['ci95'])}: {word}")
+
+
+def print_bond(res):
+    print("(2) the angle and the cohesive index against the Bond number (mean ± 95 % CI over the valid realisations)")
+    print(f"{'Bo':>6} {'valid':>6} {'angle [deg]':>14} {'centre angle':>14} {'cohesive index':>16} "
+          f"{'snapshot std':>12} {'regimes':>10}")
+    for v in res["variants"]:
+        print(f"{v['bond']:6.3g} {v['n_valid']:>2} of {v['n']:<2} {_pm(v['angle'], v['angle_ci95']):>14} "
+              f"{_pm(v['angle_centre'], v['angle_centre_ci95']):>14} "
+              f"{_pm(v['cohesive_index'], v['cohesive_index_ci95'], '.3f'):>16} "
+              f"{_pm(v['angle_std'], None):>12} {','.join(v['regimes']):>10}")
+        for f in v["flags"]:
+            print(f"       invalid {f}")
+    for k, t in res["trend"].items():
+        if t["slope"] is None:
+            print(f"  {k}: no trend (too few valid realisations)")
+            continue
+        fmt = ".4f" if k == "cohesive_index" else ".2f"
+        word = "grows with Bo" if t["grows"] else "does NOT grow with Bo within its interval"
+        print(f"  {k}: slope {t['slope']:{fmt}} per unit Bo, 95 % CI {_ci(t['ci95'], fmt)} ({t['n']} realisations): {word}")
+        d = res["difference_from_bo0"][k]
+        print("    difference from Bo = 0: " + "; ".join(
+            f"Bo {bo}: {x['diff']:+{fmt}} {_ci(x['ci95'], fmt)}" for bo, x in d.items() if x["diff"] is not None))
+
+
+# --------------------------------------------------------------------------- the figure
+def _profiles(task: Path):
+    for p in (task / "profiles.csv", task / "test" / "profiles.csv"):
+        if p.exists():
+            lines = p.read_text().splitlines()
+            c = np.array([float(h.split("=", 1)[1]) for h in lines[0].split(",")[1:]])
+            P = np.array([[float(v) if v else np.nan for v in ln.split(",")[1:]] for ln in lines[1:]])
+            return c, P
+    return None
+
+
+def _particles(task: Path, slab: float):
+    p = task / "test" / "checkpoints" / "rotate.h5"
+    if not p.exists():
+        return None
+    import h5py
+
+    with h5py.File(p, "r") as h:
+        x, r = h["state/x"][()], h["state/radius"][()]
+    sel = np.abs(x[:, 1]) <= slab
+    return x[sel], r[sel]
+
+
+def _surface_panel(ax, row, title):
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+
+    from adhesio.powder.drum import CENTRE, mean_interface
+
+    task = row["folder"]
+    res = json.loads((task / "result.json").read_text())
+    tr = task / "test_results.json"
+    tr = tr if tr.exists() else task / "test" / "results.json"
+    full = json.loads(tr.read_text()) if tr.exists() else {}
+    D = full.get("drum", {}).get("diameter")
+    d50 = full.get("spec", {}).get("d50")
+    depth = full.get("drum", {}).get("depth")
+    prof = _profiles(task)
+    if D is None or prof is None:
+        ax.text(0.5, 0.5, "no profiles", transform=ax.transAxes, ha="center")
+        return
+    R = 0.5 * D
+    parts = _particles(task, min(0.5 * depth, 2 * d50)) if depth and d50 else None
+    if parts is not None:
+        x, r = parts
+        ax.add_collection(PatchCollection([Circle((a / D, b / D), rr / D) for (a, _, b), rr in zip(x, r)],
+                                          facecolor="0.8", edgecolor="0.5", linewidth=0.2))
+    ax.add_patch(Circle((0, 0), R / D, fill=False, color="k"))
+    c, P = prof
+    with np.errstate(all="ignore"):
+        m = mean_interface(P)
+        sd = np.nanstd(P, axis=0)
+    ok = np.isfinite(m)
+    ax.fill_between(c[ok] / D, (m[ok] - sd[ok]) / D, (m[ok] + sd[ok]) / D, color="C0", alpha=0.3,
+                    label="interface: mean ± std over snapshots")
+    ax.plot(c[ok] / D, m[ok] / D, "-", color="C0", lw=1)
+    sel = ok & (np.abs(c) <= CENTRE * D)
+    a = res["drum"].get("angle_centre")
+    if sel.sum() >= 3 and a is not None:
+        b, i = np.polyfit(c[sel], m[sel], 1)
+        xs = np.array([-0.35, 0.35]) * D
+        ax.plot(xs / D, (i + b * xs) / D, "-", color="C3", lw=2, label=f"centre angle {a:.1f}°")
+    ax.set_xlim(-0.55, 0.55)
+    ax.set_ylim(-0.55, 0.55)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x / D")
+    ax.set_ylabel("z / D")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=6.5, loc="lower left")
+
+
+def plot(froude, bond, frows, brows, path):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(8, 3.2))
-    dry = [r for r in rows if r["bond"] == 0.0]
-    a.errorbar([r["froude"] for r in dry], [r["angle"] for r in dry],
-               yerr=[r["angle_std"] for r in dry], fmt="o", capsize=3)
-    a.set_xscale("log")
-    a.set_xlabel("Fr")
-    a.set_ylabel("dynamic angle [deg]")
-    a.set_title("Bo = 0", fontsize=9)
-    coh = sorted([r for r in rows if r["froude"] == 5e-3], key=lambda r: r["bond"])
-    b.errorbar([r["bond"] for r in coh], [r["angle"] for r in coh],
-               yerr=[r["angle_std"] for r in coh], fmt="s", capsize=3, color="C1")
-    b.set_xlabel("Bo = F_0 / (m g)")
-    b.set_title("Fr = 5e-3", fontsize=9)
+    panels = (1 if froude else 0) + (2 if bond else 0) + (2 if bond else 0)
+    fig, axes = plt.subplots(1, panels, figsize=(3.3 * panels, 3.4))
+    axes = list(np.atleast_1d(axes))
+    if froude:
+        ax = axes.pop(0)
+        for k, fmt, lab in (("angle", "o", "snapshots' fits"), ("angle_centre", "s", "centre of the mean interface")):
+            v = froude["variants"]
+            ax.errorbar([x["froude"] for x in v], [x[k] if x[k] is not None else np.nan for x in v],
+                        yerr=[x[k + "_ci95"] or 0 for x in v], fmt=fmt, capsize=3, label=lab)
+        ax.set_xscale("log")
+        ax.set_xlabel("Fr")
+        ax.set_ylabel("dynamic angle [deg]")
+        ax.set_title("cohesionless: angle against the rate", fontsize=9)
+        ax.legend(fontsize=7)
+    if bond:
+        v = bond["variants"]
+        ax = axes.pop(0)
+        for k, fmt, lab in (("angle", "o", "snapshots' fits"), ("angle_centre", "s", "centre of the mean interface")):
+            ax.errorbar([x["bond"] for x in v], [x[k] if x[k] is not None else np.nan for x in v],
+                        yerr=[x[k + "_ci95"] or 0 for x in v], fmt=fmt, capsize=3, label=lab)
+        ax.set_xlabel("Bo = F_0 / (m g)")
+        ax.set_ylabel("dynamic angle [deg]")
+        ax.set_title("constant adhesion: angle against Bo", fontsize=9)
+        ax.legend(fontsize=7)
+        ax = axes.pop(0)
+        ax.errorbar([x["bond"] for x in v], [x["cohesive_index"] if x["cohesive_index"] is not None else np.nan for x in v],
+                    yerr=[x["cohesive_index_ci95"] or 0 for x in v], fmt="D", capsize=3, color="C2")
+        ax.set_xlabel("Bo = F_0 / (m g)")
+        ax.set_ylabel("cohesive index [-]")
+        ax.set_title("interface fluctuations against Bo", fontsize=9)
+        lo = min(brows, key=lambda r: (r["bond"], r["seed"]))
+        hi_bo = max(x["bond"] for x in v if x["n_valid"]) if any(x["n_valid"] for x in v) else lo["bond"]
+        hi = min((r for r in brows if r["bond"] == hi_bo and r["valid"]), key=lambda r: r["seed"], default=lo)
+        _surface_panel(axes.pop(0), lo, f"Bo = {lo['bond']:g} ({lo['variant']}-seed{lo['seed']})")
+        _surface_panel(axes.pop(0), hi, f"Bo = {hi['bond']:g} ({hi['variant']}-seed{hi['seed']})")
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
+
+
+def _clean(x):
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items() if k != "folder"}
+    if isinstance(x, list):
+        return [_clean(v) for v in x]
+    if isinstance(x, Path):
+        return str(x)
+    return x
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--froude", type=Path, default=None, help="the Froude study's folder")
+    p.add_argument("--bond", type=Path, default=None, help="the Bond-number study's folder")
+    p.add_argument("--plot", type=Path, default=None)
+    p.add_argument("--json", type=Path, default=None)
+    p.add_argument("--csv", type=Path, default=None)
+    args = p.parse_args(argv)
+    if args.froude is None and args.bond is None:
+        args.froude, args.bond = RESULTS / "drum_froude", RESULTS / "drum_bond"
+    out, frows, brows, froude, bond = {}, [], [], None, None
+    if args.froude is not None:
+        frows = load(args.froude)
+        froude = out["froude"] = froude_check(frows)
+        print_froude(froude)
+    if args.bond is not None:
+        brows = load(args.bond)
+        bond = out["bond"] = bond_check(brows)
+        print_bond(bond)
+    if args.json:
+        args.json.write_text(json.dumps(_clean(out), indent=1))
+    if args.csv:
+        keys = ["study", "variant", "froude", "bond", "n", "n_valid", "angle", "angle_ci95", "angle_centre",
+                "angle_centre_ci95", "cohesive_index", "cohesive_index_ci95", "wall_speed_ratio", "angle_std"]
+        with open(args.csv, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+            w.writeheader()
+            for name, res in out.items():
+                for v in res["variants"]:
+                    w.writerow(dict(v, study=name))
+    if args.plot:
+        plot(froude, bond, frows, brows, args.plot)
+    return 0
 
 
 if __name__ == "__main__":
