@@ -123,6 +123,8 @@ def test_bad_wall_options_are_one_line_exit_2(tmp_path, capsys, argv, needle):
     (["--wall-friction-angle", "20deg", "--geometry", "pyramid"], "--geometry"),
     # a wall so rough that even a cone has no field: no bound, a wedge needs its half-angle
     (["--wall-friction-angle", "45deg", "--geometry", "plane"], "--half-angle"),
+    # the same wall for a cone: named by the option, in degrees (not the field's phi_x in rad)
+    (["--wall-friction-angle", "45deg"], "--wall-friction-angle = '45deg'"),
 ])
 def test_bad_options_are_one_line_exit_2(tmp_path, capsys, argv, needle):
     d = _study(tmp_path / "st", ROWS)

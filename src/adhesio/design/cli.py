@@ -126,8 +126,18 @@ def run(args) -> list[dict]:
                                  f"variant {name} (phi_e = {math.degrees(phi_e_mean):.4g} deg, "
                                  f"phi_x = {math.degrees(phi_x):.4g} deg) has no conservative "
                                  "mass-flow bound: even a cone has no radial field")
-        d = Hp.design(levels, phi_x, args.geometry, theta, margin, samples, seed,
-                      where=f"{args.study} (variant {name})")
+        try:
+            d = Hp.design(levels, phi_x, args.geometry, theta, margin, samples, seed,
+                          where=f"{args.study} (variant {name})")
+        except ParameterError as exc:
+            if exc.name != "phi_x":
+                raise
+            # the radial stress field's refusal (in rad): named by the option, in degrees
+            raise ParameterError(option, given if wall is None else args.wall_study,
+                                 f"a wall friction angle with a conical radial stress field for "
+                                 f"variant {name} (phi_e = {math.degrees(phi_e_mean):.4g}deg)",
+                                 f"at phi_x = {math.degrees(phi_x):.4g}deg none exists: no mass "
+                                 "flow at any half-angle") from None
         d["phi_x_source"] = ({"wall_study": wall["source"], "sigma_w": wall["sigma_w"],
                               "valid_points": wall["valid_points"]} if wall is not None
                              else {"given": args.wall_friction_angle})
