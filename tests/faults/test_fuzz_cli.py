@@ -76,6 +76,10 @@ COMMANDS = {
                          lambda: _sub(powder_cli._parser(), "compression")),
     "test wall": (powder_cli.main, ["wall", "--out", "o", "--quiet", "--n", "20"],
                   lambda: _sub(powder_cli._parser(), "wall")),
+    "test hopper": (powder_cli.main, ["hopper", "--out", "o", "--quiet", "--n", "20"],
+                    lambda: _sub(powder_cli._parser(), "hopper")),
+    "test drum": (powder_cli.main, ["drum", "--out", "o", "--quiet", "--n", "20"],
+                  lambda: _sub(powder_cli._parser(), "drum")),
     "study": (study_cli.main, ["st.toml", "--out", "o", "--quiet"], study_cli._parser),
     "design hopper": (design_cli.main, ["hopper", "dst", "--wall-friction-angle", "20deg"],
                       lambda: _sub(design_cli._parser(), "hopper")),
@@ -99,7 +103,8 @@ NOT_FUZZED = {("*", "--help"): "argparse's help: prints and exits 0",
 DEPENDS = {("study", "--report"): "--out",        # --report: DIR must hold a started study
            ("run", "--resume"): "--out", ("run", "--overwrite"): "--out",
            ("test shear", "--resume"): "--out", ("test compression", "--resume"): "--out",
-           ("test wall", "--resume"): "--out"}
+           ("test wall", "--resume"): "--out", ("test hopper", "--resume"): "--out",
+           ("test drum", "--resume"): "--out"}
 
 
 def options(command) -> list[argparse.Action]:
@@ -167,8 +172,9 @@ SPECIFIC = {
     ("*", "--threads"): (["0", "-1", "99999", "1.5"], ["1"]),
     ("*", "--mu"): (["-1", "nan", "inf", "x"], ["0.3"]),
     ("*", "--mu-roll"): (["-1", "nan", "inf", "x"], ["0.1"]),
-    ("*", "--adhesion-work"): (["-1J/m^2", "nan J/m^2", "1 m", "x", "0.35"],
-                               ["auto", "0.35J/m^2", "0J/m^2"]),
+    # (a bare number is SI: accepted where the law has a work of adhesion, hertz-mindlin's drum)
+    ("*", "--adhesion-work"): (["-1J/m^2", "nan J/m^2", "1 m", "x"],
+                               ["auto", "0.35J/m^2", "0J/m^2", "0.35"]),
     ("*", "--n"): (["0", "19", "-1", "1000001", "10**12", "1e3"], ["20", "100"]),
     ("*", "--seed"): (["-1", "x", "1.5"], ["0", "7"]),
     ("*", "--seeds"): (["", "x", "1,1", "-1", "1,,x", "1.5"], ["1,2", "3"]),
@@ -260,6 +266,8 @@ def stopped(monkeypatch):
     import adhesio.design.hopper
     import adhesio.figures
     import adhesio.powder.compression
+    import adhesio.powder.drum
+    import adhesio.powder.hopper
     import adhesio.powder.shear
     import adhesio.powder.wall
     import adhesio.report
@@ -272,6 +280,8 @@ def stopped(monkeypatch):
     monkeypatch.setattr(io, "open_output_folder", stop)
     monkeypatch.setattr(adhesio.powder.shear.ShearTest, "run", stop)
     monkeypatch.setattr(adhesio.powder.wall.WallTest, "run", stop)
+    monkeypatch.setattr(adhesio.powder.hopper.HopperTest, "run", stop)
+    monkeypatch.setattr(adhesio.powder.drum.DrumTest, "run", stop)
     monkeypatch.setattr(adhesio.powder.compression, "run_compression", stop)
     monkeypatch.setattr(adhesio.figures, "render_all", stop)
     monkeypatch.setattr(adhesio.report, "build_html", stop)     # after the --output checks
@@ -348,6 +358,11 @@ def test_every_option_of_every_command_is_fuzzed():
             assert a.nargs == 0 or values(command, a) is not None, (command, a)
     for cmd, opt in list(SPECIFIC) + list(DEPENDS):
         assert opt in seen and (cmd == "*" or cmd in COMMANDS), (cmd, opt)
+    # every subcommand of `adhesio test` is fuzzed but `compare`, which reads the folders of
+    # finished shear tests (not fuzzed here)
+    tests = next(a for a in powder_cli._parser()._actions
+                 if isinstance(a, argparse._SubParsersAction)).choices
+    assert {f"test {k}" for k in tests} - {"test compare"} <= set(COMMANDS)
     # the lazy commands of `adhesio` are the ones fuzzed here through their own main
     assert set(cli.LAZY_COMMANDS) == {"run", "test", "study", "design", "cache"}
 

@@ -201,6 +201,7 @@ def test_resume_is_exact(flow, tmp_path):
     (["--wall-adhesion", "half"], "--wall-adhesion"),
     (["--max-discharged", "0"], "--max-discharged"),
     (["--max-discharged", "1.5"], "--max-discharged"),
+    (["--silo-diameter", "1um"], "--silo-diameter"),    # narrower than the default orifice
 ])
 def test_bad_options_are_refused_in_one_line(argv, option, tmp_path, capsys):
     out = tmp_path / "o"
@@ -208,6 +209,24 @@ def test_bad_options_are_refused_in_one_line(argv, option, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and option in err[0] and "Traceback" not in err[0]
     assert not out.exists()
+
+
+@pytest.mark.parametrize("theta", [1.0, 10.0, 30.0])
+def test_a_bed_within_the_cone_is_poured_from_above_the_cone(theta):
+    """Twenty particles in a steep cone fill only its tip: the pour (a cylinder of the silo's
+    radius) starts above the cone's top, where the vessel is that wide, and the silo's
+    cylindrical part stands on it (before: a negative height refused as "height", or a pour
+    region through the cone's walls)."""
+    from adhesio.powder.hopper import HopperSample, _Vessel
+
+    d = 1e-3
+    v = _Vessel(HopperSample(n=20, d50=d, theta=theta), d)
+    r, z0, z1 = v.pour
+    assert v.bed_height < v.h_cone and z0 >= v.h_cone and z1 > z0 and v.top >= z1
+    assert r < 0.5 * v.d_silo
+    # a bed above the cone: the pour as before, just above the expected bed
+    full = _Vessel(HopperSample(n=0, d50=d, theta=theta, fill_height=v.h_cone + 5 * d), d)
+    assert full.pour[1] == pytest.approx(1.15 * full.bed_height + d)
 
 
 def test_steady_rate_and_intervals():

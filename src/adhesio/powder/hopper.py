@@ -100,8 +100,9 @@ class HopperSample:
             raise ParameterError("sigma_ln", self.sigma_ln, "[0, 0.5]")
         if not (math.isfinite(self.rho) and self.rho > 0):
             raise ParameterError("rho", self.rho, "(0, inf) kg/m^3")
-        if not (isinstance(self.theta, (int, float)) and 0 <= self.theta < 80):
-            raise ParameterError("theta", self.theta, "[0, 80) deg (0: a flat bottom)")
+        if not (isinstance(self.theta, (int, float)) and (self.theta == 0 or 1 <= self.theta < 80)):
+            raise ParameterError("theta", self.theta, "0 (a flat bottom) or [1, 80) deg (a cone; "
+                                 "below 1 deg it is hundreds of orifices tall)")
         if self.mesh is not None and not self.mesh_unit:
             raise ParameterError("mesh_unit", self.mesh_unit, "a length unit such as mm (a mesh file has none)")
         if self.mesh is not None and self.d_orifice is None:
@@ -241,6 +242,9 @@ class _Vessel:
         self.d_silo = float(spec.d_silo if spec.d_silo is not None else 10 * d50)
         self.D = float(spec.d_orifice if spec.d_orifice is not None else 5 * d50)
         if not self.D < self.d_silo:
+            if spec.d_orifice is None:      # the silo given, narrower than the default orifice
+                raise ParameterError("d_silo", spec.d_silo, f"({self.D:g}, inf) m: wider than the "
+                                     "orifice (by default 5 d50)")
             raise ParameterError("d_orifice", self.D, f"(0, d_silo = {self.d_silo:g}) m")
         R, ro = 0.5 * self.d_silo, 0.5 * self.D
         th = math.radians(spec.theta)
@@ -249,6 +253,10 @@ class _Vessel:
         self.n = spec.n if spec.n else self._n_of(spec.fill_height, v_mean, spec)
         self.bed_height = self._height_of(self.n * v_mean / 0.6)
         z0 = 1.15 * self.bed_height + d50
+        if z0 < self.h_cone:
+            # a bed within the cone: the pour (a cylinder of the silo's radius) above the cone's
+            # top, never where the cone is narrower than it
+            z0 = self.h_cone + d50
         z1 = z0 + max(self.bed_height - self.h_cone, 4 * d50)
         H = (spec.silo_height if spec.silo_height is not None else z1 + d50 - self.h_cone)
         self.top = self.h_cone + H
