@@ -52,3 +52,23 @@ def join_negative_values(argv, options=_VALUE_OPTIONS):
 
 
 __all__ = ["join_negative_values", "material_of"]
+
+
+#: the ``--wall-adhesion`` choices (= :data:`adhesio.powder.wall.WALL_ADHESIONS`, which the
+#: dataclasses check again; a literal here so that a parser imports no engine module)
+WALL_ADHESION_CHOICES = ("same", "none")
+
+
+def add_wall_contact_options(parser, walls: str, contact: str, note: str = "") -> None:
+    """``--wall-friction MU`` and ``--wall-adhesion {same,none}`` of a powder test whose walls
+    are ``walls`` (e.g. "the wall", "the drum's walls") and whose friction option sets the
+    particles' contact with ``contact`` (e.g. "the wall", "the shell"); ``note`` ends the
+    adhesion's help."""
+    parser.add_argument("--wall-friction", type=float, default=None, metavar="MU",
+                        help=f"friction coefficient of the particles' contact with {contact} [-] "
+                             "(default: the particles' own, mu or the Tomas law's mu_i)")
+    parser.add_argument("--wall-adhesion", choices=WALL_ADHESION_CHOICES, default="same",
+                        help=f"same: the particles' law's adhesion against {walls}; none: "
+                             f"{walls} the particles do not stick to (no adhesion, for the Tomas "
+                             "law no F_H0 and no load-dependent adhesion)" + note)
+

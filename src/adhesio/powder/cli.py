@@ -24,7 +24,7 @@ import warnings
 from pathlib import Path
 
 from .._argparse import EXIT_USAGE, Parser, UsageError
-from .._cliargs import join_negative_values
+from .._cliargs import add_wall_contact_options, join_negative_values
 from ..errors import AdhesioError, ParameterError
 
 
@@ -260,13 +260,7 @@ def _parser():
             s.add_argument("--wall-material", choices=("rigid", "particle"), default="rigid",
                            help="rigid: the particles' law against a rigid flat wall; particle: a "
                                 "flat wall of the particles' own elastic constants")
-            s.add_argument("--wall-friction", type=float, default=None, metavar="MU",
-                           help="friction coefficient of the particle-wall contact [-] (default: "
-                                "the particles' own, mu or the Tomas law's mu_i)")
-            s.add_argument("--wall-adhesion", choices=("same", "none"), default="same",
-                           help="same: the particles' law's adhesion against the wall; none: a "
-                                "wall the particles do not stick to (no F_H0, no load-dependent "
-                                "adhesion)")
+            add_wall_contact_options(s, "the wall", "the wall")
             s.add_argument("--max-strain", type=float, default=0.5,
                            help="strain limit of each sliding stage (lid displacement / height) [-]")
         elif name == "shear":

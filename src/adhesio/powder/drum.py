@@ -982,12 +982,9 @@ def add_parser(sub, formatter, model_choices):
     s.add_argument("--depth", type=float, default=4.0, help="drum depth along its axis [d50]")
     s.add_argument("--caps", choices=CAPS, default="frictionless",
                    help="end caps: frictionless (the middle of a long drum) or of the shell's contact")
-    s.add_argument("--wall-friction", type=float, default=None, metavar="MU",
-                   help="friction coefficient [-] of the particle-shell contact (default: the "
-                        "particles' own)")
-    s.add_argument("--wall-adhesion", choices=("same", "none"), default="same",
-                   help="adhesion of the particles to the drum's walls: the particles' own (same) "
-                        "or none (a shell the powder does not stick to: needed for a cohesive bed)")
+    from .._cliargs import add_wall_contact_options
+
+    add_wall_contact_options(s, "the drum's walls", "the shell", note="; a cohesive bed needs none")
     s.add_argument("--froude", type=float, default=0.01, help="Froude number omega^2 R / g [-]")
     s.add_argument("--turns", type=float, default=1.0, help="turns measured [-]")
     s.add_argument("--warmup", type=float, default=0.5, help="turns before the measurement [-]")

@@ -800,12 +800,9 @@ def add_parser(sub, formatter=None, model_choices=None):
     s.add_argument("--mesh", default=None, metavar="FILE",
                    help="the vessel as a mesh (STL/OBJ): outlet at its lowest z (needs --unit, --orifice)")
     s.add_argument("--unit", default=None, help="length unit of --mesh, e.g. mm")
-    s.add_argument("--wall-friction", type=float, default=None, metavar="MU",
-                   help="friction coefficient of the particle-wall contacts [-] (default: the "
-                        "particles' own, mu or the Tomas law's mu_i)")
-    s.add_argument("--wall-adhesion", choices=("same", "none"), default="same",
-                   help="same: the particles' law's adhesion against the walls; none: walls the "
-                        "particles do not stick to")
+    from .._cliargs import add_wall_contact_options
+
+    add_wall_contact_options(s, "the walls", "the vessel and the gate")
     s.add_argument("--max-time", default="5s", metavar="TIME", help="discharge time limit")
     s.add_argument("--max-discharged", type=float, default=1.0, metavar="FRACTION",
                    help="end the discharge once this fraction of the poured mass has left (W "
