@@ -265,7 +265,10 @@ def _surface_panel(ax, row, title):
                                           facecolor="0.8", edgecolor="0.5", linewidth=0.2))
     ax.add_patch(Circle((0, 0), R / D, fill=False, color="k"))
     c, P = prof
-    with np.errstate(all="ignore"):
+    import warnings
+
+    with warnings.catch_warnings():          # a bin empty in every snapshot: NaN, as meant
+        warnings.simplefilter("ignore", RuntimeWarning)
         m = mean_interface(P)
         sd = np.nanstd(P, axis=0)
     ok = np.isfinite(m)
@@ -287,47 +290,54 @@ def _surface_panel(ax, row, title):
     ax.legend(fontsize=6.5, loc="lower left")
 
 
+def _trend_panel(ax, variants, by, keys, title, ylabel):
+    marks = {"angle": ("o", "snapshots' fits"), "angle_centre": ("s", "centre of the mean interface"),
+             "cohesive_index": ("D", "cohesive index")}
+    for k in keys:
+        fmt, lab = marks[k]
+        ax.errorbar([v[by] for v in variants], [v[k] if v[k] is not None else np.nan for v in variants],
+                    yerr=[v[k + "_ci95"] or 0 for v in variants], fmt=fmt, capsize=3, label=lab,
+                    color="C2" if k == "cohesive_index" else None)
+    ax.set_xlabel("Fr" if by == "froude" else "Bo = F_0 / (m g)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    if len(keys) > 1:
+        ax.legend(fontsize=7)
+
+
 def plot(froude, bond, frows, brows, path):
+    """Top: the angles against Fr and Bo, the cohesive index against Bo (means and 95 %
+    intervals over the valid realisations); bottom: the mean interface of one realisation at the
+    smallest, a middle and the largest Bond number with a valid realisation."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    panels = (1 if froude else 0) + (2 if bond else 0) + (2 if bond else 0)
-    fig, axes = plt.subplots(1, panels, figsize=(3.3 * panels, 3.4))
-    axes = list(np.atleast_1d(axes))
+    top = (1 if froude else 0) + (2 if bond else 0)
+    rows = 2 if bond else 1
+    fig = plt.figure(figsize=(3.4 * max(top, 3 if bond else 1), 3.4 * rows))
+    gs = fig.add_gridspec(rows, max(top, 3 if bond else 1))
+    k = 0
     if froude:
-        ax = axes.pop(0)
-        for k, fmt, lab in (("angle", "o", "snapshots' fits"), ("angle_centre", "s", "centre of the mean interface")):
-            v = froude["variants"]
-            ax.errorbar([x["froude"] for x in v], [x[k] if x[k] is not None else np.nan for x in v],
-                        yerr=[x[k + "_ci95"] or 0 for x in v], fmt=fmt, capsize=3, label=lab)
+        ax = fig.add_subplot(gs[0, k])
+        k += 1
+        _trend_panel(ax, froude["variants"], "froude", ANGLES, "cohesionless: angle against the rate",
+                     "dynamic angle [deg]")
         ax.set_xscale("log")
-        ax.set_xlabel("Fr")
-        ax.set_ylabel("dynamic angle [deg]")
-        ax.set_title("cohesionless: angle against the rate", fontsize=9)
-        ax.legend(fontsize=7)
     if bond:
         v = bond["variants"]
-        ax = axes.pop(0)
-        for k, fmt, lab in (("angle", "o", "snapshots' fits"), ("angle_centre", "s", "centre of the mean interface")):
-            ax.errorbar([x["bond"] for x in v], [x[k] if x[k] is not None else np.nan for x in v],
-                        yerr=[x[k + "_ci95"] or 0 for x in v], fmt=fmt, capsize=3, label=lab)
-        ax.set_xlabel("Bo = F_0 / (m g)")
-        ax.set_ylabel("dynamic angle [deg]")
-        ax.set_title("constant adhesion: angle against Bo", fontsize=9)
-        ax.legend(fontsize=7)
-        ax = axes.pop(0)
-        ax.errorbar([x["bond"] for x in v], [x["cohesive_index"] if x["cohesive_index"] is not None else np.nan for x in v],
-                    yerr=[x["cohesive_index_ci95"] or 0 for x in v], fmt="D", capsize=3, color="C2")
-        ax.set_xlabel("Bo = F_0 / (m g)")
-        ax.set_ylabel("cohesive index [-]")
-        ax.set_title("interface fluctuations against Bo", fontsize=9)
-        lo = min(brows, key=lambda r: (r["bond"], r["seed"]))
-        hi_bo = max(x["bond"] for x in v if x["n_valid"]) if any(x["n_valid"] for x in v) else lo["bond"]
-        hi = min((r for r in brows if r["bond"] == hi_bo and r["valid"]), key=lambda r: r["seed"], default=lo)
-        _surface_panel(axes.pop(0), lo, f"Bo = {lo['bond']:g} ({lo['variant']}-seed{lo['seed']})")
-        _surface_panel(axes.pop(0), hi, f"Bo = {hi['bond']:g} ({hi['variant']}-seed{hi['seed']})")
+        _trend_panel(fig.add_subplot(gs[0, k]), v, "bond", ANGLES, "constant adhesion: angle against Bo",
+                     "dynamic angle [deg]")
+        _trend_panel(fig.add_subplot(gs[0, k + 1]), v, "bond", ("cohesive_index",),
+                     "interface fluctuations against Bo", "cohesive index [-]")
+        bos = sorted({r["bond"] for r in brows if r["valid"]}) or sorted({r["bond"] for r in brows})
+        picks = [bos[0], bos[len(bos) // 2], bos[-1]] if len(bos) >= 3 else bos
+        for i, bo in enumerate(picks):
+            cands = [r for r in brows if r["bond"] == bo and r["valid"]] or \
+                [r for r in brows if r["bond"] == bo]
+            r = min(cands, key=lambda r: r["seed"])
+            _surface_panel(fig.add_subplot(gs[1, i]), r, f"Bo = {bo:g} ({r['variant']}-seed{r['seed']})")
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
