@@ -408,18 +408,22 @@ def _drum_folder(tmp, rows, D=0.2):
 
 def test_drum_checks_of_constructed_studies(tmp_path, capsys):
     """A rate series whose angles scatter about 33 deg without a trend: independent of Fr; a
-    Bond series whose angles rise by 2 deg per unit Bo: the slope's interval is above 0 and holds
-    2; an invalid realisation is counted, never averaged; a flat Bond series does not grow."""
+    Bond series whose angles rise by 3 deg per unit Bo (0.5 deg of scatter, three seeds): every
+    step rises; an invalid realisation is counted, never averaged, and a Bond number with one
+    valid realisation is left out of the verdicts; a flat series is not above the cohesionless,
+    and one whose rise stops at Bo = 2 is above it without growing over the range."""
     import numpy as np
 
     mod = _script("drum")
     rng = np.random.default_rng(3)
     fr_rows = [(f"Fr{fr:g}", s, fr, 0.0, 33 + rng.normal(0, 0.5), 33 + rng.normal(0, 0.5), 0.02, True)
                for fr in (0.002, 0.004, 0.008) for s in (1, 2, 3)]
-    bo_rows = [(f"Bo{bo}", s, 0.004, float(bo), 33 + 2 * bo + rng.normal(0, 0.5),
-                33 + 2 * bo + rng.normal(0, 0.5), 0.02 + 0.005 * bo + rng.normal(0, 0.001), True)
+    bo_rows = [(f"Bo{bo}", s, 0.004, float(bo), 33 + 3 * bo + rng.normal(0, 0.5),
+                33 + 3 * bo + rng.normal(0, 0.5), 0.02 + 0.005 * bo + rng.normal(0, 0.001), True)
                for bo in (0, 1, 2, 4) for s in (1, 2, 3)]
     bo_rows.append(("Bo4", 4, 0.004, 4.0, 80.0, 80.0, 0.5, False))        # invalid: not averaged
+    bo_rows += [("Bo8", 1, 0.004, 8.0, 20.0, 20.0, 0.5, True),            # one valid: no interval
+                ("Bo8", 2, 0.004, 8.0, 20.0, 20.0, 0.5, False)]
     ff = _drum_folder(tmp_path / "fr", fr_rows)
     bb = _drum_folder(tmp_path / "bo", bo_rows)
     out = tmp_path / "d.json"
@@ -429,20 +433,30 @@ def test_drum_checks_of_constructed_studies(tmp_path, capsys):
     for k in ("angle", "angle_centre"):
         assert res["froude"]["trend"][k]["independent"] is True
         t = res["bond"]["trend"][k]
-        assert t["grows"] is True and t["ci95"][0] < 2.0 < t["ci95"][1] and t["n"] == 12
+        assert t["grows"] is True and t["above_cohesionless"] is True and t["too_few"] == {"8": 1}
+        assert [s["verdict"] for s in res["bond"]["steps"][k]] == ["rises"] * 3
+        assert t["n"] == 13                # the least-squares slope: every valid realisation
     assert res["bond"]["trend"]["cohesive_index"]["grows"] is True
     b4 = [v for v in res["bond"]["variants"] if v["bond"] == 4.0][0]
     assert b4["n"] == 4 and b4["n_valid"] == 3 and b4["angle"] < 50 and "seed4" in b4["flags"][0]
     d = res["bond"]["difference_from_bo0"]["angle_centre"]["4"]
-    assert d["ci95"][0] < 8.0 < d["ci95"][1]
+    assert d["ci95"][0] < 12.0 < d["ci95"][1] and d["verdict"] == "rises"
     text = capsys.readouterr().out
-    assert "independent of Fr" in text and "grows with Bo" in text and "invalid seed4" in text
+    assert "independent of Fr" in text and "grows over the whole range" in text and "invalid seed4" in text
+    assert "Bo 8 (1 valid)" in text
     assert (tmp_path / "d.png").stat().st_size > 10_000
     # a flat Bond series: no growth is claimed
     flat = [(v, s, fr, bo, 33 + rng.normal(0, 0.5), 33 + rng.normal(0, 0.5), 0.02, True)
-            for (v, s, fr, bo, *_ ) in bo_rows[:-1]]
+            for (v, s, fr, bo, *_ ) in bo_rows[:12]]
     res2 = mod.bond_check(mod.load(_drum_folder(tmp_path / "flat", flat)))
     assert res2["trend"]["angle_centre"]["grows"] is False
+    assert res2["trend"]["angle_centre"]["above_cohesionless"] is False
+    # a rise that stops: above the cohesionless everywhere, not growing over the range
+    stop = [(v, s, fr, bo, a, 33 + 8 * min(bo, 2) / 2 + rng.normal(0, 0.5), 0.02, True)
+            for (v, s, fr, bo, a, *_ ) in bo_rows[:12]]
+    t = mod.bond_check(mod.load(_drum_folder(tmp_path / "stop", stop)))
+    assert t["trend"]["angle_centre"]["above_cohesionless"] is True and t["trend"]["angle_centre"]["grows"] is False
+    assert [s["verdict"] for s in t["steps"]["angle_centre"]][-1] == "level"
     with pytest.raises(SystemExit, match="not a study folder"):
         mod.load(tmp_path)
 

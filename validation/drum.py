@@ -10,9 +10,12 @@ validation/results/drum_froude/ and validation/results/drum_bond/):
     the claim holds when that interval holds 0.
 (2) ``--bond DIR`` (``studies/drum_bond.toml``): for a constant adhesion the dynamic angle and
     the cohesive index grow with the Bond number Bo = F_0/(m g).  Per Bond number the
-    difference from the cohesionless variant with its Welch 95 % interval, and the slope against
-    Bo over the valid realisations with its interval; the claim holds when the slope's interval
-    lies above 0.
+    difference from the cohesionless variant, and per step to the next Bond number the change,
+    each with its Welch 95 % interval: a step *rises* when its interval lies above 0, *falls*
+    when below, and is *level* otherwise.  A quantity is above the cohesionless one when every
+    Bond number's difference from it rises; it grows over the range when every step rises.  The
+    least-squares slope against Bo with its interval is given too, and tells little where the
+    growth stops.
 
 Both angles of the drum test are reported: the mean of the snapshots' own fits (``angle``) and
 the slope of the mean interface at the drum's centre (``angle_centre``, the GranuDrum's).  Each
@@ -150,18 +153,33 @@ def froude_check(rows) -> dict:
     return {"variants": table, "froude_range": [fr[0], fr[-1]], "trend": trend}
 
 
+def verdict(ci) -> str | None:
+    """rises, falls or level: where the 95 % interval of a change lies against 0."""
+    if not ci:
+        return None
+    return "rises" if ci[0] > 0 else "falls" if ci[1] < 0 else "level"
+
+
 def bond_check(rows) -> dict:
     table = variants(rows, "bond")
-    trend, diffs = {}, {}
+    trend, diffs, steps = {}, {}, {}
     base_bo = min(r["bond"] for r in rows)
     for k in (*ANGLES, "cohesive_index"):
         ok = _finite(rows, k)
+        every = {bo: [r[k] for r in ok if r["bond"] == bo] for bo in sorted({r["bond"] for r in rows})}
+        # a Bond number with fewer than two valid realisations has no interval: left out
+        at = {bo: v for bo, v in every.items() if len(v) >= 2}
+        few = {f"{bo:g}": len(v) for bo, v in every.items() if len(v) < 2}
+        diffs[k] = {f"{bo:g}": dict(w, verdict=verdict(w["ci95"]))
+                    for bo in at if bo != base_bo for w in [welch(at.get(base_bo, []), at[bo])]}
+        bos = list(at)
+        steps[k] = [dict(w, step=[a, b], verdict=verdict(w["ci95"]))
+                    for a, b in zip(bos, bos[1:]) for w in [welch(at[a], at[b])]]
         s = slope([r["bond"] for r in ok], [r[k] for r in ok])
-        trend[k] = dict(s, grows=None if s["slope"] is None else s["ci95"][0] > 0.0)
-        base = [r[k] for r in ok if r["bond"] == base_bo]
-        diffs[k] = {f"{bo:g}": welch(base, [r[k] for r in ok if r["bond"] == bo])
-                    for bo in sorted({r["bond"] for r in ok}) if bo != base_bo}
-    return {"variants": table, "trend": trend, "difference_from_bo0": diffs}
+        trend[k] = dict(s, too_few=few, above_cohesionless=base_bo in at and bool(diffs[k]) and all(
+                            d["verdict"] == "rises" for d in diffs[k].values()),
+                        grows=bool(steps[k]) and all(st["verdict"] == "rises" for st in steps[k]))
+    return {"variants": table, "trend": trend, "difference_from_bo0": diffs, "steps": steps}
 
 
 def _pm(m, h, fmt=".1f"):
@@ -205,15 +223,26 @@ def print_bond(res):
         for f in v["flags"]:
             print(f"       invalid {f}")
     for k, t in res["trend"].items():
-        if t["slope"] is None:
-            print(f"  {k}: no trend (too few valid realisations)")
-            continue
         fmt = ".4f" if k == "cohesive_index" else ".2f"
-        word = "grows with Bo" if t["grows"] else "does NOT grow with Bo within its interval"
-        print(f"  {k}: slope {t['slope']:{fmt}} per unit Bo, 95 % CI {_ci(t['ci95'], fmt)} ({t['n']} realisations): {word}")
         d = res["difference_from_bo0"][k]
+        word = ("grows over the whole range" if t["grows"] else
+                "above the cohesionless at every Bo, not growing over the whole range"
+                if t["above_cohesionless"] else "NOT above the cohesionless at every Bo")
+        if t["too_few"]:
+            word += " (of the Bond numbers with an interval)"
+        print(f"  {k}: {word}")
         print("    difference from Bo = 0: " + "; ".join(
-            f"Bo {bo}: {x['diff']:+{fmt}} {_ci(x['ci95'], fmt)}" for bo, x in d.items() if x["diff"] is not None))
+            f"Bo {bo}: {x['diff']:+{fmt}} {_ci(x['ci95'], fmt)} {x['verdict']}" for bo, x in d.items()
+            if x["diff"] is not None))
+        print("    steps: " + "; ".join(
+            f"Bo {a:g} -> {b:g}: {x['diff']:+{fmt}} {_ci(x['ci95'], fmt)} {x['verdict']}"
+            for x in res["steps"][k] if x["diff"] is not None for a, b in [x["step"]]))
+        if t["too_few"]:
+            print("    left out (fewer than two valid realisations): " + ", ".join(
+                f"Bo {bo} ({n} valid)" for bo, n in t["too_few"].items()))
+        if t["slope"] is not None:
+            print(f"    least-squares slope {t['slope']:{fmt}} per unit Bo, 95 % CI {_ci(t['ci95'], fmt)} "
+                  f"({t['n']} realisations)")
 
 
 # --------------------------------------------------------------------------- the figure

@@ -76,11 +76,13 @@ SLUMP_STD = 2.0
 CASCADE_BEND = 0.03
 #: particles next to the wall slower than this fraction of its speed: the bed slips
 SLIP_RATIO = 0.5
-#: the interface is not the bed's free surface when the fill measured from it while the drum
-#: turns exceeds the fill at rest by more than this: particles stuck to the shell and carried
-#: over the top count as the surface (the middle bins' highest particles), and the fitted
-#: "angle" is the shell's (a cohesive bed on an adhesive shell: Bo = 5 and 20 at 600 particles
-#: gave 0.87 against 0.55 at rest, angles swinging by +-20 deg about 0)
+#: the interface is not a sloping free surface when the fill measured from it (its height at
+#: the axis) while the drum turns exceeds the fill at rest by more than this.  Either particles
+#: stuck to the shell and carried over the top count as the surface (the middle bins' highest
+#: particles) and the fitted "angle" is the shell's (a cohesive bed on an adhesive shell:
+#: Bo = 5 and 20 at 600 particles gave 0.87 against 0.55 at rest, angles swinging by +-20 deg
+#: about 0), or the bed turns as a rounded lump whose dome rises above the axis (Bo = 8 on a
+#: shell without adhesion at D = 23 d: 0.68-0.69 against 0.53); neither has a dynamic angle
 FILL_RISE = 0.15
 CAPS = ("frictionless", "same")
 #: half-width, in D, of the window about the drum's axis in which the mean interface's slope
@@ -853,7 +855,7 @@ def validity(results: dict) -> tuple[list[str], list[str]]:
     if f_rest is not None and f_turn is not None and f_turn > f_rest + FILL_RISE:
         reasons.append(f"the interface is not the bed's free surface: the fill measured from it "
                        f"while turning is {f_turn:.2f} against {f_rest:.2f} at rest (particles "
-                       "carried on the shell)")
+                       "carried round on the shell, or a bed turning as a rounded lump)")
     if fill and not fill.get("settled", True):
         notes.append(f"the fill did not settle (v_max {fill.get('v_max', math.nan):.2g} m/s)")
     if rot.get("regime") != rot.get("regime_by_froude") and rot.get("regime") != "slipping":
