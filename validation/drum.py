@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import json
 import math
 import sys
@@ -174,7 +175,7 @@ def bond_check(rows) -> dict:
                     for bo in at if bo != base_bo for w in [welch(at.get(base_bo, []), at[bo])]}
         bos = list(at)
         steps[k] = [dict(w, step=[a, b], verdict=verdict(w["ci95"]))
-                    for a, b in zip(bos, bos[1:]) for w in [welch(at[a], at[b])]]
+                    for a, b in itertools.pairwise(bos) for w in [welch(at[a], at[b])]]
         s = slope([r["bond"] for r in ok], [r[k] for r in ok])
         trend[k] = dict(s, too_few=few, above_cohesionless=base_bo in at and bool(diffs[k]) and all(
                             d["verdict"] == "rises" for d in diffs[k].values()),

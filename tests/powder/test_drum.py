@@ -154,7 +154,7 @@ def test_the_caps_are_frictionless_and_the_shell_is_the_particles_law_by_default
     """The pairs with the walls are the walls' own contacts, not the engine's mixing of them
     with the particles' law (which averages the friction coefficients: "frictionless" caps
     of mu = 0.25, mu_roll = 0.05)."""
-    from adhesio.contact.peers.hertz_mindlin import HM_ADH, HM_MU, HM_MUR
+    from adhesio.contact.peers.hertz_mindlin import HM_MU, HM_MUR
 
     d = dry.drum
     p = d.model.params

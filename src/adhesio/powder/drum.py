@@ -13,9 +13,9 @@ a material the powder does not stick to, roughened so that it does not slip.  Th
 rigid and *frictionless* by default (``caps = "frictionless"``: the shell's contact with zero
 sliding and rolling friction, its adhesion kept), so they confine the bed without holding it
 up: the surface is that of the middle of a long drum, not the steeper one that friction on
-near end walls builds (``caps = "same"``: end caps of the shell's contact, for comparison).  Gravity is -z; the drum turns about +y at the
-angular speed omega of the Froude number Fr = omega^2 R / g (R = D/2), so the bed rises on
-the -x side and its surface falls towards +x.
+near end walls builds (``caps = "same"``: end caps of the shell's contact, for comparison).
+Gravity is -z; the drum turns about +y at the angular speed omega of the Froude number
+Fr = omega^2 R / g (R = D/2), so the bed rises on the -x side and its surface falls towards +x.
 
 Filling: the particles (log-normal diameters about d50) are poured into the drum's upper
 middle (:meth:`Drum.pour`), ``n`` of them, D chosen so that they fill the fraction ``fill`` of
@@ -1015,6 +1015,7 @@ def run_cli(args, cli) -> int:
     (``cli``: the command line's module, :mod:`adhesio.powder.cli`, whose option helpers it uses:
     the command line calls down into this module, never the reverse)."""
     import warnings
+
     from .models import build_model
 
     lo, hi = cli.N_RANGE
