@@ -343,6 +343,7 @@ def plot(froude, bond, frows, brows, path):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     top = (1 if froude else 0) + (2 if bond else 0)
     rows = 2 if bond else 1
@@ -355,6 +356,9 @@ def plot(froude, bond, frows, brows, path):
         _trend_panel(ax, froude["variants"], "froude", ANGLES, "cohesionless: angle against the rate",
                      "dynamic angle [deg]")
         ax.set_xscale("log")
+        frs = [v["froude"] for v in froude["variants"]]
+        ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
+        ax.set_xticks(frs, [f"{f:g}" for f in frs])
     if bond:
         v = bond["variants"]
         _trend_panel(fig.add_subplot(gs[0, k]), v, "bond", ANGLES, "constant adhesion: angle against Bo",
