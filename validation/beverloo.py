@@ -58,7 +58,9 @@ def load(folder: Path) -> list[dict]:
                      "W": h["W"], "W_se": h["W_se"], "valid": bool(h["valid"]),
                      "arched": bool(h["arched"]), "rho_bed": h["bulk_density_bed"],
                      "rho_outlet": h["bulk_density_outlet"], "status": h["status"],
-                     "mass_flow": str(p.parent / "mass_flow.csv")})
+                     "mass_flow": str(next((f for f in (p.parent / "mass_flow.csv",
+                                                          p.parent / "test" / "mass_flow.csv")
+                                            if f.is_file()), p.parent / "mass_flow.csv"))})
     return rows
 
 
