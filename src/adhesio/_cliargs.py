@@ -51,7 +51,6 @@ def join_negative_values(argv, options=_VALUE_OPTIONS):
     return out
 
 
-__all__ = ["join_negative_values", "material_of"]
 
 
 #: the ``--wall-adhesion`` choices (= :data:`adhesio.powder.wall.WALL_ADHESIONS`, which the
@@ -72,3 +71,5 @@ def add_wall_contact_options(parser, walls: str, contact: str, note: str = "") -
                              f"{walls} the particles do not stick to (no adhesion, for the Tomas "
                              "law no F_H0 and no load-dependent adhesion)" + note)
 
+
+__all__ = ["WALL_ADHESION_CHOICES", "add_wall_contact_options", "join_negative_values", "material_of"]

@@ -236,3 +236,19 @@ def test_adhesion_to_the_wall_is_the_intercept_of_the_locus(cohesive):
         # the largest angle is at the smallest sigma_w: the design's phi_x
         assert loc["sigma_w_of_design"] == min(p["sigma_w"] for p in loc["points"])
     assert 0.7 < sa[0.1] / sa[0.05] < 1.4, sa
+
+
+def test_the_command_lines_wall_adhesion_choices_are_the_walls():
+    """The parsers' literal (they import no engine module) is powder.wall's WALL_ADHESIONS, in
+    every test that takes it."""
+    import argparse
+
+    from adhesio._cliargs import WALL_ADHESION_CHOICES
+    from adhesio.powder import cli
+    from adhesio.powder.wall import WALL_ADHESIONS
+
+    assert tuple(WALL_ADHESION_CHOICES) == tuple(WALL_ADHESIONS)
+    sub = next(a for a in cli._parser()._actions if isinstance(a, argparse._SubParsersAction))
+    for name in ("wall", "hopper", "drum"):
+        (opt,) = [a for a in sub.choices[name]._actions if "--wall-adhesion" in a.option_strings]
+        assert tuple(opt.choices) == tuple(WALL_ADHESIONS), name
