@@ -292,7 +292,8 @@ def test_the_drum_study_summary_counts_an_invalid_realisation_without_averaging_
             "drum": {"diameter": 0.1}, "model": {"bond": 0.0},
             "stages": {"fill": {"settled": settled, "v_max": 0.5, "fill": 0.47},
                        "rotate": {"snapshots": snapshots, "angle": angle, "angle_std": 1.0,
-                                  "angle_sem": 0.5, "cohesive_index": ci, "wall_speed_ratio": ratio,
+                                  "angle_sem": 0.5, "angle_centre": angle + 1.0,
+                                  "cohesive_index": ci, "wall_speed_ratio": ratio,
                                   "fill": fill, "regime": "slipping" if ratio < 0.5 else "rolling",
                                   "regime_by_froude": "rolling"}}})}
 
@@ -310,6 +311,9 @@ def test_the_drum_study_summary_counts_an_invalid_realisation_without_averaging_
     assert s["angle_std"] == pytest.approx(math.sqrt(2))
     assert s["angle_ci95"] == pytest.approx(12.706 * math.sqrt(2) / math.sqrt(2), rel=1e-3)
     assert s["cohesive_index_mean"] == pytest.approx(0.015) and s["angle_sem_mean"] == 0.5
+    # the centre angle over the valid realisations only (the slipping seed3's 11 deg left out)
+    assert s["angle_centre_mean"] == pytest.approx(32.0) and s["angle_centre_min"] == 31.0
+    assert s["angle_centre_ci95"] == pytest.approx(s["angle_ci95"])
     assert s["regimes"] == ["rolling x3", "slipping x1"] and s["regime_by_froude"] == "rolling"
     (f3, f4) = s["flags"]
     assert f3.startswith("seed3: the bed slips on the wall") and "0.20" in f3
@@ -317,6 +321,7 @@ def test_the_drum_study_summary_counts_an_invalid_realisation_without_averaging_
     assert s["notes"] == ["seed4: the fill did not settle (v_max 0.5 m/s)"]
     text = describe_summary(s)
     assert "31 ± 13 deg" in text and "2 of 4 valid" in text and "invalid seed3" in text
+    assert "at the centre of the mean interface 32 ± 13 deg" in text
     json_ok = __import__("json").dumps(s, allow_nan=False)         # flat JSON values
     assert "NaN" not in json_ok
     assert summarise({})["n"] == 0 and describe_summary(summarise({})) == "  no realisation finished"
