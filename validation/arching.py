@@ -30,6 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
+
+from adhesio.powder.hopper import wilson  # noqa: E402  (the hopper summary's interval)
+
 CHI2_95 = 3.841458820694124
 
 
@@ -83,14 +88,6 @@ def logistic_critical(D, arched, d_ref) -> dict:
     return {"D50": float(0.5 * (flat.min() + flat.max())), "lo": float(inside.min()),
             "hi": float(inside.max()), "s": float(best_s),
             "note": "separated: the likelihood's maximum is a step" if np.ptp(flat) > 0 else ""}
-
-
-def wilson(k: int, n: int, z: float = 1.959963984540054):
-    p = k / n
-    den = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / den
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (0.0 if k == 0 else max(0.0, c - h)), (1.0 if k == n else min(1.0, c + h))
 
 
 def analyse(law: str, design_file: Path | None, study: Path) -> dict:
