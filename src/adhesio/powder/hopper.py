@@ -42,7 +42,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -461,9 +461,9 @@ class HopperTest:
         # defaults (the particles' own)
         old_spec = old.get("spec")
         if isinstance(old_spec, dict):
-            added = {f.name: f.default for f in fields(HopperSample)
-                     if f.name in ("wall_friction", "wall_adhesion")}
-            old_spec = dict(added, **old_spec)
+            from .wall import with_wall_defaults
+
+            old_spec = with_wall_defaults(old_spec, HopperSample)
         if old_spec != now["spec"] or old.get("protocol") != now["protocol"] or \
                 old.get("model") != now["model"]:
             raise ParameterError("--resume", str(self.out), "a results folder of the same test",

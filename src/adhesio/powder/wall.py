@@ -99,13 +99,22 @@ class WallSpec:
 def check_wall_contact(friction, adhesion: str) -> None:
     """Refuse a particle-wall friction coefficient outside [0, 10] (None: the particles' own)
     or an adhesion other than :data:`WALL_ADHESIONS`, naming ``wall_friction`` or
-    ``wall_adhesion`` (the wall test's and the hopper test's fields)."""
+    ``wall_adhesion`` (the fields of the wall, hopper and drum tests)."""
     f = friction
     if f is not None and not (isinstance(f, (int, float)) and not isinstance(f, bool)
                               and math.isfinite(f) and 0.0 <= f <= 10.0):
         raise ParameterError("wall_friction", f, "[0, 10] (a friction coefficient)")
     if adhesion not in WALL_ADHESIONS:
         raise ParameterError("wall_adhesion", adhesion, " | ".join(WALL_ADHESIONS))
+
+
+def with_wall_defaults(spec: dict, cls) -> dict:
+    """A results folder's recorded ``spec`` of the dataclass ``cls`` (a hopper's or a drum's)
+    with the defaults of ``cls``'s fields ``wall_friction`` and ``wall_adhesion`` where the
+    record predates them (the particles' own contact), so that such a folder resumes."""
+    added = {f.name: f.default for f in dataclasses.fields(cls)
+             if f.name in ("wall_friction", "wall_adhesion")}
+    return dict(added, **spec)
 
 
 def with_friction(law, mu: float | None):
@@ -531,6 +540,6 @@ def plot_locus(loc: dict, path, title: str = "") -> None:
 
 
 __all__ = ["WallSpec", "WallCell", "WallDriver", "WallProtocol", "WallTest", "WALL_MATERIALS",
-           "WALL_SLIP_MIN", "WALL_ADHESIONS", "check_wall_contact", "with_friction",
+           "WALL_SLIP_MIN", "WALL_ADHESIONS", "check_wall_contact", "with_wall_defaults", "with_friction",
            "without_adhesion", "wall_law", "wall_locus", "evaluate_wall", "point_reasons",
            "format_locus", "plot_locus"]
