@@ -666,11 +666,9 @@ class DrumTest:
         # a folder written before the spec had the walls' friction and adhesion: their
         # defaults (the particles' own)
         if isinstance(old.get("spec"), dict):
-            from dataclasses import fields
+            from .wall import with_wall_defaults
 
-            added = {f.name: f.default for f in fields(DrumSpec)
-                     if f.name in ("wall_friction", "wall_adhesion")}
-            old["spec"] = dict(added, **old["spec"])
+            old["spec"] = with_wall_defaults(old["spec"], DrumSpec)
         same = all(old.get(k) == json.loads(json.dumps(self.results[k], default=float))
                    for k in ("spec", "protocol", "model"))
         if not same or old.get("test") != "drum":
@@ -1084,10 +1082,6 @@ def run_cli(args, cli) -> int:
     return 0
 
 
-def _nan(v) -> float:
-    return math.nan if v is None else float(v)
-
-
 def format_summary(res: dict) -> list[str]:
     s = res["stages"].get("rotate", {})
     d = res["drum"]
@@ -1095,7 +1089,7 @@ def format_summary(res: dict) -> list[str]:
             f"{s.get('snapshots', 0)} snapshots, fill {s.get('fill', math.nan):.3f}",
             f"dynamic angle of repose {s.get('angle', math.nan):.2f} deg (std over snapshots "
             f"{s.get('angle_std', math.nan):.2f}, standard error {s.get('angle_sem', math.nan):.2f}); "
-            f"at the centre of the mean interface {_nan(s.get('angle_centre')):.2f} deg",
+            f"at the centre of the mean interface {s.get('angle_centre', math.nan):.2f} deg",
             f"cohesive index {s.get('cohesive_index', math.nan):.4g}; particles at the wall move "
             f"at {s.get('wall_speed_ratio', math.nan):.2f} of its speed",
             f"regime: {s.get('regime', '?')} (by Fr: {s.get('regime_by_froude', '?')})"]
