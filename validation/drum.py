@@ -48,6 +48,9 @@ RESULTS = ROOT / "validation" / "results"
 ANGLES = ("angle", "angle_centre")
 
 
+from adhesio.powder.ensemble import stats  # noqa: E402  (the study summaries' statistics)
+
+
 def _t975(dof: int) -> float:
     from adhesio.powder.ensemble import t_quantile
 
@@ -80,15 +83,6 @@ def load(folder: Path) -> list[dict]:
 
 def _finite(rows, key):
     return [r for r in rows if r["valid"] and r.get(key) is not None and math.isfinite(r[key])]
-
-
-def mean_ci(values) -> dict:
-    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], float)
-    n = len(v)
-    if n == 0:
-        return {"n": 0, "mean": None, "ci95": None}
-    ci = _t975(n - 1) * float(np.std(v, ddof=1)) / math.sqrt(n) if n > 1 else None
-    return {"n": n, "mean": float(v.mean()), "ci95": ci}
 
 
 def slope(x, y) -> dict:
@@ -132,7 +126,7 @@ def variants(rows, by: str) -> list[dict]:
                "regimes": sorted({r["regime"] or "?" for r in rs}),
                "flags": [f"seed{r['seed']}: {'; '.join(r['flags'])}" for r in rs if not r["valid"]]}
         for k in (*ANGLES, "cohesive_index", "wall_speed_ratio", "angle_std"):
-            m = mean_ci([r[k] for r in ok])
+            m = stats([r[k] for r in ok])      # mean and Student-t 95 % half-width
             row[k] = m["mean"]
             row[k + "_ci95"] = m["ci95"]
         out.append(row)
